@@ -19,11 +19,21 @@
 
 namespace cl::rt {
 
+/// Ray differentials (Igehy, "Tracing Ray Differentials", SIGGRAPH 1999): the derivatives of
+/// the origin and the unit direction with respect to one pixel step in x and in y. Only set
+/// (valid) when a scene samples textures; a ray without them (pathtrace after a diffuse
+/// bounce) has no footprint, and the texture lookup treats it as magnification (level 0).
+struct RayDifferential {
+    bool valid = false;
+    Vec3 dodx, dddx, dody, dddy;
+};
+
 /// A ray in double; Embree traces its float rounding (embree_scene.h's precision model).
 struct Ray {
     Vec3 o, d; ///< d unit
     float t_near = 0.0f;
     float t_far = std::numeric_limits<float>::infinity();
+    RayDifferential diff;
     RtRay embree() const { return {Vec3f(o), Vec3f(d), t_near, t_far}; }
 };
 
@@ -74,6 +84,30 @@ struct CameraSetup {
         }
         return r;
     }
+
+    /// Differentials of ray(px, py) for a step of one pixel in px and in py (whatever the
+    /// pixel sample count: the footprint GL's derivatives measure). Orthographic: the origin
+    /// moves by 2 half_h aspect / W along right and -2 half_h / H along up, the direction is
+    /// fixed. Perspective: d = w / |w| with w = forward + x right + y up, so
+    /// dd = (|w|^2 dw - (w . dw) w) / |w|^3 (Igehy eq. 6), dw = right dx or up dy.
+    RayDifferential differential(double px, double py) const {
+        RayDifferential rd;
+        rd.valid = true;
+        const Vec3 step_x = frame.right * (2.0 * half_h * aspect / width);
+        const Vec3 step_y = frame.up * (-2.0 * half_h / height);
+        if (ortho) {
+            rd.dodx = step_x;
+            rd.dody = step_y;
+            return rd;
+        }
+        const double x = (2.0 * px / width - 1.0) * half_h * aspect;
+        const double y = (1.0 - 2.0 * py / height) * half_h;
+        const Vec3 w = frame.forward + frame.right * x + frame.up * y;
+        const double ww = dot(w, w), inv = 1.0 / (ww * std::sqrt(ww));
+        rd.dddx = (step_x * ww - w * dot(w, step_x)) * inv;
+        rd.dddy = (step_y * ww - w * dot(w, step_y)) * inv;
+        return rd;
+    }
 };
 
 inline bool uses_material(const Scene& scene, bool (*pred)(const Material&)) {
@@ -85,8 +119,9 @@ inline bool uses_material(const Scene& scene, bool (*pred)(const Material&)) {
 }
 
 /// The reasons both ray tracers share for not rendering a scene: an unresolved material, a
-/// texture (neither samples textures yet), an unloaded mesh. `per_material` adds a method's own
-/// reasons, once per material in use.
+/// texture on a material without an albedo (mirror, glass) or on a shape without uv (CSG, a
+/// mesh without vt), an unloaded mesh. `per_material` adds a method's own reasons, once per
+/// material in use.
 inline std::vector<std::string> unsupported_common(
     const Scene& scene, const std::string& method,
     const std::function<void(const Material&, std::vector<std::string>&)>& per_material = {}) {
@@ -102,11 +137,22 @@ inline std::vector<std::string> unsupported_common(
         const Material& m = scene.materials[size_t(mi)];
         if (!reported[size_t(mi)]) {
             reported[size_t(mi)] = true;
-            if (m.texture)
-                why.push_back(fmt::format("material '{}' is textured ('{}'): {} does not sample textures yet",
-                                          m.name, m.texture->file, method));
+            if (m.texture && (std::holds_alternative<Mirror>(m.model) ||
+                              std::holds_alternative<Glass>(m.model)))
+                why.push_back(fmt::format("material '{}' is textured ('{}') but a {} material has "
+                                          "no albedo for the texture to multiply ({})",
+                                          m.name, m.texture->file,
+                                          std::holds_alternative<Mirror>(m.model) ? "mirror" : "glass",
+                                          method));
             if (per_material) per_material(m, why);
         }
+        if (m.texture && !shape_has_uv(o) &&
+            !(std::holds_alternative<Mesh>(o.shape) && !std::get<Mesh>(o.shape).data))
+            why.push_back(fmt::format(
+                "object {} has textured material '{}' but {} has no texture coordinates ({})", i,
+                m.name,
+                std::holds_alternative<Csg>(o.shape) ? "a CSG object" : "its mesh (no vt in the OBJ)",
+                method));
         if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
             why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
     }

@@ -1,5 +1,6 @@
 #include "core/raytrace/embree_scene.h"
 
+#include "core/base/check.h"
 #include "core/math/robust.h"
 #include "core/math/transform.h"
 #include "core/raytrace/csg.h"
@@ -8,9 +9,11 @@
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <numbers>
 
 namespace cl {
 
@@ -64,6 +67,8 @@ struct Analytic {
                      int& aux) const = 0;
     virtual void bounds(Vec3& lo, Vec3& hi) const = 0;
     virtual SurfaceHit surface(const Vec3& o, const Vec3& d, const RtHit& h) const = 0;
+    /// The parameterisation at s.p (embree_scene.h SurfaceUv); false: the shape has none.
+    virtual bool uv(const SurfaceHit&, const RtHit&, SurfaceUv&) const { return false; }
 };
 
 struct SphereShape final : Analytic {
@@ -103,11 +108,31 @@ struct SphereShape final : Analytic {
         s.t = t;
         return s;
     }
+    // q = r (sin th cos ph, cos th, -sin th sin ph), u = ph / 2pi, v = 1 - th / pi
+    // (tessellate_sphere): dq/du = 2pi dq/dph = 2pi (q.z, 0, -q.x),
+    // dq/dv = -pi dq/dth = -pi r (cos th cos ph, -sin th, -cos th sin ph).
+    bool uv(const SurfaceHit& s, const RtHit&, SurfaceUv& out) const override {
+        const Vec3 q = x.to_object_point(s.p) - c;
+        const double ql = length(q);
+        const double theta = std::acos(std::clamp(q.y / ql, -1.0, 1.0));
+        double phi = std::atan2(-q.z, q.x);
+        if (phi < 0) phi += 2 * std::numbers::pi;
+        out.uv = Vec2(phi / (2 * std::numbers::pi), 1.0 - theta / std::numbers::pi);
+        const double st = std::sin(theta), ct = std::cos(theta);
+        const double sp = std::sin(phi), cp = std::cos(phi);
+        const Vec3 dq_dphi(-r * st * sp, 0.0, -r * st * cp);
+        const Vec3 dq_dtheta(r * ct * cp, -r * st, -r * ct * sp);
+        const Vec3 dpdu = dq_dphi * (2 * std::numbers::pi), dpdv = dq_dtheta * -std::numbers::pi;
+        out.dpdu = x.identity ? dpdu : x.m.vector(dpdu);
+        out.dpdv = x.identity ? dpdv : x.m.vector(dpdv);
+        return true;
+    }
 };
 
 struct QuadShape final : Analytic {
     QuadGeometry q;
     Vec3 n_unit;
+    bool swapped = false; ///< a mirroring transform swapped the scene's u and v (see build)
     bool hit(const Vec3& o, const Vec3& d, double t_min, double t_max, double& t, Vec3& n,
              int& aux) const override {
         if (!intersect_quad(q, o, d, t_min, t_max, t)) return false;
@@ -128,6 +153,16 @@ struct QuadShape final : Analytic {
         Vec3 p = o + d * t;
         p -= n_unit * dot(n_unit, p - q.p0); // exactly onto the plane (a rounding step)
         return {p, n_unit, n_unit, t};
+    }
+    // p = p0 + a U + b V: a, b by the dual basis of (U, V) in the plane (as intersect_quad).
+    bool uv(const SurfaceHit& s, const RtHit&, SurfaceUv& out) const override {
+        const Vec3 w = s.p - q.p0;
+        const double a = dot(cross(w, q.v), q.n) * q.inv_nn;
+        const double b = dot(cross(q.u, w), q.n) * q.inv_nn;
+        out.uv = swapped ? Vec2(b, a) : Vec2(a, b);
+        out.dpdu = swapped ? q.v : q.u;
+        out.dpdv = swapped ? q.u : q.v;
+        return true;
     }
 };
 
@@ -166,6 +201,23 @@ struct BoxShape final : Analytic {
         const Vec3 n = x.to_world_normal(box_face_normal(face));
         return {x.to_world_point(p), n, n, t};
     }
+    // tessellate_box: the max face of `axis` has (s, t) = (axis+1, axis+2) mod 3, the min face
+    // (axis+2, axis+1), so e_s x e_t is the outward normal; uv runs 0..1 from min to max.
+    bool uv(const SurfaceHit& sh, const RtHit& h, SurfaceUv& out) const override {
+        const int face = int(h.u), axis = face / 2;
+        const bool max_face = face % 2 == 1;
+        const int sa = max_face ? (axis + 1) % 3 : (axis + 2) % 3;
+        const int ta = max_face ? (axis + 2) % 3 : (axis + 1) % 3;
+        const Vec3 p = x.to_object_point(sh.p);
+        const double es = bmax[sa] - bmin[sa], et = bmax[ta] - bmin[ta];
+        out.uv = Vec2((p[sa] - bmin[sa]) / es, (p[ta] - bmin[ta]) / et);
+        Vec3 dpdu(0.0), dpdv(0.0);
+        dpdu[sa] = es;
+        dpdv[ta] = et;
+        out.dpdu = x.identity ? dpdu : x.m.vector(dpdu);
+        out.dpdv = x.identity ? dpdv : x.m.vector(dpdv);
+        return true;
+    }
 };
 
 struct CsgShape final : Analytic {
@@ -194,6 +246,7 @@ struct CsgShape final : Analytic {
 
 struct MeshData {
     std::vector<Vec3f> positions, normals; ///< world space
+    std::vector<Vec2f> uvs;                ///< empty or one per position
     std::vector<uint32_t> indices;
 };
 
@@ -337,6 +390,7 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
                 for (const auto& n : tm.normals)
                     md->normals.push_back(Vec3f(xf->to_world_normal(Vec3(n))));
             md->indices = tm.indices;
+            if (tm.uvs.size() == tm.positions.size()) md->uvs = tm.uvs;
             if (!xf->identity && det3(xf->m) < 0.0) // a mirroring transform flips windings
                 for (size_t t = 0; t + 2 < md->indices.size(); t += 3)
                     std::swap(md->indices[t + 1], md->indices[t + 2]);
@@ -377,7 +431,10 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
                     c = xf->m.point(c);
                     u = xf->m.vector(u);
                     v = xf->m.vector(v);
-                    if (det3(xf->m) < 0.0) std::swap(u, v); // keep the front face (see header)
+                    if (det3(xf->m) < 0.0) { // keep the front face (see header), and the uv
+                        std::swap(u, v);
+                        qs->swapped = true;
+                    }
                 }
                 qs->q = QuadGeometry::from_centre(c, u, v);
                 const double len = length(qs->q.n);
@@ -471,6 +528,78 @@ bool EmbreeScene::occluded(const RtRay& ray, bool coherent) const {
     return r.tfar == -std::numeric_limits<float>::infinity();
 }
 
+void EmbreeScene::intersect16(const RtRay* rays, int count, RtHit* hits, bool coherent) const {
+    CL_CHECK(count >= 0 && count <= packet_size);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags =
+        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    alignas(64) int valid[packet_size];
+    alignas(64) RTCRayHit16 rh;
+    for (int i = 0; i < packet_size; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const RtRay& r = rays[on ? i : 0];
+        rh.ray.org_x[i] = r.o.x;
+        rh.ray.org_y[i] = r.o.y;
+        rh.ray.org_z[i] = r.o.z;
+        rh.ray.dir_x[i] = r.d.x;
+        rh.ray.dir_y[i] = r.d.y;
+        rh.ray.dir_z[i] = r.d.z;
+        rh.ray.tnear[i] = r.t_near;
+        rh.ray.tfar[i] = r.t_far;
+        rh.ray.time[i] = 0.0f;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.ray.id[i] = unsigned(i);
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, m_impl->scene, &ctx, &rh);
+    for (int i = 0; i < count; ++i) {
+        RtHit& h = hits[i];
+        h = RtHit{};
+        if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+        h.object = m_impl->geom_to_object[rh.hit.geomID[i]];
+        h.t = rh.ray.tfar[i];
+        h.u = rh.hit.u[i];
+        h.v = rh.hit.v[i];
+        h.prim = int(rh.hit.primID[i]);
+        h.ng = Vec3f(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+    }
+}
+
+void EmbreeScene::occluded16(const RtRay* rays, int count, bool* blocked, bool coherent) const {
+    CL_CHECK(count >= 0 && count <= packet_size);
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags =
+        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    alignas(64) int valid[packet_size];
+    alignas(64) RTCRay16 r16;
+    for (int i = 0; i < packet_size; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const RtRay& r = rays[on ? i : 0];
+        r16.org_x[i] = r.o.x;
+        r16.org_y[i] = r.o.y;
+        r16.org_z[i] = r.o.z;
+        r16.dir_x[i] = r.d.x;
+        r16.dir_y[i] = r.d.y;
+        r16.dir_z[i] = r.d.z;
+        r16.tnear[i] = r.t_near;
+        r16.tfar[i] = r.t_far;
+        r16.time[i] = 0.0f;
+        r16.mask[i] = 0xFFFFFFFFu;
+        r16.id[i] = unsigned(i);
+        r16.flags[i] = 0;
+    }
+    rtcOccluded16(valid, m_impl->scene, &ctx, &r16);
+    for (int i = 0; i < count; ++i)
+        blocked[i] = r16.tfar[i] == -std::numeric_limits<float>::infinity();
+}
+
 SurfaceHit EmbreeScene::surface(const Vec3& o, const Vec3& d, const RtHit& hit) const {
     const size_t oi = size_t(hit.object);
     if (const auto& a = m_impl->analytic[oi]) return a->surface(o, d, hit);
@@ -499,6 +628,48 @@ SurfaceHit EmbreeScene::surface(const Vec3& o, const Vec3& d, const RtHit& hit) 
             s.ns = -s.ns; // vertex normals against the winding: trust the winding
     }
     return s;
+}
+
+} // namespace cl
+
+namespace cl {
+
+bool shape_has_uv(const Object& object) {
+    if (std::holds_alternative<Csg>(object.shape)) return false;
+    if (const auto* mesh = std::get_if<Mesh>(&object.shape))
+        return mesh->data && !mesh->data->uvs.empty() &&
+               mesh->data->uvs.size() == mesh->data->positions.size();
+    return true;
+}
+
+// Mesh: barycentrics (b1, b2) of p by the dual basis of the edges e1, e2 (double, from the
+// re-solved p, not Embree's float u, v); uv = uv0 + b1 du1 + b2 du2. The tangents solve
+// [e1 e2] = [dp/du dp/dv] [[du1 du2] [dv1 dv2]] (pbrt-v3 section 3.6.2).
+bool EmbreeScene::surface_uv(const RtHit& hit, const SurfaceHit& s, SurfaceUv& out) const {
+    const size_t oi = size_t(hit.object);
+    if (const auto& a = m_impl->analytic[oi]) return a->uv(s, hit, out);
+    const MeshData& m = *m_impl->meshes[oi];
+    if (m.uvs.empty()) return false;
+    const size_t t = size_t(hit.prim) * 3;
+    const uint32_t i0 = m.indices[t], i1 = m.indices[t + 1], i2 = m.indices[t + 2];
+    const Vec3 p0 = to_double(m.positions[i0]);
+    const Vec3 e1 = to_double(m.positions[i1]) - p0, e2 = to_double(m.positions[i2]) - p0;
+    const Vec3 n = cross(e1, e2);
+    const double inv_nn = 1.0 / dot(n, n);
+    const Vec3 w = s.p - p0;
+    const double b1 = dot(cross(w, e2), n) * inv_nn, b2 = dot(cross(e1, w), n) * inv_nn;
+    const Vec2 uv0(m.uvs[i0]), uv1(m.uvs[i1]), uv2(m.uvs[i2]);
+    const Vec2 d1 = uv1 - uv0, d2 = uv2 - uv0;
+    out.uv = uv0 + d1 * b1 + d2 * b2;
+    const double det = d1.x * d2.y - d2.x * d1.y;
+    if (det == 0.0 || !std::isfinite(1.0 / det)) {
+        out.dpdu = out.dpdv = Vec3(0.0); // collinear uvs: no parameterisation to differentiate
+    } else {
+        const double inv = 1.0 / det;
+        out.dpdu = (e1 * d2.y - e2 * d1.y) * inv;
+        out.dpdv = (e2 * d1.x - e1 * d2.x) * inv;
+    }
+    return true;
 }
 
 } // namespace cl

@@ -62,6 +62,23 @@ struct SurfaceHit {
     double t = 0; ///< ray parameter of the double ray
 };
 
+/// The surface parameterisation at a hit, for texturing: uv and the world-space tangents
+/// dp/du, dp/dv, in double from SurfaceHit::p. The conventions are the tessellation's
+/// (core/scene/tessellate.cpp), so every renderer maps a texture the same way:
+/// - quad: p = corner + u U + v V (uv (0,0) at position - U/2 - V/2), exact;
+/// - sphere: uv = (phi / 2pi, 1 - theta/pi), theta from +Y, phi counter-clockwise seen from
+///   +Y starting at +X (object space), the exact map the UV-sphere tessellation samples;
+/// - box: per face uv 0..1 along the tessellation's (s, t) axes of that face;
+/// - mesh: OBJ vt interpolated with barycentrics recomputed in double from p.
+/// At a degenerate point (a sphere's pole, a triangle whose uvs are collinear) a tangent is 0.
+struct SurfaceUv {
+    Vec2 uv;
+    Vec3 dpdu, dpdv;
+};
+
+/// Whether surface_uv() can parameterise this object: spheres, quads, boxes, meshes with vt.
+bool shape_has_uv(const Object& object);
+
 class EmbreeScene {
   public:
     /// Builds the device and scene. bad_input for what the scene cannot express here (a mesh
@@ -75,6 +92,12 @@ class EmbreeScene {
     RtHit intersect(const RtRay& ray, bool coherent) const;
     /// Any hit in [t_near, t_far].
     bool occluded(const RtRay& ray, bool coherent) const;
+    /// Packets (rtcIntersect16 / rtcOccluded16) of count <= 16 rays; lanes past count are
+    /// masked off. Each lane's answer is the one intersect() / occluded() gives for that ray:
+    /// the same robust traversal and the same float ray (tests/raytrace checks it hit for hit).
+    static constexpr int packet_size = 16;
+    void intersect16(const RtRay* rays, int count, RtHit* hits, bool coherent) const;
+    void occluded16(const RtRay* rays, int count, bool* blocked, bool coherent) const;
     /// The hit point and normals in double, solved on the double ray (o, d) whose float
     /// rounding Embree traced (see the precision model above).
     SurfaceHit surface(const Vec3& o, const Vec3& d, const RtHit& hit) const;
@@ -82,6 +105,10 @@ class EmbreeScene {
     SurfaceHit surface(const RtRay& ray, const RtHit& hit) const {
         return surface(Vec3(ray.o), Vec3(ray.d), hit);
     }
+
+    /// The parameterisation at a hit (see SurfaceUv). False for shapes without one: CSG and
+    /// meshes without texture coordinates (shape_has_uv() says which, from the scene alone).
+    bool surface_uv(const RtHit& hit, const SurfaceHit& s, SurfaceUv& out) const;
 
     int64_t triangle_count() const { return m_triangles; }
     /// Errors Embree reported since the last call (as one Diagnostic), or Ok.

@@ -50,9 +50,14 @@
 /// and scrambled by hash(pixel, seed, g); random draws two doubles from the sample's PCG
 /// stream. Nothing depends on the thread: the image is bitwise identical for any thread count.
 ///
+/// Textures: as raytrace (texturing.h): the texel multiplies the albedo at every vertex;
+/// camera rays and the specular chains that follow them carry ray differentials for
+/// trilinear filtering; a ray after a diffuse bounce has no pixel footprint, so a trilinear
+/// lookup there is magnification (level 0, GL_LINEAR).
+///
 /// Counters: rays_camera, rays_shadow, rays_bounce (diffuse continuation), rays_reflection,
 /// rays_refraction, rays_escaped (any ray that met nothing), nan_samples, inf_samples,
-/// max_depth_reached, triangles.
+/// max_depth_reached, triangles, texture_lookups.
 /// AOVs: variance: per channel, the sample variance of the pixel mean, s^2 / spp with s^2 the
 /// unbiased sample variance of the spp path values (Welford's update, in double). For the
 /// sobol sampler it is the variance the mean would have with independent samples: an upper
@@ -63,12 +68,14 @@
 
 #include "core/raytrace/camera.h"
 
+#include "core/base/check.h"
 #include "core/base/parallel.h"
 #include "core/base/rng.h"
 #include "core/base/timing.h"
 #include "core/math/robust.h"
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
+#include "core/raytrace/texturing.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 #include "core/shading/optics.h"
@@ -193,6 +200,7 @@ enum Counter {
     nan_s,
     inf_s,
     depth_cap,
+    tex_lookups,
     counter_count
 };
 
@@ -256,8 +264,9 @@ Vec3 cosine_direction(const Vec3& n, double u1, double u2, double& cos_theta) {
 
 class Tracer {
   public:
-    Tracer(const Scene& scene, const EmbreeScene& rt, int bounces, int depth)
-        : m_scene(scene), m_rt(rt), m_bounces(bounces), m_depth(depth) {
+    Tracer(const Scene& scene, const EmbreeScene& rt, const rt::SceneTextures& textures,
+           int bounces, int depth)
+        : m_scene(scene), m_rt(rt), m_textures(textures), m_bounces(bounces), m_depth(depth) {
         for (const auto& o : scene.objects)
             m_material.push_back(resolve_material(scene, o));
     }
@@ -273,34 +282,54 @@ class Tracer {
         const Vec3& d = ray.d;
         const bool front = dot(d, s.ng) < 0.0;
         const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
-        const Material& mat = m_scene.materials[size_t(m_material[size_t(h.object)])];
+        const int mi = m_material[size_t(h.object)];
+        const Material& mat = m_scene.materials[size_t(mi)];
         Rgb L = front ? mat.emission : Rgb(0.0);
         const Vec3 wo = -d;
+        MaterialModel textured;
+        const MaterialModel* model = &mat.model;
+        if (const Texture* tex = m_textures.of_material(mi)) {
+            ++c.n[tex_lookups];
+            SurfaceUv su;
+            CL_CHECK(m_rt.surface_uv(h, s, su)); // unsupported() rejects shapes without uv
+            Vec2 dx, dy;
+            rt::uv_derivatives(ray.diff, d, s.t, s.ng, su, dx, dy);
+            const Vec3f texel = tex->sample(su.uv, dx, dy, rt::to_tex_filter(mat.filter),
+                                            rt::to_tex_wrap(mat.wrap));
+            textured = rt::textured_model(mat.model, Rgb(texel));
+            model = &textured;
+        }
 
         if (const auto* m = std::get_if<Mirror>(&mat.model)) {
             L += m->reflectance *
-                 specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection);
+                 specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
+                          rt::reflected_differential(ray.diff, d, s.t, ns));
         } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
             const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
             const double f = fresnel_dielectric(dot(wo, ns), eta);
             Vec3 t;
             const bool refracts = refract(d, ns, eta, t);
             if (f > 0.0)
-                L += specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection) * f;
+                L += specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
+                              rt::reflected_differential(ray.diff, d, s.t, ns)) *
+                     f;
             if (refracts && f < 1.0)
-                L += g->tint * specular(s.p, ng, t, bounce, spec, smp, c, refraction) * (1.0 - f);
+                L += g->tint *
+                     specular(s.p, ng, t, bounce, spec, smp, c, refraction,
+                              rt::refracted_differential(ray.diff, d, s.t, ns, eta, t)) *
+                     (1.0 - f);
         } else {
-            L += direct(mat.model, s.p, ng, ns, wo, smp, c);
+            L += direct(*model, s.p, ng, ns, wo, smp, c);
             if (bounce < m_bounces) {
                 double u1 = 0, u2 = 0;
                 smp.next_2d(u1, u2); // drawn even for a zero weight: the pair order stays fixed
                 double cos_t = 0;
                 const Vec3 wi = cosine_direction(ns, u1, u2, cos_t);
                 Rgb w(0.0);
-                if (const auto* l = std::get_if<Lambert>(&mat.model))
+                if (const auto* l = std::get_if<Lambert>(model))
                     w = l->albedo; // (rho/pi) cos / (cos/pi)
                 else if (cos_t > 0.0)
-                    w = reflected_radiance(mat.model, ns, wo, wi, Rgb(1.0)) *
+                    w = reflected_radiance(*model, ns, wo, wi, Rgb(1.0)) *
                         (std::numbers::pi / cos_t);
                 if (!(w == Rgb(0.0))) {
                     ++c.n[Counter::bounce];
@@ -314,13 +343,15 @@ class Tracer {
 
   private:
     Rgb specular(const Vec3& p, const Vec3& ng, const Vec3& dir, int bounce, int spec,
-                 PathSampler& smp, Counts& c, Counter kind) const {
+                 PathSampler& smp, Counts& c, Counter kind,
+                 const rt::RayDifferential& diff) const {
         if (spec >= m_depth) {
             ++c.n[depth_cap];
             return Rgb(0.0);
         }
         ++c.n[kind];
-        const Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
+        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
+        r.diff = diff;
         return trace(r, bounce, spec + 1, smp, c);
     }
 
@@ -361,6 +392,7 @@ class Tracer {
 
     const Scene& m_scene;
     const EmbreeScene& m_rt;
+    const rt::SceneTextures& m_textures;
     int m_bounces;
     int m_depth;
     std::vector<int> m_material;
@@ -437,7 +469,7 @@ std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
     const bool textured =
         uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
     p.push_back({"texture sampling", textured,
-                 textured ? "an object uses a textured material (textures are not sampled yet: see unsupported)"
+                 textured ? "an object uses a textured material"
                           : "no object uses a textured material"});
     const int spp = scene.image.samples;
     p.push_back({"anti-aliasing", spp > 1,
@@ -471,7 +503,10 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
 
     auto rt = EmbreeScene::build(scene);
     if (!rt) return rt.error();
-    const Tracer tracer(scene, **rt, int(*bounces), int(*depth));
+    auto textures = rt::SceneTextures::load(scene);
+    if (!textures) return textures.error();
+    const Tracer tracer(scene, **rt, *textures, int(*bounces), int(*depth));
+    const bool differentials = textures->any();
     const CameraSetup cam(scene);
     const int W = scene.image.width, H = scene.image.height, N = int(*spp);
     const bool jitter = scene.image.samples > 1;
@@ -494,7 +529,9 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
                     double sx = 0.5, sy = 0.5;
                     if (jitter) smp.next_2d(sx, sy);
                     ++c.n[camera];
-                    const Rgb L = tracer.trace(cam.ray(x + sx, y + sy), 0, 0, smp, c);
+                    Ray ray = cam.ray(x + sx, y + sy);
+                    if (differentials) ray.diff = cam.differential(x + sx, y + sy);
+                    const Rgb L = tracer.trace(ray, 0, 0, smp, c);
                     if (is_nonfinite(L, [](double v) { return std::isnan(v); }))
                         ++c.n[nan_s];
                     else if (is_nonfinite(L, [](double v) { return std::isinf(v); }))
@@ -523,6 +560,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     res.counters["inf_samples"] = double(totals[inf_s].load());
     res.counters["max_depth_reached"] = double(totals[depth_cap].load());
     res.counters["triangles"] = double((*rt)->triangle_count());
+    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
     res.settings["spp"] = fmt::format("{}", N);
     res.settings["bounces"] = fmt::format("{}", *bounces);
     res.settings["seed"] = fmt::format("{}", *seed);

@@ -32,8 +32,13 @@
 ///   outside every glass object is air (ior 1): nested or touching dielectrics are not tracked.
 /// - NaN and Inf samples are counted (nan_samples, inf_samples) and stay in the image.
 ///
+/// Textures (texturing.h): a material's texture multiplies its albedo (ambient term included)
+/// at the hit's uv, filtered as the material says (GL semantics, core/image/texture.h);
+/// trilinear takes its footprint from ray differentials for one pixel step, carried from the
+/// camera through reflections and refractions. Each file is loaded once per render.
+///
 /// Counters: rays_camera, rays_shadow, rays_reflection, rays_refraction, nan_samples,
-/// inf_samples, max_depth_reached, triangles.
+/// inf_samples, max_depth_reached, triangles, texture_lookups.
 /// AOVs (averaged over pixel samples; 0 where a sample hits nothing):
 /// - coverage: fraction of the pixel's samples whose camera ray hits something;
 /// - depth: distance from the camera ray's origin to the first hit, metres;
@@ -45,12 +50,14 @@
 
 #include "core/raytrace/camera.h"
 
+#include "core/base/check.h"
 #include "core/base/parallel.h"
 #include "core/base/rng.h"
 #include "core/base/timing.h"
 #include "core/math/robust.h"
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
+#include "core/raytrace/texturing.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 #include "core/shading/optics.h"
@@ -74,7 +81,17 @@ constexpr int max_samples_knob = 1 << 16; // per pixel, and per area light
 constexpr int tile_size = 16;             // pixels per tile side (parallel_tiles)
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-enum Counter { camera, shadow, reflection, refraction, nan_s, inf_s, depth_cap, counter_count };
+enum Counter {
+    camera,
+    shadow,
+    reflection,
+    refraction,
+    nan_s,
+    inf_s,
+    depth_cap,
+    tex_lookups,
+    counter_count
+};
 
 struct Counts {
     int64_t n[counter_count] = {};
@@ -102,8 +119,9 @@ std::string light_label(const Scene& scene, size_t i) {
 
 class Tracer {
   public:
-    Tracer(const Scene& scene, const EmbreeScene& rt, int max_depth, int light_samples)
-        : m_scene(scene), m_rt(rt), m_max_depth(max_depth),
+    Tracer(const Scene& scene, const EmbreeScene& rt, const rt::SceneTextures& textures,
+           int max_depth, int light_samples)
+        : m_scene(scene), m_rt(rt), m_textures(textures), m_max_depth(max_depth),
           m_area_grid(strata_grid(light_samples)) {
         for (const auto& o : scene.objects)
             m_material.push_back(resolve_material(scene, o));
@@ -113,57 +131,18 @@ class Tracer {
 
     const std::vector<int>& shadow_lights() const { return m_shadow_slot; }
 
-    Rgb trace(const Ray& ray, int depth, Rng& rng, Counts& c, FirstHit* first) const {
-        const RtHit h = m_rt.intersect(ray.embree(), depth == 0);
-        if (h.object < 0) return m_scene.world.background;
-        const SurfaceHit s = m_rt.surface(ray.o, ray.d, h);
-        const Vec3& d = ray.d;
-        const bool front = dot(d, s.ng) < 0.0;
-        const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
-        const Material& mat = m_scene.materials[size_t(m_material[size_t(h.object)])];
-        Rgb L = front ? mat.emission : Rgb(0.0);
-        const Vec3 wo = -d;
-        if (first) {
-            first->hit = true;
-            first->depth = length(s.p - ray.o);
-            first->normal = s.ns;
-        }
+    /// The first hit of a camera ray traced in a packet (render()): Embree's hit, the surface
+    /// solved in double, and the visibility of every shadow-casting delta light (one shadow
+    /// ray each, traced as a packet; index = light index, unused for other lights).
+    struct Primary {
+        RtHit hit;
+        SurfaceHit s;
+        std::vector<uint8_t> delta_visible;
+    };
 
-        if (const auto* m = std::get_if<Mirror>(&mat.model)) {
-            if (first) lights(nullptr, s.p, ng, ns, wo, rng, c, first);
-            L += m->reflectance * spawn(s.p, ng, reflect(d, ns), depth, rng, c, reflection);
-        } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
-            if (first) lights(nullptr, s.p, ng, ns, wo, rng, c, first);
-            const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
-            const double f = fresnel_dielectric(dot(wo, ns), eta);
-            Vec3 t;
-            const bool refracts = refract(d, ns, eta, t);
-            if (f > 0.0) L += spawn(s.p, ng, reflect(d, ns), depth, rng, c, reflection) * f;
-            if (refracts && f < 1.0)
-                L += g->tint * spawn(s.p, ng, t, depth, rng, c, refraction) * (1.0 - f);
-        } else {
-            L += ambient_radiance(mat.model, m_scene.world.ambient);
-            L += lights(&mat.model, s.p, ng, ns, wo, rng, c, first);
-        }
-        return L;
-    }
-
-  private:
-    /// A reflection or refraction ray from p, or 0 (counted) at the depth cap.
-    Rgb spawn(const Vec3& p, const Vec3& ng, const Vec3& dir, int depth, Rng& rng, Counts& c,
-              Counter kind) const {
-        if (depth >= m_max_depth) {
-            ++c.n[depth_cap];
-            return Rgb(0.0);
-        }
-        ++c.n[kind];
-        const Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
-        return trace(r, depth + 1, rng, c, nullptr);
-    }
-
-    /// Shadow ray from p (leaving the side of ng that wi points to) to the light sample.
-    bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
-        ++c.n[shadow];
+    /// The shadow ray visible() casts: from p (offset off the side of ng that wi points to)
+    /// to the light sample, strictly before it.
+    static RtRay shadow_ray(const Vec3& p, const Vec3& ng, const LightSample& ls) {
         RtRay r;
         r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi));
         r.t_near = 0.0f;
@@ -177,12 +156,131 @@ class Tracer {
             // Strictly before the light: an occluder exactly at the light's point is not one.
             r.t_far = next_float_down(float(dist));
         }
-        return !m_rt.occluded(r, true);
+        return r;
+    }
+
+    /// Camera rays of one packet (<= 16): their hits by rtcIntersect16, the surfaces, then one
+    /// rtcOccluded16 per shadow-casting delta light over the lanes that hit. The rays and the
+    /// per-lane answers are exactly those trace() would compute one by one, so the image is
+    /// bit-identical; only the Embree call batches them (stiff: Embree's packet and single-ray
+    /// kernels give the same hits, checked in tests/raytrace).
+    void primary_packet(const Ray* rays, int n, Primary* out) const {
+        RtRay er[EmbreeScene::packet_size];
+        RtHit hits[EmbreeScene::packet_size];
+        for (int i = 0; i < n; ++i)
+            er[i] = rays[i].embree();
+        m_rt.intersect16(er, n, hits, true);
+        int lane[EmbreeScene::packet_size];
+        int m = 0;
+        for (int i = 0; i < n; ++i) {
+            out[i].hit = hits[i];
+            out[i].delta_visible.assign(m_scene.lights.size(), 1);
+            if (hits[i].object < 0) continue;
+            out[i].s = m_rt.surface(rays[i].o, rays[i].d, hits[i]);
+            lane[m++] = i;
+        }
+        if (m == 0) return;
+        for (size_t li = 0; li < m_scene.lights.size(); ++li) {
+            const Light& light = m_scene.lights[li];
+            if (!light.shadows || !is_delta_light(light.shape)) continue;
+            RtRay sr[EmbreeScene::packet_size];
+            bool blocked[EmbreeScene::packet_size];
+            for (int k = 0; k < m; ++k) {
+                const Primary& pr = out[lane[k]];
+                const bool front = dot(rays[lane[k]].d, pr.s.ng) < 0.0;
+                const Vec3 ng = front ? pr.s.ng : -pr.s.ng;
+                const LightSample ls = sample_light(light.shape, pr.s.p, StrataGrid{}, 0, 0.5, 0.5);
+                sr[k] = shadow_ray(pr.s.p, ng, ls);
+            }
+            m_rt.occluded16(sr, m, blocked, true);
+            for (int k = 0; k < m; ++k)
+                out[lane[k]].delta_visible[li] = blocked[k] ? 0 : 1;
+        }
+    }
+
+    Rgb trace(const Ray& ray, int depth, Rng& rng, Counts& c, FirstHit* first,
+              const Primary* pre = nullptr) const {
+        const RtHit h = pre ? pre->hit : m_rt.intersect(ray.embree(), depth == 0);
+        if (h.object < 0) return m_scene.world.background;
+        const SurfaceHit s = pre ? pre->s : m_rt.surface(ray.o, ray.d, h);
+        const uint8_t* pre_vis = pre ? pre->delta_visible.data() : nullptr;
+        const Vec3& d = ray.d;
+        const bool front = dot(d, s.ng) < 0.0;
+        const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
+        const int mi = m_material[size_t(h.object)];
+        const Material& mat = m_scene.materials[size_t(mi)];
+        Rgb L = front ? mat.emission : Rgb(0.0);
+        const Vec3 wo = -d;
+        MaterialModel textured;
+        const MaterialModel* model = &mat.model;
+        if (const Texture* tex = m_textures.of_material(mi)) {
+            ++c.n[tex_lookups];
+            SurfaceUv su;
+            CL_CHECK(m_rt.surface_uv(h, s, su)); // unsupported() rejects shapes without uv
+            Vec2 dx, dy;
+            rt::uv_derivatives(ray.diff, d, s.t, s.ng, su, dx, dy);
+            const Vec3f texel = tex->sample(su.uv, dx, dy, rt::to_tex_filter(mat.filter),
+                                            rt::to_tex_wrap(mat.wrap));
+            textured = rt::textured_model(mat.model, Rgb(texel));
+            model = &textured;
+        }
+        if (first) {
+            first->hit = true;
+            first->depth = length(s.p - ray.o);
+            first->normal = s.ns;
+        }
+
+        if (const auto* m = std::get_if<Mirror>(&mat.model)) {
+            if (first) lights(nullptr, s.p, ng, ns, wo, rng, c, first, pre_vis);
+            L += m->reflectance * spawn(s.p, ng, reflect(d, ns), depth, rng, c, reflection,
+                                        rt::reflected_differential(ray.diff, d, s.t, ns));
+        } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
+            if (first) lights(nullptr, s.p, ng, ns, wo, rng, c, first, pre_vis);
+            const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
+            const double f = fresnel_dielectric(dot(wo, ns), eta);
+            Vec3 t;
+            const bool refracts = refract(d, ns, eta, t);
+            if (f > 0.0)
+                L += spawn(s.p, ng, reflect(d, ns), depth, rng, c, reflection,
+                           rt::reflected_differential(ray.diff, d, s.t, ns)) *
+                     f;
+            if (refracts && f < 1.0)
+                L += g->tint *
+                     spawn(s.p, ng, t, depth, rng, c, refraction,
+                           rt::refracted_differential(ray.diff, d, s.t, ns, eta, t)) *
+                     (1.0 - f);
+        } else {
+            L += ambient_radiance(*model, m_scene.world.ambient);
+            L += lights(model, s.p, ng, ns, wo, rng, c, first, pre_vis);
+        }
+        return L;
+    }
+
+  private:
+    /// A reflection or refraction ray from p, or 0 (counted) at the depth cap.
+    Rgb spawn(const Vec3& p, const Vec3& ng, const Vec3& dir, int depth, Rng& rng, Counts& c,
+              Counter kind, const rt::RayDifferential& diff) const {
+        if (depth >= m_max_depth) {
+            ++c.n[depth_cap];
+            return Rgb(0.0);
+        }
+        ++c.n[kind];
+        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
+        r.diff = diff;
+        return trace(r, depth + 1, rng, c, nullptr);
+    }
+
+    /// Shadow ray from p (leaving the side of ng that wi points to) to the light sample.
+    bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
+        ++c.n[shadow];
+        return !m_rt.occluded(shadow_ray(p, ng, ls), true);
     }
 
     /// Direct light at p for a local model (null: only the shadow mask of a first hit).
+    /// delta_visible: the packet-traced visibility of the delta lights at a camera hit (or null).
     Rgb lights(const MaterialModel* model, const Vec3& p, const Vec3& ng, const Vec3& ns,
-               const Vec3& wo, Rng& rng, Counts& c, FirstHit* first) const {
+               const Vec3& wo, Rng& rng, Counts& c, FirstHit* first,
+               const uint8_t* delta_visible) const {
         Rgb L(0.0);
         size_t slot = 0;
         if (first) first->shadow.assign(m_shadow_slot.size(), 0.0);
@@ -201,7 +299,14 @@ class Tracer {
                 const LightSample ls = sample_light(light.shape, p, grid, k, jx, jy);
                 const bool contributes = model && !(ls.e_perp == Rgb(0.0)) && dot(ns, ls.wi) > 0.0;
                 bool vis = true;
-                if (light.shadows && (contributes || want_mask)) vis = visible(p, ng, ls, c);
+                if (light.shadows && (contributes || want_mask)) {
+                    if (delta && delta_visible) {
+                        ++c.n[shadow]; // traced in primary_packet(), the same ray
+                        vis = delta_visible[li] != 0;
+                    } else {
+                        vis = visible(p, ng, ls, c);
+                    }
+                }
                 visible_count += vis ? 1 : 0;
                 if (contributes && vis) L += reflected_radiance(*model, ns, wo, ls.wi, ls.e_perp);
             }
@@ -213,6 +318,7 @@ class Tracer {
 
     const Scene& m_scene;
     const EmbreeScene& m_rt;
+    const rt::SceneTextures& m_textures;
     int m_max_depth;
     StrataGrid m_area_grid;
     std::vector<int> m_material;
@@ -284,7 +390,7 @@ std::vector<Pass> RaytraceMethod::passes(const Scene& scene) const {
     const bool textured =
         uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
     p.push_back({"texture sampling", textured,
-                 textured ? "an object uses a textured material (textures are not sampled yet: see unsupported)"
+                 textured ? "an object uses a textured material"
                           : "no object uses a textured material"});
 
     p.push_back({"anti-aliasing", spp > 1,
@@ -319,7 +425,10 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
 
     auto rt = EmbreeScene::build(scene);
     if (!rt) return rt.error();
-    const Tracer tracer(scene, **rt, int(*depth), int(*light_samples));
+    auto textures = rt::SceneTextures::load(scene);
+    if (!textures) return textures.error();
+    const Tracer tracer(scene, **rt, *textures, int(*depth), int(*light_samples));
+    const bool differentials = textures->any();
     const CameraSetup cam(scene);
     const int W = scene.image.width, H = scene.image.height, N = int(*spp);
     const StrataGrid pixel_grid = strata_grid(N);
@@ -330,46 +439,78 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     std::vector<Image> shadow_aov(tracer.shadow_lights().size(), Image(W, H, 1));
     std::atomic<int64_t> totals[counter_count] = {};
 
+    // Camera rays go to Embree in 4 x 4 pixel packets (rtcIntersect16), one packet per pixel
+    // sample index k; each pixel still sums its samples in the order k = 0 .. N-1 with its own
+    // random stream, so the image does not depend on the packet layout or the thread count.
+    constexpr int block = 4; // 4 x 4 = EmbreeScene::packet_size
+    static_assert(block * block == EmbreeScene::packet_size);
     parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
         Counts c;
         FirstHit first;
-        std::vector<double> ssum(shadow_aov.size(), 0.0); // reused: no allocation per pixel
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                Rgb sum(0.0), nsum(0.0);
-                double cov = 0, dsum = 0;
+        const size_t S = shadow_aov.size();
+        struct Acc {
+            int x = 0, y = 0;
+            Rgb sum, nsum;
+            double cov = 0, dsum = 0;
+        };
+        Acc acc[block * block];
+        std::vector<double> ssum(S * block * block, 0.0); // reused: no allocation per block
+        std::vector<Rng> rngs;
+        rngs.reserve(block * block);
+        Ray rays[block * block];
+        Tracer::Primary primary[block * block];
+        for (int by = y0; by < y1; by += block)
+            for (int bx = x0; bx < x1; bx += block) {
+                int n = 0;
+                for (int y = by; y < std::min(by + block, y1); ++y)
+                    for (int x = bx; x < std::min(bx + block, x1); ++x)
+                        acc[n++] = Acc{x, y, Rgb(0.0), Rgb(0.0), 0, 0};
                 std::fill(ssum.begin(), ssum.end(), 0.0);
                 for (int k = 0; k < N; ++k) {
-                    Rng rng = Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k));
-                    double sx = 0.5, sy = 0.5;
-                    if (N > 1) {
-                        sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
-                        sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
+                    rngs.clear();
+                    for (int i = 0; i < n; ++i) {
+                        const int x = acc[i].x, y = acc[i].y;
+                        Rng& rng = rngs.emplace_back(
+                            Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k)));
+                        double sx = 0.5, sy = 0.5;
+                        if (N > 1) {
+                            sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
+                            sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
+                        }
+                        rays[i] = cam.ray(x + sx, y + sy);
+                        if (differentials) rays[i].diff = cam.differential(x + sx, y + sy);
                     }
-                    first.hit = false; // keeps the shadow vector's storage
-                    first.shadow.clear();
-                    ++c.n[camera];
-                    const Rgb L = tracer.trace(cam.ray(x + sx, y + sy), 0, rng, c, &first);
-                    if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
-                        ++c.n[nan_s];
-                    else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
-                        ++c.n[inf_s];
-                    sum += L; // never clamped: a NaN sample makes a NaN pixel
-                    if (first.hit) {
-                        cov += 1;
-                        dsum += first.depth;
-                        nsum += first.normal;
-                        for (size_t i = 0; i < ssum.size() && i < first.shadow.size(); ++i)
-                            ssum[i] += first.shadow[i];
+                    tracer.primary_packet(rays, n, primary);
+                    for (int i = 0; i < n; ++i) {
+                        first.hit = false; // keeps the shadow vector's storage
+                        first.shadow.clear();
+                        ++c.n[camera];
+                        const Rgb L = tracer.trace(rays[i], 0, rngs[size_t(i)], c, &first,
+                                                   &primary[i]);
+                        if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
+                            ++c.n[nan_s];
+                        else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
+                            ++c.n[inf_s];
+                        acc[i].sum += L; // never clamped: a NaN sample makes a NaN pixel
+                        if (first.hit) {
+                            acc[i].cov += 1;
+                            acc[i].dsum += first.depth;
+                            acc[i].nsum += first.normal;
+                            for (size_t l = 0; l < S && l < first.shadow.size(); ++l)
+                                ssum[size_t(i) * S + l] += first.shadow[l];
+                        }
                     }
                 }
                 const double inv = 1.0 / N;
-                res.image.set_rgb(x, y, Vec3f(sum * inv));
-                coverage.at(x, y, 0) = float(cov * inv);
-                depth_aov.at(x, y, 0) = float(dsum * inv);
-                normal_aov.set_rgb(x, y, Vec3f(nsum * inv));
-                for (size_t i = 0; i < ssum.size(); ++i)
-                    shadow_aov[i].at(x, y, 0) = float(ssum[i] * inv);
+                for (int i = 0; i < n; ++i) {
+                    const int x = acc[i].x, y = acc[i].y;
+                    res.image.set_rgb(x, y, Vec3f(acc[i].sum * inv));
+                    coverage.at(x, y, 0) = float(acc[i].cov * inv);
+                    depth_aov.at(x, y, 0) = float(acc[i].dsum * inv);
+                    normal_aov.set_rgb(x, y, Vec3f(acc[i].nsum * inv));
+                    for (size_t l = 0; l < S; ++l)
+                        shadow_aov[l].at(x, y, 0) = float(ssum[size_t(i) * S + l] * inv);
+                }
             }
         for (int i = 0; i < counter_count; ++i)
             totals[i] += c.n[i];
@@ -391,6 +532,7 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     res.counters["inf_samples"] = double(totals[inf_s].load());
     res.counters["max_depth_reached"] = double(totals[depth_cap].load());
     res.counters["triangles"] = double((*rt)->triangle_count());
+    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
     res.settings["depth"] = fmt::format("{}", *depth);
     res.settings["samples"] = fmt::format("{}", N);
     res.settings["light_samples"] = fmt::format("{}", *light_samples);

@@ -13,6 +13,11 @@
 ///     as core/raytrace/embree_scene.cpp (rtcNewDevice(nullptr), RTC_SCENE_FLAG_ROBUST,
 ///     RTC_BUILD_QUALITY_HIGH, coherent context). 16-wide packets are 4 x 4 pixel blocks.
 ///   - BM_Ours_Intersect: EmbreeScene::intersect() only (our wrapper around rtcIntersect1).
+///   - BM_Ours_Intersect16 / BM_Ours_PrimaryRays16: the same through EmbreeScene::intersect16()
+///     on 4 x 4 pixel packets (what RaytraceMethod::render does for camera rays), the second
+///     with surface() per hit.
+///   - BM_Ours_ShadowRays16: EmbreeScene::occluded16() on the same shadow rays, packed 16 at a
+///     time in pixel order within each tile (as render() packs the lanes of a block that hit).
 ///   - BM_Ours_PrimaryRays: what the renderer does per camera ray before shading:
 ///     EmbreeScene::intersect(coherent) + EmbreeScene::surface() (the hit solved again in
 ///     double, embree_scene.h's precision model). Double rays precomputed (ray generation is
@@ -394,6 +399,74 @@ void BM_Ours_Intersect(benchmark::State& state) {
     finish(state, double(W) * H, cpu0, sink);
 }
 
+/// The rays of the 4 x 4 block at (bx, by) inside the tile (x1, y1): count, in packet order.
+int block_rays(const MeshFixture& f, int bx, int by, int x1, int y1, RtRay* out,
+               const DRay** src = nullptr) {
+    int n = 0;
+    for (int y = by; y < std::min(by + 4, y1); ++y)
+        for (int x = bx; x < std::min(bx + 4, x1); ++x) {
+            const DRay& r = f.rays[size_t(y) * W + x];
+            if (src) src[n] = &r;
+            out[n++] = r.embree();
+        }
+    return n;
+}
+
+void BM_Ours_Intersect16(benchmark::State& state) {
+    if (!ready(state)) return;
+    const MeshFixture& f = fixture();
+    double sink = 0;
+    const double cpu0 = process_cpu_seconds();
+    for (auto _ : state) {
+        std::atomic<int64_t> hits{0};
+        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
+            int64_t n = 0;
+            RtRay rays[16];
+            RtHit h[16];
+            for (int by = y0; by < y1; by += 4)
+                for (int bx = x0; bx < x1; bx += 4) {
+                    const int m = block_rays(f, bx, by, x1, y1, rays);
+                    f.ours->intersect16(rays, m, h, true);
+                    for (int k = 0; k < m; ++k)
+                        n += h[k].object >= 0;
+                }
+            hits += n;
+        });
+        sink += double(hits.load());
+    }
+    finish(state, double(W) * H, cpu0, sink);
+}
+
+void BM_Ours_PrimaryRays16(benchmark::State& state) {
+    if (!ready(state)) return;
+    const MeshFixture& f = fixture();
+    double sink = 0;
+    const double cpu0 = process_cpu_seconds();
+    for (auto _ : state) {
+        std::vector<double> part(size_t((W / tile) * (H / tile)), 0.0);
+        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
+            double acc = 0;
+            RtRay rays[16];
+            RtHit h[16];
+            const DRay* src[16];
+            for (int by = y0; by < y1; by += 4)
+                for (int bx = x0; bx < x1; bx += 4) {
+                    const int m = block_rays(f, bx, by, x1, y1, rays, src);
+                    f.ours->intersect16(rays, m, h, true);
+                    for (int k = 0; k < m; ++k) {
+                        if (h[k].object < 0) continue;
+                        const SurfaceHit s = f.ours->surface(src[k]->o, src[k]->d, h[k]);
+                        acc += s.t + s.ns.x;
+                    }
+                }
+            part[size_t((y0 / tile) * (W / tile) + x0 / tile)] = acc;
+        });
+        for (double v : part)
+            sink += v;
+    }
+    finish(state, double(W) * H, cpu0, sink);
+}
+
 void BM_Ours_PrimaryRays(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
@@ -512,6 +585,40 @@ void BM_Ours_ShadowRays(benchmark::State& state) {
                 for (int x = x0; x < x1; ++x) {
                     const size_t i = size_t(y) * W + x;
                     if (f.has_shadow[i]) n += f.ours->occluded(f.shadow[i], true);
+                }
+            blocked += n;
+        });
+        sink += double(blocked.load());
+    }
+    finish(state, double(f.shadow_count), cpu0, sink);
+}
+
+void BM_Ours_ShadowRays16(benchmark::State& state) {
+    if (!ready(state)) return;
+    const MeshFixture& f = fixture();
+    double sink = 0;
+    const double cpu0 = process_cpu_seconds();
+    for (auto _ : state) {
+        std::atomic<int64_t> blocked{0};
+        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
+            int64_t n = 0;
+            RtRay rays[16];
+            bool occ[16];
+            int m = 0;
+            auto flush = [&] {
+                f.ours->occluded16(rays, m, occ, true);
+                for (int k = 0; k < m; ++k)
+                    n += occ[k];
+                m = 0;
+            };
+            for (int by = y0; by < y1; by += 4)
+                for (int bx = x0; bx < x1; bx += 4) {
+                    for (int y = by; y < std::min(by + 4, y1); ++y)
+                        for (int x = bx; x < std::min(bx + 4, x1); ++x) {
+                            const size_t i = size_t(y) * W + x;
+                            if (f.has_shadow[i]) rays[m++] = f.shadow[i];
+                        }
+                    if (m > 0) flush(); // one packet per block, as render() does
                 }
             blocked += n;
         });
@@ -680,6 +787,9 @@ void BM_Povray_Whitted(benchmark::State& state) {
 BENCHMARK(BM_EmbreeBare_Intersect1)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK(BM_EmbreeBare_Intersect16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK(BM_Ours_Intersect)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_Intersect16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_PrimaryRays16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_ShadowRays16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK(BM_Ours_PrimaryRays)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK(BM_Ours_RenderNoLights)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
 BENCHMARK(BM_EmbreeBare_Occluded1)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
@@ -750,12 +860,18 @@ void print_summary() {
     ratio("ours(intersect only) / bare Intersect1", "Ours_Intersect", "EmbreeBare_Intersect1");
     ratio("ours(intersect only) / best bare API", "Ours_Intersect", "EmbreeBare_Intersect1",
           "EmbreeBare_Intersect16");
+    ratio("ours packets(intersect16) / bare Intersect16", "Ours_Intersect16",
+          "EmbreeBare_Intersect16");
+    ratio("ours packets(intersect16+surface) / bare Intersect16", "Ours_PrimaryRays16",
+          "EmbreeBare_Intersect16");
     ratio("ours(full render, no lights) / best bare API", "Ours_RenderNoLights",
           "EmbreeBare_Intersect1", "EmbreeBare_Intersect16");
     ratio("bare Intersect16 / bare Intersect1", "EmbreeBare_Intersect16", "EmbreeBare_Intersect1");
     std::printf("shadow rays (%lld rays toward one point light):\n", static_cast<long long>(g_shadow_rays));
     ratio("ours occluded / bare Occluded1", "Ours_ShadowRays", "EmbreeBare_Occluded1");
     ratio("ours occluded / best bare API", "Ours_ShadowRays", "EmbreeBare_Occluded1",
+          "EmbreeBare_Occluded16");
+    ratio("ours packets(occluded16) / bare Occluded16", "Ours_ShadowRays16",
           "EmbreeBare_Occluded16");
     std::printf("POV-Ray peer (3 Lambert spheres + floor quad, point light, 512^2, 1 ray/pixel):\n%s",
                 g_note.count("povray") ? g_note["povray"].c_str() : "  n/a (case not run)\n");

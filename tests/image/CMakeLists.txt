@@ -1,1 +1,1 @@
-cl_test(cl_image_tests SOURCES image_io_test.cpp LIBS cl_image)
+cl_test(cl_image_tests SOURCES image_io_test.cpp texture_test.cpp LIBS cl_image)

@@ -78,8 +78,13 @@ TEST(CalibrationFiles, EveryFileHoldsItsProbesAndTolerance) {
         EXPECT_FALSE(tol->second.why.empty());
         EXPECT_LE(max_rel(ours->image, truth->image, truth->mask), tol->second.max);
 
+        // Textured scenes need their texture file next to them, so they have no in-code copy
+        // (raytrace_texture_test.cpp builds its own textured scenes from files it writes).
+        const bool textured = std::any_of(scene->materials.begin(), scene->materials.end(),
+                                          [](const Material& m) { return m.texture.has_value(); });
+        if (textured) continue;
         bool matched = false;
-        for (const auto& c : calibration_cases()) {
+        for (const auto& c : all_calibration_cases()) {
             const Scene code = c.make();
             if (code.name != scene->name) continue;
             matched = true;

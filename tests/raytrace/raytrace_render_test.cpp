@@ -327,14 +327,13 @@ TEST(Raytrace, PassesFollowTheScene) {
     EXPECT_TRUE(find(busy, "CSG interval classification").needed);
 }
 
-TEST(Raytrace, TexturedMaterialsAreUnsupportedWithAReason) {
+TEST(Raytrace, TexturedMaterialsAreSupportedAndAMissingFileIsADiagnostic) {
+    // Textures are sampled now (raytrace_texture_test.cpp); a file that is not there fails the
+    // render with the texture's Diagnostic, never silently untextured.
     RaytraceMethod m;
-    EXPECT_TRUE(m.unsupported(lambert_point()).empty());
     Scene s = lambert_point();
     s.materials[0].texture = TextureRef{"textures/checker.png", "textures/checker.png", {}};
-    const auto why = m.unsupported(s);
-    ASSERT_EQ(why.size(), 1u);
-    EXPECT_NE(why[0].find("texture"), std::string::npos);
+    EXPECT_TRUE(m.unsupported(s).empty());
     auto r = m.render(s, {});
     ASSERT_FALSE(r.has_value());
     EXPECT_NE(r.error().message.find("texture"), std::string::npos);
