@@ -16,6 +16,7 @@ packages=(
   libtomlplusplus-dev libtinyobjloader-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libeigen3-dev libsqlite3-dev libgtest-dev libbenchmark-dev
   povray blender bubblewrap
+  libosmesa6-dev
 )
 
 missing_packages() {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <thread>
@@ -74,6 +75,17 @@ std::optional<Reference> ReferenceCache::load(const std::string& oracle, const s
         if (!s) return std::nullopt;
         ref.second_seed = std::move(*s);
     }
+    // Extra AOVs, aov_<name>.exr (Reference::aovs).
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(dir, ec)) {
+        const std::string fname = f.path().filename().string();
+        if (fname.rfind("aov_", 0) != 0 || f.path().extension() != ".exr") continue;
+        auto a = read_image(f.path().string());
+        if (!a) return std::nullopt;
+        std::string name = fname.substr(4, fname.size() - 8);
+        std::replace(name.begin(), name.end(), '@', ':'); // "shadow@key" is the file of "shadow:key"
+        ref.aovs[name] = std::move(*a);
+    }
     return ref;
 }
 
@@ -92,6 +104,15 @@ Status ReferenceCache::store(const std::string& oracle, const std::string& key, 
         if (Status s = write_image((tmp / "mask.exr").string(), ref.mask); !s) return fail(s.error());
     if (ref.second_seed)
         if (Status s = write_image((tmp / "second_seed.exr").string(), *ref.second_seed); !s) return fail(s.error());
+    for (const auto& [aov, image] : ref.aovs) {
+        // The name becomes a file name: only [a-z0-9_-] and ':' (no path separators, no dots);
+        // ':' (as in "shadow:key") is written as '@', which names never contain.
+        if (aov.empty() || aov.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-:") != std::string::npos)
+            return fail(make_error(SourceLoc{}, fmt::format("AOV name '{}' is not [a-z0-9_-:]+", aov)));
+        std::string file = aov;
+        std::replace(file.begin(), file.end(), ':', '@');
+        if (Status s = write_image((tmp / fmt::format("aov_{}.exr", file)).string(), image); !s) return fail(s.error());
+    }
     const Provenance& p = ref.provenance;
     json j{{"tool", p.tool}, {"version", p.version}, {"settings", p.settings}, {"seed", p.seed},
            {"samples", p.samples}, {"input_hash", p.input_hash}, {"wall_seconds", p.wall_seconds}, {"log", p.log},

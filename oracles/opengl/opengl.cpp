@@ -1,0 +1,415 @@
+#include "oracles/opengl/opengl.h"
+
+#include "core/base/hash.h"
+#include "core/image/image_io.h"
+#include "core/shading/lights.h"
+#include "core/shadows/shadows.h"
+#include "oracles/common/cache.h"
+#include "oracles/common/process.h"
+#include "oracles/common/scene_json.h"
+#include "oracles/opengl/gl_protocol.h"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <regex>
+#include <unistd.h>
+
+#ifndef CL_GL_HELPER_BUILD_PATH
+#define CL_GL_HELPER_BUILD_PATH ""
+#endif
+
+namespace cl {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* helper_name = "crosslight-gl";
+constexpr const char* raster_method = "raster"; // whose knobs the oracle draws with
+constexpr int lp_num_threads = 2;               // llvmpipe threads: the 2-core target machine
+constexpr double ci_timeout_seconds = 60.0;     // a ci scene draws in well under a second
+constexpr double full_timeout_seconds = 600.0;
+constexpr int max_samples = 256; // per pixel: beyond it a frame is GL_MAX_TEXTURE_SIZE-bound
+
+template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
+template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
+
+const SettingValue* raster_knob(const Scene& scene, const std::string& knob) {
+    const auto m = scene.check.settings.find(raster_method);
+    if (m == scene.check.settings.end()) return nullptr;
+    const auto k = m->second.find(knob);
+    return k == m->second.end() ? nullptr : &k->second;
+}
+
+/// The raster knobs that choose and tune the shadow technique (core/shadows/shadows.h
+/// shadow_knobs() and raster's volume_mode, core/raster/shadow_pass.h).
+constexpr const char* shadow_knob_names[] = {"shadows", "map_size", "bias",
+                                             "pcf",     "soft",     "volume_mode"};
+
+/// The requested pixel sample count (raster knob, else image.samples), or a bad_input error.
+Expected<int> requested_samples(const Scene& scene) {
+    const SettingValue* v = raster_knob(scene, "samples");
+    if (!v) return scene.image.samples;
+    char* end = nullptr;
+    const long n = std::strtol(v->text.c_str(), &end, 10);
+    if (v->text.empty() || *end != '\0' || n < 1 || n > max_samples)
+        return make_error(v->loc,
+                          fmt::format("raster knob samples = '{}': expected an integer in 1..{}",
+                                      v->text, max_samples));
+    return int(n);
+}
+
+Expected<gl::Settings> resolve_settings(const Scene& scene) {
+    gl::Settings s;
+    auto choose = [&](const char* knob, std::string& out,
+                      std::initializer_list<const char*> allowed) -> Status {
+        const SettingValue* v = raster_knob(scene, knob);
+        if (!v) return Ok{};
+        for (const char* a : allowed)
+            if (v->text == a) {
+                out = v->text;
+                return Ok{};
+            }
+        std::string list;
+        for (const char* a : allowed)
+            list += std::string(list.empty() ? "" : ", ") + a;
+        return make_error(
+            v->loc, fmt::format("raster knob {} = '{}': expected one of {}", knob, v->text, list));
+    };
+    if (Status st = choose("shading", s.shading, {"flat", "gouraud", "phong"}); !st)
+        return st.error();
+    if (Status st = choose("depth", s.depth, {"standard", "reversed"}); !st) return st.error();
+    if (Status st = choose("filter", s.filter, {"scene", "nearest", "bilinear", "trilinear"}); !st)
+        return st.error();
+    Expected<int> n = requested_samples(scene);
+    if (!n) return n.error();
+    // Shadow knobs: validated here with the raster method's own parser (bad values are
+    // bad_input at their position), passed on as text for the child to parse the same way.
+    Options options;
+    for (const char* knob : shadow_knob_names)
+        if (const SettingValue* v = raster_knob(scene, knob)) {
+            options.values[knob] = *v;
+            s.shadow_knobs[knob] = v->text;
+        }
+    if (auto parsed = shadows::parse_shadow_settings(options); !parsed) return parsed.error();
+    if (auto mode = options.get_choice("volume_mode", "zfail", {"zfail", "zpass"}); !mode)
+        return mode.error();
+    if (auto m = scene.check.settings.find("opengl"); m != scene.check.settings.end())
+        if (auto k = m->second.find("shadow_lookup"); k != m->second.end())
+            s.shadow_lookup = k->second.text;
+    if (s.shadow_lookup != "twin" && s.shadow_lookup != "hardware")
+        return make_error(scene.check.settings.at("opengl").at("shadow_lookup").loc,
+                          fmt::format("[check.settings.opengl] shadow_lookup = '{}': expected "
+                                      "twin or hardware",
+                                      s.shadow_lookup));
+    // The raster method's ordered grid (core/raster/shading.h): 16 -> 4x4, 8 -> 2x4.
+    const StrataGrid g = strata_grid(*n);
+    s.samples = *n;
+    s.grid_x = g.nx;
+    s.grid_y = g.ny;
+    return s;
+}
+
+/// The technique text of the raster knob (raster's default: map).
+std::string shadow_technique(const Scene& scene) {
+    const SettingValue* v = raster_knob(scene, "shadows");
+    return v ? v->text : "map";
+}
+
+std::string light_label(const Scene& scene, size_t i) {
+    return scene.lights[i].name.empty() ? fmt::format("{}", i) : "'" + scene.lights[i].name + "'";
+}
+
+std::mutex version_mutex;
+std::map<std::string, std::string> known_versions;
+
+} // namespace
+
+Expected<fs::path> opengl_helper() {
+    if (const char* env = std::getenv("CROSSLIGHT_GL"); env && *env) {
+        if (::access(env, X_OK) == 0) return fs::path(env);
+        return make_error(
+            SourceLoc{},
+            fmt::format(
+                "CROSSLIGHT_GL = '{}' is not an executable file ({} draws the opengl oracle)", env,
+                helper_name),
+            ErrorKind::tool);
+    }
+    std::vector<fs::path> tried;
+    std::error_code ec;
+    const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) tried.push_back(self.parent_path() / helper_name);
+    if (*CL_GL_HELPER_BUILD_PATH) tried.push_back(CL_GL_HELPER_BUILD_PATH);
+    for (const fs::path& p : tried)
+        if (::access(p.c_str(), X_OK) == 0) return p;
+    std::string where;
+    for (const fs::path& p : tried)
+        where += "\n  " + p.string();
+    Diagnostic d = make_error(
+        SourceLoc{},
+        fmt::format("{} (the opengl oracle's drawing program) was not found", helper_name),
+        ErrorKind::tool);
+    d.notes.push_back("looked in:" + where +
+                      "\nbuild the target crosslight-gl, or set CROSSLIGHT_GL to its path");
+    return d;
+}
+
+Expected<std::string> opengl_version(const fs::path& helper, double timeout_seconds) {
+    std::lock_guard lock(version_mutex);
+    if (auto it = known_versions.find(helper.string()); it != known_versions.end())
+        return it->second;
+    const fs::path dir =
+        fs::temp_directory_path() / fmt::format("crosslight-gl-version-{}", ::getpid());
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    ProcessSpec spec;
+    spec.argv = {helper.string(), "--version"};
+    spec.work_dir = dir;
+    spec.timeout_seconds = timeout_seconds;
+    spec.log_file = dir / "version.log";
+    spec.env = {fmt::format("LP_NUM_THREADS={}", lp_num_threads), "GALLIUM_DRIVER=llvmpipe"};
+    Expected<ProcessResult> r = run_process(spec);
+    fs::remove_all(dir, ec);
+    if (!r) return r.error();
+    if (r->exit_code != 0 || r->signal != 0) return process_failure(helper_name, *r);
+    std::smatch v, g;
+    if (!std::regex_search(r->log, v, std::regex(R"(GL_VERSION=([^\n]*))")) ||
+        !std::regex_search(r->log, g, std::regex(R"(GL_RENDERER=([^\n]*))"))) {
+        Diagnostic d =
+            make_error(SourceLoc{}, fmt::format("{} --version printed no GL strings", helper_name),
+                       ErrorKind::tool);
+        d.notes.push_back("its output:\n" + log_tail(r->log));
+        return d;
+    }
+    const std::string version = v[1].str() + " | " + g[1].str();
+    known_versions[helper.string()] = version;
+    return version;
+}
+
+std::string OpenglOracle::description() const {
+    return "OpenGL 4.5 core on Mesa llvmpipe (OSMesa, headless) in a separate process: GL "
+           "rasterization rules, "
+           "float depth buffer, GLSL transcriptions of every local lighting model, GL texture "
+           "filtering, RGBA32F; shadows: depth-texture maps (2D, cube, hardware compare), "
+           "stencil volumes (z-pass, z-fail, wrap ops), planar projection";
+}
+
+std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
+    std::vector<std::string> why;
+    std::vector<bool> reported(scene.materials.size(), false);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const Object& o = scene.objects[i];
+        if (std::holds_alternative<Csg>(o.shape))
+            why.push_back(fmt::format("object {}: CSG has no triangle mesh to draw", i));
+        if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
+            why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
+        const int mi = o.material_index >= 0 ? o.material_index : scene.find_material(o.material);
+        if (mi < 0) {
+            why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
+            continue;
+        }
+        if (reported[size_t(mi)]) continue;
+        reported[size_t(mi)] = true;
+        const Material& m = scene.materials[size_t(mi)];
+        if (std::holds_alternative<Mirror>(m.model))
+            why.push_back(fmt::format(
+                "material '{}' is a mirror: needs recursive rays, not a local GL shader", m.name));
+        if (std::holds_alternative<Glass>(m.model))
+            why.push_back(fmt::format(
+                "material '{}' is glass: needs recursive rays, not a local GL shader", m.name));
+    }
+    for (size_t i = 0; i < scene.lights.size(); ++i) {
+        if (std::holds_alternative<AreaLight>(scene.lights[i].shape))
+            why.push_back(
+                fmt::format("light {} is an area light: the GL shaders know only delta lights",
+                            light_label(scene, i)));
+    }
+    // Shadows: map (2D and cube depth textures), volume (stencil, z-pass / z-fail) and planar
+    // are drawn for point, spot and directional lights; area lights are refused above, so
+    // soft = pcss (area lights only) never applies here.
+    const std::string technique = shadow_technique(scene);
+    size_t casters = 0;
+    for (const Light& l : scene.lights)
+        casters += l.shadows ? 1 : 0;
+    const SettingValue* soft = raster_knob(scene, "soft");
+    for (size_t i = 0; i < scene.lights.size(); ++i)
+        if (technique != "none" && soft && soft->text == "pcss" && scene.lights[i].shadows &&
+            std::holds_alternative<AreaLight>(scene.lights[i].shape))
+            why.push_back(fmt::format("light {}: soft = pcss (percentage-closer soft shadows of an "
+                                      "area light) has no GL transcription",
+                                      light_label(scene, i)));
+    if (technique != "none" && casters > size_t(gl::max_shadow_lights))
+        why.push_back(fmt::format("{} lights cast shadows: one GL draw holds at most {} shadow "
+                                  "slots (two RGBA32F shadow targets)",
+                                  casters, gl::max_shadow_lights));
+    if (scene.lights.size() > size_t(gl::max_lights))
+        why.push_back(fmt::format("{} lights: the shaders hold at most {}", scene.lights.size(),
+                                  gl::max_lights));
+    return why;
+}
+
+Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
+                                         const fs::path& work_dir) const {
+    if (const auto why = unsupported(scene); !why.empty())
+        return make_error(scene.check.loc.known() ? scene.check.loc
+                                                  : SourceLoc{scene.file.string(), 0, 0},
+                          "the opengl oracle cannot draw this scene: " + why.front());
+    Expected<gl::Settings> st = resolve_settings(scene);
+    if (!st) return st.error();
+    std::error_code ec;
+    if (scene.file.empty() || !fs::exists(scene.file, ec))
+        return make_error(
+            SourceLoc{scene.file.string(), 0, 0},
+            "the opengl oracle draws the scene from its file, and this scene has none on disk",
+            ErrorKind::io);
+    const double timeout =
+        m_config.timeout_seconds > 0
+            ? m_config.timeout_seconds
+            : (quality == Quality::ci ? ci_timeout_seconds : full_timeout_seconds);
+    Expected<fs::path> helper = opengl_helper();
+    if (!helper) return helper.error();
+    Expected<std::string> version = opengl_version(*helper, timeout);
+    if (!version) return version.error();
+
+    const std::string exported = scene_to_json(scene).dump();
+    std::map<std::string, std::string> settings{
+        {"shading", st->shading},
+        {"depth", st->depth},
+        {"filter", st->filter},
+        {"samples", fmt::format("{} ({} x {} ordered grid, box resolve; not MSAA)", st->samples,
+                                st->grid_x, st->grid_y)},
+        {"width", std::to_string(scene.image.width)},
+        {"height", std::to_string(scene.image.height)},
+        {"LP_NUM_THREADS", std::to_string(lp_num_threads)},
+        {"framebuffer", "RGBA32F + DEPTH_COMPONENT32F"},
+        {"count_fragments", st->count_fragments ? "true" : "false"},
+        {"shadow_lookup", st->shadow_lookup}};
+    for (const auto& [k, v] : st->shadow_knobs)
+        settings["raster." + k] = v;
+    // Texture files are referenced by path in the export: their content goes into the key.
+    for (const Material& m : scene.materials)
+        if (m.texture) {
+            std::ifstream f(m.texture->path, std::ios::binary);
+            const std::string bytes((std::istreambuf_iterator<char>(f)), {});
+            settings["texture:" + m.texture->file] = sha256_hex(bytes);
+        }
+    const std::string key = reference_key(exported, *version, settings);
+    const std::optional<ReferenceCache> cache =
+        m_config.cache_root.empty()
+            ? std::nullopt
+            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
+    if (cache && !m_config.refresh)
+        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+
+    fs::create_directories(work_dir, ec);
+    {
+        std::ofstream f(work_dir / "settings.json");
+        f << gl::to_json(*st).dump(2) << "\n";
+        std::ofstream g(work_dir / "scene.json");
+        g << exported << "\n";
+        if (!f || !g) return io_error(work_dir.string(), "cannot write the oracle's inputs");
+    }
+    ProcessSpec spec;
+    spec.argv = {helper->string(), "render",     fs::absolute(scene.file).string(),
+                 "settings.json",  "scene.json", "."};
+    spec.work_dir = work_dir;
+    spec.timeout_seconds = timeout;
+    spec.env = {fmt::format("LP_NUM_THREADS={}", lp_num_threads), "GALLIUM_DRIVER=llvmpipe"};
+    Expected<ProcessResult> run = run_process(spec);
+    if (!run) return run.error();
+    if (run->exit_code == gl::exit_bad_input && run->signal == 0) {
+        Diagnostic d =
+            make_error(SourceLoc{scene.file.string(), 0, 0}, "crosslight-gl refused the scene");
+        d.notes.push_back("its log:\n" + log_tail(run->log));
+        return d;
+    }
+    if (run->exit_code != 0 || run->signal != 0 || !fs::exists(work_dir / "color.exr"))
+        return process_failure(helper_name, *run);
+
+    Reference ref;
+    Expected<Image> img = read_image((work_dir / "color.exr").string());
+    if (!img) return img.error();
+    ref.image = std::move(*img);
+    for (const char* aov : {"coverage", "depth", "distance", "fragments"}) {
+        const fs::path p = work_dir / fmt::format("aov_{}.exr", aov);
+        if (!fs::exists(p)) continue;
+        Expected<Image> a = read_image(p.string());
+        if (!a) return a.error();
+        ref.aovs[aov] = std::move(*a);
+    }
+    nlohmann::json info;
+    try {
+        std::ifstream f(work_dir / "info.json");
+        f >> info;
+    } catch (const nlohmann::json::exception& e) {
+        Diagnostic d = make_error(
+            SourceLoc{}, std::string("crosslight-gl wrote no readable info.json: ") + e.what(),
+            ErrorKind::tool);
+        d.notes.push_back("its log:\n" + log_tail(run->log));
+        return d;
+    }
+    // shadow:<light>: V per light (1 lit, 0 shadowed), the files named in info.json.
+    std::string shadow_techniques;
+    for (const nlohmann::json& slot : info.value("shadow_slots", nlohmann::json::array())) {
+        const std::string aov = slot.value("aov", ""), file = slot.value("file", "");
+        Expected<Image> a = read_image((work_dir / file).string());
+        if (!a) return a.error();
+        ref.aovs[aov] = std::move(*a);
+        shadow_techniques += fmt::format(
+            "{}{} = {}{}", shadow_techniques.empty() ? "" : ", ", aov, slot.value("technique", ""),
+            slot.value("fallback", "").empty() ? "" : " (" + slot.value("fallback", "") + ")");
+    }
+    Provenance& p = ref.provenance;
+    p.tool = "opengl";
+    p.version = *version;
+    p.settings = settings;
+    p.settings["GL_VERSION"] = info.value("gl_version", "");
+    p.settings["GL_RENDERER"] = info.value("gl_renderer", "");
+    p.settings["GLSL"] = info.value("glsl_version", "");
+    p.settings["profile"] = info.value("profile", "");
+    p.settings["triangles"] = std::to_string(info.value("triangles", int64_t(0)));
+    p.settings["LP_NUM_THREADS (child)"] = info.value("lp_num_threads", "");
+    if (!shadow_techniques.empty()) p.settings["shadow techniques"] = shadow_techniques;
+    p.samples = st->samples;
+    p.input_hash = sha256_hex(exported);
+    p.wall_seconds = run->wall_seconds;
+    // Timings do not change the pixels: they go to the log, not into the settings.
+    p.log =
+        run->log + fmt::format("\n[crosslight-gl] upload {:.4f} s, shadow passes {:.4f} s, frames "
+                               "{} s, total {:.4f} s "
+                               "(process {:.4f} s)\n",
+                               info.value("upload_seconds", 0.0), info.value("shadow_seconds", 0.0),
+                               info.value("frame_seconds", nlohmann::json::array()).dump(),
+                               info.value("total_seconds", 0.0), run->wall_seconds);
+    if (cache)
+        if (Status s = cache->store(name(), key, ref); !s)
+            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    return ref;
+}
+
+Status OpenglOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
+    for (const auto& [key, value] : settings) {
+        if (key != "shadow_lookup")
+            return make_error(value.loc,
+                              fmt::format("[check.settings.opengl]: unknown setting '{}' (the "
+                                          "oracle takes shadow_lookup)",
+                                          key));
+        if (value.text != "twin" && value.text != "hardware")
+            return make_error(value.loc,
+                              fmt::format("[check.settings.opengl] shadow_lookup = '{}': expected "
+                                          "twin or hardware",
+                                          value.text));
+    }
+    return Ok{};
+}
+
+std::unique_ptr<Oracle> make_opengl_oracle(const OracleConfig& config) {
+    return std::make_unique<OpenglOracle>(config);
+}
+
+} // namespace cl
