@@ -17,12 +17,20 @@
 /// | ordered nx x ny grid per pixel, box resolve | | wireframe  | off, on | off     | adds the
 /// wireframe AOV (Bresenham lines) |
 ///
+/// Shadows (shadow_pass.h has the definitions): shadows = none, map, volume, planar (map) ·
+/// map_size (2048) · bias = constant, slope, normal, receiver (slope) · pcf (1) · soft = off, pcss
+/// (off) · volume_mode = zfail, zpass (zfail). Settings record the technique used per light
+/// ("shadows:<light>", with the reason of any fallback).
+///
 /// Counters: triangles_in, triangles_outside (all vertices outside one plane), triangles_clipped
 /// (went through the clipper), triangles_culled_backface, triangles_culled_degenerate (snapped
 /// area 0), triangles_nonfinite (NaN/Inf clip coordinates: dropped, counted), triangles_setup
 /// (triangles rasterized, after clipping and fanning), fragments_rasterized (covered samples),
 /// fragments_shaded (visible samples shaded), nan_samples, inf_samples, lod_nonfinite.
-/// AOVs: coverage, depth, and wireframe (knob), as shading.h defines them.
+/// shadow_volume_open_meshes (shadows = volume: meshes that were not closed 2-manifolds and got
+/// per-triangle volumes, summed over lights).
+/// AOVs: coverage, depth, and wireframe (knob), as shading.h defines them; shadow:<light name or
+/// index> per shadow-casting light (fraction of the pixel's samples lit, shadow_pass.h).
 
 #include "core/raster/raster.h"
 
@@ -32,9 +40,12 @@
 #include "core/math/transform.h"
 #include "core/raster/pipeline.h"
 #include "core/raster/shading.h"
+#include "core/raster/shadow_pass.h"
 #include "core/scene/tessellate.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
+#include "core/shadows/planar.h"
+#include "core/shadows/shadow_volume.h"
 
 #include <fmt/format.h>
 
@@ -147,6 +158,19 @@ struct ChunkOut {
     Counts counts;
 };
 
+/// One shadow-casting light as the shading stage sees it (shadow_pass.h).
+struct ShadowSlot {
+    int light = -1;
+    shadows::Technique technique = shadows::Technique::map;
+    std::string fallback; ///< why another technique than the knob's is used; empty if none
+    std::optional<shadows::ShadowMap> map;
+    shadows::BiasSettings bias;
+    shadows::FilterSettings filter;
+    std::vector<uint8_t> stencil;             ///< volume: per sample, != 0 shadowed
+    std::vector<std::vector<uint8_t>> planar; ///< planar: per receiver, per sample, 1 shadowed
+    std::vector<double> vertex;               ///< gouraud: 12 per vertex (front D, S, back D, S)
+};
+
 /// Everything the per-tile stages read.
 struct Frame {
     const Scene* scene = nullptr;
@@ -166,6 +190,10 @@ struct Frame {
     std::vector<double> attr; ///< n_attr per vertex
     std::vector<WindowVertex> wins;
     std::vector<SetupTri> tris;
+    std::vector<uint32_t> vertex_base; ///< per object, its first vertex
+    std::vector<uint8_t> shadow_light; ///< per scene light: 1 when shaded through a slot
+    std::vector<ShadowSlot> slots;     ///< shadow-casting lights
+    std::vector<int> receiver;         ///< per object: planar receiver index, or -1
     double at(uint32_t v, int k) const { return attr[size_t(v) * size_t(n_attr) + size_t(k)]; }
 };
 
@@ -187,8 +215,48 @@ bool uv_at(const Frame& f, const SetupTri& t, double px, double py, Vec2& uv) {
     return true;
 }
 
-/// Shades the visible sample (x, y) of triangle t.
-Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c) {
+/// Unit direction from p toward a light (its centre for an area light).
+Vec3 toward_light(const Light& light, const Vec3& p) {
+    if (const auto* d = std::get_if<DirectionalLight>(&light.shape)) return -d->direction;
+    if (const auto* a = std::get_if<PointLight>(&light.shape)) return normalize(a->position - p);
+    if (const auto* a = std::get_if<SpotLight>(&light.shape)) return normalize(a->position - p);
+    return normalize(std::get<AreaLight>(light.shape).position - p);
+}
+
+/// V of slot s at sample (x, y) of a fragment at p on a triangle of geometric normal ng.
+double slot_visibility(const Frame& f, const ShadowSlot& s, const SetupTri& t, int x, int y,
+                       const Vec3& p, const Vec3& ng) {
+    const size_t k = size_t(y) * size_t(f.sw) + size_t(x);
+    const Light& light = f.scene->lights[size_t(s.light)];
+    const Vec3 wi = toward_light(light, p);
+    // A triangle turned away from the light is its own occluder (shadow_pass.h).
+    if (!(dot(ng, wi) > 0)) return 0.0;
+    switch (s.technique) {
+    case shadows::Technique::volume:
+        return s.stencil[k] != 0 ? 0.0 : 1.0;
+    case shadows::Technique::planar: {
+        const int r = f.receiver[t.object];
+        return r >= 0 && s.planar[size_t(r)][k] ? 0.0 : 1.0;
+    }
+    default:
+        return shadows::shadow_visibility(*s.map, p, ng, s.bias, s.filter).visibility;
+    }
+}
+
+/// World-space barycentrics of p in the triangle q (p on its plane): the perspective-correct
+/// weights of the source triangle's vertices, independent of clipping.
+void world_barycentrics(const Vec3 q[3], const Vec3& p, double out[3]) {
+    const Vec3 v0 = q[1] - q[0], v1 = q[2] - q[0], v2 = p - q[0];
+    const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
+    const double d20 = dot(v2, v0), d21 = dot(v2, v1);
+    const double den = d00 * d11 - d01 * d01;
+    out[1] = den != 0.0 ? (d11 * d20 - d01 * d21) / den : 1.0 / 3;
+    out[2] = den != 0.0 ? (d00 * d21 - d01 * d20) / den : 1.0 / 3;
+    out[0] = 1.0 - out[1] - out[2];
+}
+
+/// Shades the visible sample (x, y) of triangle t; vis[s] receives each slot's visibility.
+Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, double* vis) {
     const Scene& scene = *f.scene;
     const Material& mat = scene.materials[size_t(f.material[t.object])];
     const WindowVertex &a = f.wins[t.v[0]], &b = f.wins[t.v[1]], &cc = f.wins[t.v[2]];
@@ -225,30 +293,69 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c) {
         tex = Rgb(texture->sample(uv, dx, dy, filter, wrap));
     }
 
+    // The source triangle (flat shading, the shadow lookups' receiver normal, Gouraud's
+    // per-light weights).
+    const TriangleMesh& mesh = f.meshes[t.object];
+    Vec3 q[3];
+    for (int k = 0; k < 3; ++k)
+        q[k] = Vec3(mesh.positions[mesh.indices[3 * t.source + size_t(k)]]);
+    Vec3 ng = normalize(cross(q[1] - q[0], q[2] - q[0]));
+    if (!t.front) ng = -ng;
+    for (size_t s = 0; s < f.slots.size(); ++s)
+        vis[s] = slot_visibility(f, f.slots[s], t, x, y, p, ng);
+    const std::vector<uint8_t>& skip = f.shadow_light;
+
     Rgb L(0.0);
     if (f.shading == ShadingMode::phong) {
         Vec3 n(attr(a_nrm), attr(a_nrm + 1), attr(a_nrm + 2));
         n = normalize(t.front ? n : -n);
         const MaterialModel m = texture ? with_albedo_scaled(mat.model, tex) : mat.model;
-        L = local_radiance(m, scene, p, n, view_direction(f, p));
+        const Vec3 wo = view_direction(f, p);
+        L = local_radiance_without(m, scene, p, n, wo, skip);
+        for (size_t s = 0; s < f.slots.size(); ++s)
+            if (vis[s] > 0)
+                L += vis[s] * light_radiance(m, scene.lights[size_t(f.slots[s].light)], p, n, wo);
     } else if (f.shading == ShadingMode::gouraud) {
         const int o = a_gouraud + (t.front ? 0 : 6);
-        const Rgb D(attr(o), attr(o + 1), attr(o + 2)), S(attr(o + 3), attr(o + 4), attr(o + 5));
+        Rgb D(attr(o), attr(o + 1), attr(o + 2)), S(attr(o + 3), attr(o + 4), attr(o + 5));
+        if (!f.slots.empty()) {
+            double lambda[3];
+            world_barycentrics(q, p, lambda);
+            const size_t side = t.front ? 0 : 6;
+            for (size_t s = 0; s < f.slots.size(); ++s) {
+                if (!(vis[s] > 0)) continue;
+                Rgb Dl(0.0), Sl(0.0);
+                for (int i = 0; i < 3; ++i) {
+                    const size_t vi =
+                        f.vertex_base[t.object] + mesh.indices[3 * t.source + size_t(i)];
+                    const double* lv = &f.slots[s].vertex[vi * 12 + side];
+                    Dl += lambda[i] * Rgb(lv[0], lv[1], lv[2]);
+                    Sl += lambda[i] * Rgb(lv[3], lv[4], lv[5]);
+                }
+                D += vis[s] * Dl;
+                S += vis[s] * Sl;
+            }
+        }
         L = tex * D + S;
     } else {
-        const TriangleMesh& mesh = f.meshes[t.object];
-        Vec3 q[3];
-        for (int k = 0; k < 3; ++k)
-            q[k] = Vec3(mesh.positions[mesh.indices[3 * t.source + size_t(k)]]);
         const Vec3 centroid = (q[0] + q[1] + q[2]) / 3.0;
-        Vec3 ng = normalize(cross(q[1] - q[0], q[2] - q[0]));
-        if (!t.front) ng = -ng;
         const Vec3 wo = view_direction(f, centroid);
         if (texture) {
-            const SplitRadiance s = split_radiance(mat.model, scene, centroid, ng, wo);
-            L = tex * s.diffuse + s.rest;
+            SplitRadiance sr = split_radiance_without(mat.model, scene, centroid, ng, wo, skip);
+            for (size_t s = 0; s < f.slots.size(); ++s)
+                if (vis[s] > 0) {
+                    const SplitRadiance l = split_light_radiance(
+                        mat.model, scene.lights[size_t(f.slots[s].light)], centroid, ng, wo);
+                    sr.diffuse += vis[s] * l.diffuse;
+                    sr.rest += vis[s] * l.rest;
+                }
+            L = tex * sr.diffuse + sr.rest;
         } else {
-            L = local_radiance(mat.model, scene, centroid, ng, wo);
+            L = local_radiance_without(mat.model, scene, centroid, ng, wo, skip);
+            for (size_t s = 0; s < f.slots.size(); ++s)
+                if (vis[s] > 0)
+                    L += vis[s] * light_radiance(mat.model, scene.lights[size_t(f.slots[s].light)],
+                                                 centroid, ng, wo);
         }
     }
     if (t.front) L += mat.emission;
@@ -358,7 +465,7 @@ std::string RasterMethod::description() const {
 }
 
 std::vector<Knob> RasterMethod::knobs() const {
-    return {
+    std::vector<Knob> k = {
         {"shading", "phong", "flat, gouraud, phong"},
         {"visibility", "zbuffer", "zbuffer, painter (depth sort, no depth test)"},
         {"depth", "reversed",
@@ -368,19 +475,32 @@ std::vector<Knob> RasterMethod::knobs() const {
          "pixel samples: ordered nx x ny grid (lights.h strata_grid), box resolve"},
         {"wireframe", "off", "on: add the wireframe AOV (Bresenham lines of every drawn triangle)"},
     };
+    for (Knob& s : shadows::shadow_knobs())
+        k.push_back(std::move(s));
+    k.push_back({"volume_mode", "zfail",
+                 "zfail, zpass: stencil counting of shadows = volume (shadow_pass.h)"});
+    return k;
+}
+
+/// The scene's [check.settings.raster] value of a knob, or "".
+std::string scene_setting(const Scene& scene, const std::string& knob) {
+    if (auto m = scene.check.settings.find("raster"); m != scene.check.settings.end())
+        if (auto v = m->second.find(knob); v != m->second.end()) return v->second.text;
+    return "";
+}
+bool scene_asks_pcss(const Scene& scene) {
+    return scene_setting(scene, "soft") == "pcss" &&
+           (scene_setting(scene, "shadows") == "" || scene_setting(scene, "shadows") == "map");
 }
 
 std::vector<std::string> RasterMethod::unsupported(const Scene& scene) const {
     std::vector<std::string> why;
     for (size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
-        if (l.shadows)
-            why.push_back(fmt::format("light {}: raster shadows (shadow maps/volumes) are not "
-                                      "implemented yet",
-                                      light_label(scene, i)));
-        if (std::holds_alternative<AreaLight>(l.shape))
-            why.push_back(fmt::format("light {} is an area light: raster evaluates only point, "
-                                      "spot and directional lights",
+        if (std::holds_alternative<AreaLight>(l.shape) && !(l.shadows && scene_asks_pcss(scene)))
+            why.push_back(fmt::format("light {} is an area light: raster evaluates area lights "
+                                      "only as soft shadow-mapped lights (shadows = true and "
+                                      "[check.settings.raster] soft = \"pcss\")",
                                       light_label(scene, i)));
     }
     std::vector<bool> reported(scene.materials.size(), false);
@@ -419,7 +539,28 @@ std::vector<Pass> RasterMethod::passes(const Scene& scene) const {
     p.push_back({"rasterization", true,
                  fmt::format("{} x {} pixels x {} sample(s)", scene.image.width, scene.image.height,
                              scene.image.samples)});
-    p.push_back({"shadows", false, "raster shadows are not implemented yet (issue 6)"});
+    {
+        // The technique the scene asks for ([check.settings.raster] shadows; --set can change it
+        // at render time, where the settings record the technique used per light).
+        std::string tech = scene_setting(scene, "shadows");
+        if (tech.empty()) tech = "map";
+        if (tech == "map" && scene_setting(scene, "soft") == "pcss") tech = "map (soft = pcss)";
+        std::vector<std::string> casters;
+        for (size_t i = 0; i < scene.lights.size(); ++i)
+            if (scene.lights[i].shadows) casters.push_back(light_label(scene, i));
+        if (casters.empty())
+            p.push_back({"shadows", false, "no light casts shadows (all have shadows = false)"});
+        else if (tech == "none")
+            p.push_back({"shadows", false, "shadows = none: direct light unshadowed"});
+        else
+            p.push_back(
+                {"shadows", true,
+                 fmt::format("shadows = {} for light(s) {}{}", tech, fmt::join(casters, ", "),
+                             tech.rfind("map", 0) == 0 ? " (depth-only pass per light face)"
+                             : tech == "volume"
+                                 ? " (stencil volumes, infinite far plane, 8-bit wrap)"
+                                 : " (projection onto the quads, false-shadow guard)")});
+    }
     const bool tex = textured(scene);
     p.push_back(
         {"texture sampling", tex,
@@ -453,6 +594,10 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
     if (!filter) return filter.error();
     auto wireframe = options.get_choice("wireframe", "off", {"off", "on"});
     if (!wireframe) return wireframe.error();
+    auto shadow_settings = shadows::parse_shadow_settings(options);
+    if (!shadow_settings) return shadow_settings.error();
+    auto volume_mode = options.get_choice("volume_mode", "zfail", {"zfail", "zpass"});
+    if (!volume_mode) return volume_mode.error();
     Options opt = options;
     if (auto it = opt.values.find("samples"); it != opt.values.end() && it->second.text == "scene")
         opt.values.erase(it);
@@ -505,7 +650,7 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         textures.push_back(std::move(*t));
         f.texture[i] = &textures.back();
     }
-    std::vector<uint32_t> vertex_base;
+    std::vector<uint32_t>& vertex_base = f.vertex_base;
     std::vector<std::pair<uint32_t, uint32_t>> sources;
     size_t vertex_count = 0;
     for (size_t i = 0; i < scene.objects.size(); ++i) {
@@ -526,12 +671,126 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         return make_error(SourceLoc{scene.file.string(), 0, 0},
                           fmt::format("{} vertices: raster indexes at most 2^31", vertex_count));
 
+    // Shadow passes (shadow_pass.h), before shading: maps, stencils, planar masks.
+    f.shadow_light.assign(scene.lights.size(), 0);
+    f.receiver.assign(scene.objects.size(), -1);
+    int open_meshes = 0;
+    for (size_t li = 0; li < scene.lights.size(); ++li)
+        if (std::holds_alternative<AreaLight>(scene.lights[li].shape) &&
+            shadow_settings->technique == shadows::Technique::none)
+            return make_error(scene.lights[li].loc,
+                              fmt::format("light {} is an area light: raster renders it only "
+                                          "with shadows = map and soft = pcss",
+                                          light_label(scene, li)));
+    if (shadow_settings->technique != shadows::Technique::none) {
+        const shadows::Bounds3 bounds = shadows::bounds_of(f.meshes);
+        std::vector<float> scene_depth_inf;
+        Mat4 view_proj_inf;
+        std::vector<int> receivers; // object indices of the quads
+        for (size_t i = 0; i < scene.objects.size(); ++i)
+            if (std::holds_alternative<Quad>(scene.objects[i].shape)) {
+                f.receiver[i] = int(receivers.size());
+                receivers.push_back(int(i));
+            }
+        for (size_t li = 0; li < scene.lights.size(); ++li) {
+            const Light& light = scene.lights[li];
+            if (!light.shadows) continue;
+            ShadowSlot slot;
+            slot.light = int(li);
+            slot.technique = shadow_settings->technique;
+            const bool area = std::holds_alternative<AreaLight>(light.shape);
+            if (area && shadow_settings->technique != shadows::Technique::map)
+                return make_error(light.loc.known() ? light.loc
+                                                    : SourceLoc{scene.file.string(), 0, 0},
+                                  fmt::format("light {} is an area light: raster renders it only "
+                                              "with shadows = map (soft = pcss for penumbrae)",
+                                              light_label(scene, li)));
+            if (slot.technique == shadows::Technique::volume && (area || f.ortho)) {
+                slot.technique = shadows::Technique::map;
+                slot.fallback = area ? "volume: an area light has no single centre of projection"
+                                     : "volume: an orthographic camera has no infinite far plane";
+            }
+            if (slot.technique == shadows::Technique::planar && area) {
+                slot.technique = shadows::Technique::map;
+                slot.fallback = "planar: an area light has no single centre of projection";
+            }
+            Vec4 lh;
+            if (const auto* d = std::get_if<DirectionalLight>(&light.shape))
+                lh = shadows::directional_light_h(d->direction);
+            else if (const auto* pl = std::get_if<PointLight>(&light.shape))
+                lh = shadows::point_light_h(pl->position);
+            else if (const auto* sl = std::get_if<SpotLight>(&light.shape))
+                lh = shadows::point_light_h(sl->position);
+            if (slot.technique == shadows::Technique::map) {
+                Expected<shadows::LightView> lv = shadows::light_view_for(light, bounds);
+                if (!lv) return lv.error();
+                slot.map.emplace(std::move(*lv), shadow_settings->map_size);
+                fill_shadow_map(*slot.map, f.meshes);
+                slot.bias = shadows::bias_for(*slot.map, *shadow_settings);
+                slot.filter = shadows::filter_for(scene, int(li), *shadow_settings);
+            } else if (slot.technique == shadows::Technique::volume) {
+                if (scene_depth_inf.empty()) {
+                    view_proj_inf = shadows::infinite_perspective(cam.fov, aspect, cam.near) * view;
+                    scene_depth_inf =
+                        render_depth(f.meshes, view_proj_inf, f.sw, f.sh, DepthMode::standard);
+                }
+                slot.stencil = stencil_shadow_pass(
+                    f.meshes, lh, view_proj_inf, f.sw, f.sh, scene_depth_inf,
+                    *volume_mode == "zpass" ? VolumeMode::zpass : VolumeMode::zfail, &open_meshes);
+            } else {
+                const Mat4 vpp = viewport(f.sw, f.sh);
+                std::vector<ClipVertex> poly, scratch;
+                for (const int r : receivers) {
+                    const Quad& quad = std::get<Quad>(scene.objects[size_t(r)].shape);
+                    (void)quad;
+                    // The receiver's plane from its tessellated (world-space) triangle.
+                    const TriangleMesh& rm = f.meshes[size_t(r)];
+                    const Vec3 r0(rm.positions[rm.indices[0]]), r1(rm.positions[rm.indices[1]]),
+                        r2(rm.positions[rm.indices[2]]);
+                    const shadows::Plane plane =
+                        shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
+                    std::vector<uint8_t> mask(size_t(f.sw) * size_t(f.sh), 0);
+                    for (size_t o = 0; o < f.meshes.size(); ++o) {
+                        if (int(o) == r) continue;
+                        const TriangleMesh& m = f.meshes[o];
+                        for (size_t t = 0; t < m.triangle_count(); ++t) {
+                            std::array<Vec3, 3> tri;
+                            for (int k = 0; k < 3; ++k)
+                                tri[size_t(k)] = Vec3(m.positions[m.indices[3 * t + size_t(k)]]);
+                            // The lit side: the plane's side the light is on.
+                            shadows::Plane lit = plane;
+                            if (lit.eval(lh) < 0) lit = {-plane.n, -plane.d};
+                            const std::vector<Vec3> poly3 =
+                                shadows::planar_shadow_polygon(tri, lit, lh, true);
+                            for (size_t k = 1; k + 1 < poly3.size(); ++k) {
+                                const Vec4 c[3] = {view_proj * Vec4(poly3[0], 1.0),
+                                                   view_proj * Vec4(poly3[k], 1.0),
+                                                   view_proj * Vec4(poly3[k + 1], 1.0)};
+                                rasterize_clip_triangle(
+                                    c, vpp, f.sw, f.sh, f.depth, poly, scratch,
+                                    [&](int x, int y, double, bool) {
+                                        mask[size_t(y) * size_t(f.sw) + size_t(x)] = 1;
+                                    });
+                            }
+                        }
+                    }
+                    slot.planar.push_back(std::move(mask));
+                }
+            }
+            f.shadow_light[li] = 1;
+            f.slots.push_back(std::move(slot));
+        }
+    }
+
     // Vertex stage.
     const int n_attr = f.shading == ShadingMode::gouraud ? max_attributes : base_attributes;
     f.n_attr = n_attr;
     f.clip.resize(vertex_count);
     f.attr.resize(vertex_count * size_t(n_attr));
     f.wins.resize(vertex_count);
+    if (f.shading == ShadingMode::gouraud)
+        for (ShadowSlot& slot : f.slots)
+            slot.vertex.assign(vertex_count * 12, 0.0);
     for (size_t o = 0; o < f.meshes.size(); ++o) {
         const TriangleMesh& mesh = f.meshes[o];
         const Material& mat = scene.materials[size_t(f.material[o])];
@@ -556,12 +815,27 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                         const Vec3 ns = normalize(side == 0 ? n : -n);
                         SplitRadiance s;
                         if (tex)
-                            s = split_radiance(mat.model, scene, p, ns, wo);
+                            s = split_radiance_without(mat.model, scene, p, ns, wo, f.shadow_light);
                         else
-                            s.diffuse = local_radiance(mat.model, scene, p, ns, wo);
+                            s.diffuse =
+                                local_radiance_without(mat.model, scene, p, ns, wo, f.shadow_light);
                         for (int k = 0; k < 3; ++k) {
                             attr[a_gouraud + 6 * side + k] = s.diffuse[k];
                             attr[a_gouraud + 6 * side + 3 + k] = s.rest[k];
+                        }
+                        // Each shadow-casting light apart (shadow_pass.h), same D/S split.
+                        for (ShadowSlot& slot : f.slots) {
+                            const Light& light = scene.lights[size_t(slot.light)];
+                            SplitRadiance l;
+                            if (tex)
+                                l = split_light_radiance(mat.model, light, p, ns, wo);
+                            else
+                                l.diffuse = light_radiance(mat.model, light, p, ns, wo);
+                            double* v = &slot.vertex[vi * 12 + size_t(6 * side)];
+                            for (int k = 0; k < 3; ++k) {
+                                v[k] = l.diffuse[k];
+                                v[3 + k] = l.rest[k];
+                            }
                         }
                     }
                 }
@@ -623,6 +897,8 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
     RenderResult res;
     res.image = Image(W, H, 3);
     Image coverage(W, H, 1), depth_aov(W, H, 1);
+    const size_t n_slots = f.slots.size();
+    std::vector<Image> shadow_aov(n_slots, Image(W, H, 1));
     std::vector<Counts> tile_counts(bins.size());
     parallel_for(int64_t(bins.size()), 1, [&](int64_t b, int64_t e) {
         // Per-thread tile buffers, reused across tiles and frames (contents never carry over:
@@ -630,9 +906,11 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         thread_local std::vector<float> zbuf;
         thread_local std::vector<uint32_t> ids;
         thread_local std::vector<Rgb> colour;
+        thread_local std::vector<double> light_vis; // n_slots per sample
         zbuf.resize(size_t(tile_sx) * size_t(tile_sy));
         ids.resize(zbuf.size());
         colour.resize(zbuf.size());
+        light_vis.resize(zbuf.size() * n_slots);
         for (int64_t tile = b; tile < e; ++tile) {
             Counts& c = tile_counts[size_t(tile)];
             const int tx = int(tile % tiles_x), ty = int(tile / tiles_x);
@@ -671,11 +949,13 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
             for (int y = sy0; y <= sy1; ++y)
                 for (int x = sx0; x <= sx1; ++x) {
                     const size_t k = size_t(y - sy0) * size_t(tile_sx) + size_t(x - sx0);
+                    double* vis = light_vis.data() + k * n_slots;
                     if (ids[k] == no_triangle) {
                         colour[k] = scene.world.background;
+                        std::fill(vis, vis + n_slots, 0.0); // as the ray tracer's AOV
                         continue;
                     }
-                    const Rgb L = shade_sample(f, f.tris[ids[k]], x, y, c);
+                    const Rgb L = shade_sample(f, f.tris[ids[k]], x, y, c, vis);
                     ++c.n[c_frag_shaded];
                     if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
                         ++c.n[c_nan];
@@ -690,6 +970,7 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                 for (int px = px0; px < px1; ++px) {
                     Rgb sum(0.0);
                     double cov = 0, dsum = 0;
+                    double vsum[16] = {};
                     for (int j = 0; j < f.ny; ++j)
                         for (int i = 0; i < f.nx; ++i) {
                             const size_t k = size_t(py * f.ny + j - sy0) * size_t(tile_sx) +
@@ -697,7 +978,11 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                             sum += colour[k];
                             cov += ids[k] != no_triangle ? 1.0 : 0.0;
                             dsum += zbuf[k];
+                            for (size_t s = 0; s < n_slots && s < 16; ++s)
+                                vsum[s] += light_vis[k * n_slots + s];
                         }
+                    for (size_t s = 0; s < n_slots && s < 16; ++s)
+                        shadow_aov[s].at(px, py, 0) = float(vsum[s] * inv);
                     res.image.set_rgb(px, py, Vec3f(sum * inv));
                     coverage.at(px, py, 0) = float(cov * inv);
                     depth_aov.at(px, py, 0) = float(dsum * inv);
@@ -723,6 +1008,9 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         res.aovs["wireframe"] = std::move(wire);
     }
     res.aovs["coverage"] = std::move(coverage);
+    for (size_t s = 0; s < n_slots && s < 16; ++s)
+        res.aovs["shadow:" + light_label(scene, size_t(f.slots[s].light))] =
+            std::move(shadow_aov[s]);
     res.aovs["depth"] = std::move(depth_aov);
     for (int k = 0; k < counter_count; ++k)
         res.counters[counter_names[k]] = double(totals.n[k]);
@@ -732,6 +1020,21 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
     res.settings["filter"] = *filter;
     res.settings["samples"] = fmt::format("{}", N);
     res.settings["wireframe"] = *wireframe;
+    const char* const tech_names[] = {"none", "map", "volume", "planar"};
+    res.settings["shadows"] = tech_names[int(shadow_settings->technique)];
+    res.settings["map_size"] = fmt::format("{}", shadow_settings->map_size);
+    res.settings["bias"] =
+        *options.get_choice("bias", "slope", {"constant", "slope", "normal", "receiver"});
+    res.settings["pcf"] = fmt::format("{}", shadow_settings->filter.width);
+    res.settings["soft"] =
+        shadow_settings->filter.kind == shadows::FilterKind::pcss ? "pcss" : "off";
+    res.settings["volume_mode"] = *volume_mode;
+    for (const ShadowSlot& slot : f.slots) {
+        std::string v = tech_names[int(slot.technique)];
+        if (!slot.fallback.empty()) v += " (fallback from " + slot.fallback + ")";
+        res.settings["shadows:" + light_label(scene, size_t(slot.light))] = v;
+    }
+    if (open_meshes > 0) res.counters["shadow_volume_open_meshes"] = double(open_meshes);
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();

@@ -33,26 +33,60 @@ MaterialModel without_specular(const MaterialModel& m) {
         m);
 }
 
+Rgb light_radiance(const MaterialModel& m, const Light& light, const Vec3& p, const Vec3& n,
+                   const Vec3& wo) {
+    if (!is_delta_light(light.shape)) {
+        // Area light: the midpoint rule on the area_light_samples strata (stratum centres, no
+        // jitter: deterministic), each sample's own below-horizon rule (shading.h).
+        const StrataGrid grid = strata_grid(area_light_samples);
+        Rgb L(0.0);
+        for (int k = 0; k < grid.count(); ++k) {
+            const LightSample ls = sample_light(light.shape, p, grid, k, 0.5, 0.5);
+            if (ls.e_perp == Rgb(0.0) || !(dot(n, ls.wi) > 0.0)) continue;
+            L += reflected_radiance(m, n, wo, ls.wi, ls.e_perp);
+        }
+        return L;
+    }
+    const StrataGrid one{};
+    const LightSample ls = sample_light(light.shape, p, one, 0, 0.5, 0.5);
+    // Same rule as the ray tracer: below the horizon or a zero sample adds nothing.
+    if (ls.e_perp == Rgb(0.0) || !(dot(n, ls.wi) > 0.0)) return Rgb(0.0);
+    return reflected_radiance(m, n, wo, ls.wi, ls.e_perp);
+}
+
+SplitRadiance split_light_radiance(const MaterialModel& m, const Light& light, const Vec3& p,
+                                   const Vec3& n, const Vec3& wo) {
+    SplitRadiance r;
+    r.diffuse = light_radiance(without_specular(m), light, p, n, wo);
+    r.rest = light_radiance(with_albedo_scaled(m, Rgb(0.0)), light, p, n, wo);
+    return r;
+}
+
+Rgb local_radiance_without(const MaterialModel& m, const Scene& scene, const Vec3& p, const Vec3& n,
+                           const Vec3& wo, const std::vector<uint8_t>& skip) {
+    Rgb L = ambient_radiance(m, scene.world.ambient);
+    for (size_t i = 0; i < scene.lights.size(); ++i)
+        if (skip.empty() || !skip[i]) L += light_radiance(m, scene.lights[i], p, n, wo);
+    return L;
+}
+
 Rgb local_radiance(const MaterialModel& m, const Scene& scene, const Vec3& p, const Vec3& n,
                    const Vec3& wo) {
-    Rgb L = ambient_radiance(m, scene.world.ambient);
-    const StrataGrid one{};
-    for (const Light& light : scene.lights) {
-        if (!is_delta_light(light.shape)) continue;
-        const LightSample ls = sample_light(light.shape, p, one, 0, 0.5, 0.5);
-        // Same rule as the ray tracer: below the horizon or a zero sample adds nothing.
-        if (ls.e_perp == Rgb(0.0) || !(dot(n, ls.wi) > 0.0)) continue;
-        L += reflected_radiance(m, n, wo, ls.wi, ls.e_perp);
-    }
-    return L;
+    return local_radiance_without(m, scene, p, n, wo, {});
+}
+
+SplitRadiance split_radiance_without(const MaterialModel& m, const Scene& scene, const Vec3& p,
+                                     const Vec3& n, const Vec3& wo,
+                                     const std::vector<uint8_t>& skip) {
+    SplitRadiance r;
+    r.diffuse = local_radiance_without(without_specular(m), scene, p, n, wo, skip);
+    r.rest = local_radiance_without(with_albedo_scaled(m, Rgb(0.0)), scene, p, n, wo, skip);
+    return r;
 }
 
 SplitRadiance split_radiance(const MaterialModel& m, const Scene& scene, const Vec3& p,
                              const Vec3& n, const Vec3& wo) {
-    SplitRadiance r;
-    r.diffuse = local_radiance(without_specular(m), scene, p, n, wo);
-    r.rest = local_radiance(with_albedo_scaled(m, Rgb(0.0)), scene, p, n, wo);
-    return r;
+    return split_radiance_without(m, scene, p, n, wo, {});
 }
 
 } // namespace cl::raster

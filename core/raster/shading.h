@@ -78,14 +78,32 @@ MaterialModel with_albedo_scaled(const MaterialModel& m, const Rgb& t);
 /// The model with the specular part removed (phong/blinn/cook-torrance: specular = 0).
 MaterialModel without_specular(const MaterialModel& m);
 
-/// Sum over the scene's delta lights of reflected_radiance at p with normal n (unit, already
-/// turned to the facing side) toward wo, plus ambient_radiance. Area lights are skipped (the
-/// method reports them unsupported).
+/// Area lights (only with soft = pcss, shadow_pass.h): the unshadowed integral by the midpoint
+/// rule over strata_grid(area_light_samples) (stratum centres), times the PCSS visibility.
+constexpr int area_light_samples = 256;
+
+/// Sum over the scene's lights of reflected_radiance at p with normal n (unit, already
+/// turned to the facing side) toward wo, plus ambient_radiance (area lights as above).
 Rgb local_radiance(const MaterialModel& m, const Scene& scene, const Vec3& p, const Vec3& n,
                    const Vec3& wo);
 
 /// D and S as defined above (two evaluations, no subtraction).
 SplitRadiance split_radiance(const MaterialModel& m, const Scene& scene, const Vec3& p,
                              const Vec3& n, const Vec3& wo);
+
+/// As local_radiance, but only ambient and the lights with skip[i] == 0 (skip empty: every
+/// light). The lights that are skipped are the shadow-casting ones, shaded apart (shadow_pass.h).
+Rgb local_radiance_without(const MaterialModel& m, const Scene& scene, const Vec3& p, const Vec3& n,
+                           const Vec3& wo, const std::vector<uint8_t>& skip);
+SplitRadiance split_radiance_without(const MaterialModel& m, const Scene& scene, const Vec3& p,
+                                     const Vec3& n, const Vec3& wo,
+                                     const std::vector<uint8_t>& skip);
+
+/// One delta light's reflected radiance (no ambient), 0 below the horizon or for a zero sample.
+Rgb light_radiance(const MaterialModel& m, const Light& light, const Vec3& p, const Vec3& n,
+                   const Vec3& wo);
+/// Its D and S split (D: specular removed; S: albedo 0).
+SplitRadiance split_light_radiance(const MaterialModel& m, const Light& light, const Vec3& p,
+                                   const Vec3& n, const Vec3& wo);
 
 } // namespace cl::raster

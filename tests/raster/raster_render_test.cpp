@@ -368,11 +368,10 @@ TEST(RasterMethod, UnsupportedScenesSayWhy) {
     auto m = make_raster_method();
     Scene s = lit_plane();
     EXPECT_TRUE(m->unsupported(s).empty());
+    // Shadow-casting lights are supported (shadow maps, volumes, planar: shadow_pass.h).
     s.lights[0].shadows = true;
     auto why = m->unsupported(s);
-    ASSERT_EQ(why.size(), 1u);
-    EXPECT_NE(why[0].find("raster shadows (shadow maps/volumes) are not implemented yet"),
-              std::string::npos);
+    EXPECT_TRUE(why.empty());
     s.lights[0].shadows = false;
     s.materials.push_back(material("chrome", Mirror{}));
     s.objects.push_back(object(Sphere{}, 1));

@@ -30,7 +30,7 @@ inline Object object(Shape shape, int material_index) {
 inline Light light(LightShape shape, std::string name = "") {
     Light l;
     l.name = std::move(name);
-    l.shadows = false; // raster has no shadows yet
+    l.shadows = false; // unshadowed unless a test asks (shadow tests set it)
     l.shape = shape;
     return l;
 }

@@ -1,0 +1,102 @@
+#include "core/shadows/shadows.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+namespace cl::shadows {
+
+namespace {
+// Every bias model adds this constant, in units of the light's far depth: 2^-20 = 8 ulps of a
+// float depth at the far plane, enough for the float rounding of stored and receiver depths and
+// no more (SM-3: receiver-plane bias needs only rounding cover).
+constexpr double k_constant_bias_of_far = 0x1p-20;
+constexpr int k_max_map_size = 8192;
+constexpr int k_max_pcf = 64;
+} // namespace
+
+std::vector<Knob> shadow_knobs() {
+    return {
+        {"shadows", "map",
+         "none, map, volume, planar: shadow technique for lights that cast shadows"},
+        {"map_size", "2048", "shadow-map texels per face side"},
+        {"bias", "slope", "constant, slope, normal, receiver: shadow-map depth bias model"},
+        {"pcf", "1", "PCF filter width in texels (1: nearest texel, no filtering)"},
+        {"soft", "off", "off, pcss: percentage-closer soft shadows for area lights"},
+    };
+}
+
+Expected<ShadowSettings> parse_shadow_settings(const Options& options) {
+    ShadowSettings s;
+    const Expected<std::string> tech =
+        options.get_choice("shadows", "map", {"none", "map", "volume", "planar"});
+    if (!tech) return tech.error();
+    s.technique = *tech == "none"     ? Technique::none
+                  : *tech == "volume" ? Technique::volume
+                  : *tech == "planar" ? Technique::planar
+                                      : Technique::map;
+    const Expected<int64_t> size = options.get_int("map_size", 2048, 1, k_max_map_size);
+    if (!size) return size.error();
+    s.map_size = int(*size);
+    const Expected<std::string> bias =
+        options.get_choice("bias", "slope", {"constant", "slope", "normal", "receiver"});
+    if (!bias) return bias.error();
+    s.bias.model = *bias == "constant"   ? BiasModel::constant
+                   : *bias == "normal"   ? BiasModel::normal
+                   : *bias == "receiver" ? BiasModel::receiver
+                                         : BiasModel::slope;
+    s.bias.slope_scale = 1.0;
+    s.bias.normal_texels = 1.0;
+    const Expected<int64_t> pcf = options.get_int("pcf", 1, 1, k_max_pcf);
+    if (!pcf) return pcf.error();
+    s.filter.kind = *pcf == 1 ? FilterKind::nearest : FilterKind::pcf;
+    s.filter.width = double(*pcf);
+    // Slope-scaled bias under a box PCF of width w: the taps' texel centres lie up to (w + 1) / 2
+    // texels from the lookup per axis, so a plane's depth differs from the receiver's by up to
+    // max_slope (|dx| + |dy|) <= (w + 1) max_slope; one texel-slope (nearest: |dx|, |dy| <= 1/2)
+    // leaves the outer taps in acne (measured: mean |dV| 0.15 at pcf 3 on box-on-plane).
+    if (*pcf > 1) s.bias.slope_scale = double(*pcf) + 1.0;
+    const Expected<std::string> soft = options.get_choice("soft", "off", {"off", "pcss"});
+    if (!soft) return soft.error();
+    if (*soft == "pcss") s.filter.kind = FilterKind::pcss;
+    return s;
+}
+
+Expected<std::vector<LightShadowMap>> prepare_shadow_maps(const Scene& scene,
+                                                          const std::vector<TriangleMesh>& meshes,
+                                                          const ShadowSettings& settings) {
+    std::vector<LightShadowMap> out;
+    const Bounds3 bounds = bounds_of(meshes);
+    for (size_t i = 0; i < scene.lights.size(); ++i) {
+        const Light& light = scene.lights[i];
+        if (!light.shadows) continue;
+        Expected<LightView> view = light_view_for(light, bounds);
+        if (!view) return view.error();
+        out.push_back({int(i), ShadowMap(std::move(*view), settings.map_size)});
+    }
+    return out;
+}
+
+FilterSettings filter_for(const Scene& scene, const LightShadowMap& m, const ShadowSettings& s) {
+    return filter_for(scene, m.light, s);
+}
+
+FilterSettings filter_for(const Scene& scene, int light_index, const ShadowSettings& s) {
+    FilterSettings f = s.filter;
+    if (f.kind != FilterKind::pcss) return f;
+    const Light& light = scene.lights.at(size_t(light_index));
+    if (const auto* area = std::get_if<AreaLight>(&light.shape)) {
+        f.light_width = std::sqrt(length(cross(area->u, area->v)));
+        return f;
+    }
+    f.kind = f.width > 1 ? FilterKind::pcf : FilterKind::nearest;
+    return f;
+}
+
+BiasSettings bias_for(const ShadowMap& map, const ShadowSettings& settings) {
+    BiasSettings b = settings.bias;
+    b.constant = k_constant_bias_of_far * map.face(0).far;
+    return b;
+}
+
+} // namespace cl::shadows
