@@ -1,0 +1,1161 @@
+/// The `radiosity` method (Goral, Torrance, Greenberg, Battaile, SIGGRAPH 1984; Cohen &
+/// Wallace, "Radiosity and Realistic Image Synthesis", 1993).
+///
+/// Parameter block (knob names are CLI contract, DESIGN.md section 3; samples, subdivide,
+/// subdivide_threshold, direct, light_samples and bounces are added here):
+/// - patch_size (metres, 0.25): largest patch edge; a face edge of length l gets
+///   ceil(l / patch_size) cells along it.
+/// - form_factor (raycast): raycast (Wallace disk kernel, n x n point pairs, Embree
+///   visibility), analytic (Lambert contour per point, one Embree visibility ray per point),
+///   hemicube (hemicube.h: item buffers drawn by core/raster's depth stage; one hemicube per
+///   sample point).
+/// - hemicube_res (256): hemicube face resolution in pixels (sides res x res/2).
+/// - samples (9): points per patch for form factors and the first gather, rounded up to m x m.
+/// - solver (gauss-seidel): jacobi, gauss-seidel, southwell, direct (solver.h).
+/// - tolerance (1e-6): relative residual (solver.h). max_iterations (100000).
+/// - display (gouraud): gouraud, vertex values (area-weighted average of the elements around
+///   each vertex of a face) interpolated; flat, the element values.
+/// - subdivide (off) / subdivide_threshold (0.1): second pass splitting every patch whose
+///   radiosity differs from a neighbour's by more than the threshold (relative) into 4
+///   elements, each gathering from all patches.
+/// - direct (gather): gather, the direct light of every light is evaluated per displayed pixel
+///   sample exactly as raytrace does it for lambert (below), the patches supply only the rest;
+///   patches, everything comes from the interpolated patch radiosity (the classic result).
+/// - light_samples (16): area-light points per displayed sample with direct = gather
+///   (stratified, jittered, lights.h strata_grid: the raytrace knob of the same name).
+/// - bounces (0): 0 solves the full series (solver knob); k >= 1 stops after exactly k
+///   indirect bounces (k Jacobi updates from the direct source, the solver knob unused): the
+///   pathtrace convention, bounces = k = direct + k indirect.
+///
+/// The direct / indirect split (direct = gather). Per patch i (non-light), with E_i the
+/// material exitance pi L_e, H_i the delta-light irradiance of the first gather and L the
+/// set of area-light patches (rho 0, exitance E_l):
+///     D_i = rho_i (H_i + sum_{l in L} F_il E_l)        direct reflected exitance
+///     S_i = E_i + D_i                                   the source of the solve
+///     B'  = S + diag(rho) F B'   (B'_l = 0 on light patches: their column is carried by D)
+/// which is exactly the classic system B = E + rho H + rho F B with B = B' + E_L (the light
+/// patches have rho = 0, so B_l = E_l). The radiosity splits as B'_i = E_i + D_i + R_i with
+///     R_i = rho_i sum_j F_ij B'_j                       (light arriving from non-light patches)
+/// computed as that product (not by subtraction, no cancellation). direct = patches displays
+/// B'/pi interpolated. direct = gather displays, per pixel sample at point x,
+///     L(x) = E(x)/pi + L_direct(x) + interp(R)(x)/pi,
+/// L_direct = sum over lights and their samples of reflected_radiance() times one shadow ray
+/// (the raytrace path: sample_light, offset_ray_origin, EmbreeScene::occluded), the exact
+/// pointwise value of the term whose patch average is D_i. Each of E, D, R is counted once.
+/// With bounces = k the solve is B'^(0) = S, B'^(m+1) = S + rho F B'^(m); patches shows
+/// B'^(k), gather shows R = rho F B'^(k-1) (light after 2..k+1 reflections, emission after
+/// 1..k), so the gathered image is direct + k indirect bounces, the pathtrace count.
+/// The Southwell ambient term is indirect light and goes with R.
+///
+/// Hierarchy: face (a quad, a box face, a mesh triangle, an area light) > patch (the unknowns
+/// of the system: a cell of the face's grid) > element (what is displayed: the patch itself,
+/// or its 4 children after the subdivision pass; element radiosity = E_e + rho sum_j F_ej B_j
+/// gathered from the solved patches, Cohen, Greenberg, Immel, Brock, "An efficient radiosity
+/// approach for realistic image synthesis", IEEE CG&A 1986).
+///
+/// Light units: a patch's emitted exitance is pi L_e (material emission radiance L_e, front
+/// face only); radiosity B in W/m^2; displayed radiance B / pi. Lambertian patches with
+/// rho = the material albedo (only `lambert` materials: other models are unsupported, a
+/// radiosity patch cannot reflect specularly or view-dependently).
+/// Lights: area lights are one-sided emitting patches (rho 0, exitance pi L); as in raytrace
+/// they are not geometry for rays (camera rays do not see them, they occlude nothing; with
+/// form_factor = hemicube they do occlude, as every polygon in the item buffer does).
+/// Point, spot and directional lights enter through a first gather: each element's
+/// irradiance H from shadow rays at its sample points (lights.h E_perp times cos), and the
+/// element's emission term becomes pi L_e + rho H.
+/// Patches are one-sided: the back of a quad or mesh triangle neither receives nor reflects,
+/// and a camera ray that hits a back face displays 0 (raytrace shades both sides).
+///
+/// Memory: the form-factor matrix is N x N doubles (all four solvers use it); the direct
+/// solver adds one N x N LU. Above max_matrix_bytes the render is refused (bad_input at
+/// patch_size) before anything is allocated.
+///
+/// Counters: patches, elements, elements_subdivided, form_factor_seconds, solve_seconds,
+/// rays_form_factor, rays_shadow (first gather), rays_shadow_display (direct = gather),
+/// rays_camera, solver_iterations, final_residual, bounces,
+/// converged (1/0), spectral_radius_bound (||rho F||_inf), spectral_radius_estimate (power
+/// iteration), convergence_rate (observed residual ratio per iteration), row_sum_min,
+/// row_sum_max (over patches), reciprocity_error (max over pairs with A_i F_ij >= 1e-6 max_area
+/// of |A_i F_ij - A_j F_ji| / max(A_i F_ij, A_j F_ji)), matrix_bytes, nan_samples, triangles.
+
+#include "core/radiosity/radiosity.h"
+
+#include "core/base/parallel.h"
+#include "core/base/rng.h"
+#include "core/base/timing.h"
+#include "core/math/robust.h"
+#include "core/radiosity/form_factor.h"
+#include "core/radiosity/hemicube.h"
+#include "core/radiosity/solver.h"
+#include "core/raytrace/camera.h"
+#include "core/raytrace/embree_scene.h"
+#include "core/shading/brdf.h"
+#include "core/shading/lights.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+
+namespace cl {
+
+namespace {
+
+using radiosity::FormFactorKind;
+using radiosity::Polygon;
+using radiosity::SolverKind;
+
+constexpr double default_patch_size = 0.25;
+constexpr int default_hemicube_res = 256;
+constexpr int default_samples = 9;
+constexpr double default_tolerance = 1e-6;
+constexpr int64_t default_max_iterations = 100000;
+constexpr double default_subdivide_threshold = 0.1;
+constexpr int default_light_samples = 16; // as raytrace's light_samples
+// Lattice vertices of coplanar mesh triangles closer than this (metres) are one vertex for
+// Gouraud: far below any patch edge a scene can afford (1e-4 m patches already exceed the
+// matrix limit for a 1 m^2 scene), far above the rounding of p = o + (i/n) a + (j/n) b
+// (~1e-16 m per metre of coordinate).
+constexpr double vertex_merge_quantum = 1e-7;
+// Unit normals equal to this (per component) are coplanar for that pooling: the two
+// triangles of a planar quad agree to rounding (~1e-16); a crease of 1e-6 rad stays apart.
+constexpr double normal_merge_quantum = 1e-6;
+constexpr int max_light_samples = 1 << 16;
+// 1 GiB of matrix: 11585 patches in double, the DESIGN.md budget (2 GiB at 20k patches)
+// with room for the LU copy of the direct solver at half that count.
+constexpr double max_matrix_bytes = double(1u << 30);
+constexpr int tile_size = 16;
+// Near pairs (centroids closer than 2 patch diameters, RAD-5's "r < ~2x the patch size") get
+// 16x the receiver points (analytic; raycast 4x at each end), so the midpoint rule resolves
+// the kernel next to a common edge: reciprocity of touching patches 1.7e-2 -> 4.6e-3 in the
+// furnace box. The price: a row no longer uses one point set, so the analytic row sums of a
+// closed box are 1 to ~5e-4 instead of exactly (RAD-5 asks for 1e-3).
+constexpr double near_pair_reach = 2.0;
+constexpr int near_refinement = 16;
+// Pairs whose transfer A_i F_ij is below this fraction of the largest patch area are left
+// out of the reciprocity figure: their relative error is sampling noise of a negligible term.
+constexpr double reciprocity_floor = 1e-6;
+// A hit point belongs to a face when it lies within this distance of the face's plane,
+// relative to the face size (the double hit of embree_scene.h is exact to ~1e-15 relative).
+constexpr double face_plane_slack = 1e-7;
+// Parameter slack for "inside the face" (s, t in [-slack, 1 + slack]).
+constexpr double face_param_slack = 1e-6;
+
+struct Face {
+    bool triangle = false;
+    Vec3 o, a, b; ///< parallelogram o + s a + t b, s,t in [0,1]; triangle s,t >= 0, s + t <= 1
+    Vec3 normal;
+    int object = -1; ///< scene object, -1 for an area light
+    Rgb rho{0.0};
+    Rgb exitance{0.0};  ///< pi L_e
+    int nu = 1, nv = 1; ///< patch grid (triangles: nu = nv = n)
+    int scale = 1;      ///< lattice refinement of elements (2 when subdivision is on)
+    int first_patch = 0, patch_count = 0;
+    std::vector<int> cell_element; ///< fine cell -> element
+    std::vector<Rgb> vertex_sum;   ///< sum A_e B_e over elements with this lattice corner
+    std::vector<double> vertex_area;
+    int lattice_u() const { return nu * scale; }
+    int lattice_v() const { return nv * scale; }
+    int vertex_index(int i, int j) const { return j * (lattice_u() + 1) + i; }
+};
+
+/// A fine cell of a face lattice: (i, j) and, for triangles, up (false) or down (true).
+struct Cell {
+    int i = 0, j = 0;
+    bool down = false;
+};
+
+struct Element {
+    int patch = 0;
+    Polygon poly;
+    std::array<int, 4> corner{};   ///< lattice vertices (3 for triangles)
+    std::array<Vec2, 4> lattice{}; ///< their lattice coordinates
+    int corners = 4;
+    Rgb emission{0.0}; ///< pi L_e + rho H
+    Rgb B{0.0};
+};
+
+struct Patch {
+    int face = 0;
+    Cell cell; ///< at the patch resolution
+    Polygon poly;
+    int first_element = 0, element_count = 1;
+};
+
+struct Model {
+    std::vector<Face> faces;
+    std::vector<Patch> patches;
+    std::vector<Element> elements;
+    std::vector<std::vector<int>> object_faces; ///< per scene object
+};
+
+bool mirrors(const Mat4& m) {
+    const double d = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1)) -
+                     m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0)) +
+                     m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    return d < 0.0;
+}
+
+Face parallelogram_face(const Vec3& o, Vec3 a, Vec3 b, bool flip) {
+    Face f;
+    if (flip) { // a mirroring transform: keep the front face (as embree_scene.cpp does)
+        f.o = o;
+        f.a = b;
+        f.b = a;
+    } else {
+        f.o = o;
+        f.a = a;
+        f.b = b;
+    }
+    const Vec3 n = cross(f.a, f.b);
+    f.normal = length(n) > 0.0 ? normalize(n) : Vec3(0.0);
+    return f;
+}
+
+/// The faces of one object, world space, front faces outward (boxes) or along u x v (quads).
+std::vector<Face> object_faces(const Object& obj) {
+    std::vector<Face> out;
+    const Mat4 m = obj.transform.matrix();
+    const bool flip = mirrors(m);
+    if (const auto* q = std::get_if<Quad>(&obj.shape)) {
+        const Vec3 o = q->position - q->u * 0.5 - q->v * 0.5;
+        out.push_back(parallelogram_face(m.point(o), m.vector(q->u), m.vector(q->v), flip));
+    } else if (const auto* bx = std::get_if<Box>(&obj.shape)) {
+        const Vec3 lo = vmin(bx->min, bx->max), hi = vmax(bx->min, bx->max);
+        const Vec3 d = hi - lo;
+        const Vec3 dx(d.x, 0, 0), dy(0, d.y, 0), dz(0, 0, d.z);
+        // (origin, a, b) with a x b outward, object space.
+        const Vec3 faces[6][3] = {
+            {lo, dz, dy}, {Vec3(hi.x, lo.y, lo.z), dy, dz}, // -X, +X
+            {lo, dx, dz}, {Vec3(lo.x, hi.y, lo.z), dz, dx}, // -Y, +Y
+            {lo, dy, dx}, {Vec3(lo.x, lo.y, hi.z), dx, dy}, // -Z, +Z
+        };
+        for (const auto& f : faces)
+            out.push_back(parallelogram_face(m.point(f[0]), m.vector(f[1]), m.vector(f[2]), flip));
+    } else if (const auto* mesh = std::get_if<Mesh>(&obj.shape)) {
+        // One face per triangle of the loaded data, in Embree's primitive order (prim id).
+        const TriangleMesh& tm = *mesh->data;
+        for (size_t t = 0; t < tm.triangle_count(); ++t) {
+            Vec3 p0 = m.point(Vec3(tm.positions[tm.indices[3 * t]]));
+            Vec3 p1 = m.point(Vec3(tm.positions[tm.indices[3 * t + 1]]));
+            Vec3 p2 = m.point(Vec3(tm.positions[tm.indices[3 * t + 2]]));
+            if (flip) std::swap(p1, p2);
+            Face f;
+            f.triangle = true;
+            f.o = p0;
+            f.a = p1 - p0;
+            f.b = p2 - p0;
+            const Vec3 n = cross(f.a, f.b);
+            f.normal = length(n) > 0.0 ? normalize(n) : Vec3(0.0);
+            out.push_back(f);
+        }
+    }
+    return out;
+}
+
+/// The polygon of a fine cell at lattice resolution (ru, rv), and its lattice corners.
+Polygon cell_polygon(const Face& f, const Cell& c, int ru, int rv, std::array<Vec2, 4>& lat,
+                     int& corners) {
+    auto at = [&](double i, double j) { return f.o + f.a * (i / ru) + f.b * (j / rv); };
+    if (!f.triangle) {
+        lat = {Vec2(c.i, c.j), Vec2(c.i + 1, c.j), Vec2(c.i + 1, c.j + 1), Vec2(c.i, c.j + 1)};
+        corners = 4;
+        return radiosity::make_parallelogram(at(c.i, c.j), f.a * (1.0 / ru), f.b * (1.0 / rv));
+    }
+    corners = 3;
+    if (!c.down)
+        lat = {Vec2(c.i, c.j), Vec2(c.i + 1, c.j), Vec2(c.i, c.j + 1), Vec2()};
+    else
+        lat = {Vec2(c.i + 1, c.j), Vec2(c.i + 1, c.j + 1), Vec2(c.i, c.j + 1), Vec2()};
+    return radiosity::make_triangle(at(lat[0].x, lat[0].y), at(lat[1].x, lat[1].y),
+                                    at(lat[2].x, lat[2].y));
+}
+
+/// The fine cells (lattice scale 2) covered by a patch cell.
+std::array<Cell, 4> children(const Face& f, const Cell& c) {
+    const int i = 2 * c.i, j = 2 * c.j;
+    if (!f.triangle) return {Cell{i, j}, Cell{i + 1, j}, Cell{i + 1, j + 1}, Cell{i, j + 1}};
+    if (!c.down) return {Cell{i, j}, Cell{i + 1, j}, Cell{i, j + 1}, Cell{i, j, true}};
+    return {Cell{i + 1, j, true}, Cell{i, j + 1, true}, Cell{i + 1, j + 1, true},
+            Cell{i + 1, j + 1, false}};
+}
+
+int fine_cell_index(const Face& f, const Cell& c) {
+    return f.triangle ? 2 * (c.j * f.lattice_u() + c.i) + (c.down ? 1 : 0)
+                      : c.j * f.lattice_u() + c.i;
+}
+
+/// Element covering a whole patch (or one fine cell, when `fine` is set).
+Element make_element(const Face& f, int patch, const Cell& c, bool fine) {
+    Element e;
+    e.patch = patch;
+    const int s = fine ? 1 : f.scale;
+    const int ru = f.lattice_u() / s, rv = f.lattice_v() / s;
+    e.poly = cell_polygon(f, c, ru, rv, e.lattice, e.corners);
+    for (int k = 0; k < e.corners; ++k) {
+        e.lattice[size_t(k)] = e.lattice[size_t(k)] * double(s);
+        e.corner[size_t(k)] =
+            f.vertex_index(int(e.lattice[size_t(k)].x), int(e.lattice[size_t(k)].y));
+    }
+    return e;
+}
+
+/// Patches a face will get (the same rule as add_patches), without building them.
+double patch_count_of(const Face& f, double patch_size) {
+    if (!(length(cross(f.a, f.b)) > 0.0)) return 0.0;
+    if (f.triangle) {
+        const double longest = std::max({length(f.a), length(f.b), length(f.b - f.a)});
+        const double k = std::max(1.0, std::ceil(longest / patch_size));
+        return k * k;
+    }
+    return std::max(1.0, std::ceil(length(f.a) / patch_size)) *
+           std::max(1.0, std::ceil(length(f.b) / patch_size));
+}
+
+void add_patches(Model& m, Face f, double patch_size) {
+    const int fi = int(m.faces.size());
+    f.first_patch = int(m.patches.size());
+    const double la = length(f.a), lb = length(f.b);
+    if (!(length(cross(f.a, f.b)) > 0.0)) { // degenerate: keeps its index, owns nothing
+        f.nu = f.nv = 1;
+        f.patch_count = 0;
+        m.faces.push_back(std::move(f));
+        return;
+    }
+    if (f.triangle) {
+        const double longest = std::max({la, lb, length(f.b - f.a)});
+        f.nu = f.nv = std::max(1, int(std::ceil(longest / patch_size)));
+    } else {
+        f.nu = std::max(1, int(std::ceil(la / patch_size)));
+        f.nv = std::max(1, int(std::ceil(lb / patch_size)));
+    }
+    for (int j = 0; j < f.nv; ++j)
+        for (int i = 0; i < f.nu; ++i) {
+            if (f.triangle && i + j >= f.nu) continue;
+            for (int down = 0; down < (f.triangle ? 2 : 1); ++down) {
+                if (down && i + j + 1 >= f.nu) continue;
+                Patch p;
+                p.face = fi;
+                p.cell = Cell{i, j, down == 1};
+                std::array<Vec2, 4> lat;
+                int corners = 0;
+                p.poly = cell_polygon(f, p.cell, f.nu, f.nv, lat, corners);
+                m.patches.push_back(p);
+            }
+        }
+    f.patch_count = int(m.patches.size()) - f.first_patch;
+    m.faces.push_back(std::move(f));
+}
+
+/// Rebuilds the element list: one element per patch, or 4 for the flagged patches.
+void build_elements(Model& m, const std::vector<bool>& split) {
+    m.elements.clear();
+    for (Face& f : m.faces) {
+        const int cells =
+            f.triangle ? 2 * f.lattice_u() * f.lattice_v() : f.lattice_u() * f.lattice_v();
+        f.cell_element.assign(size_t(cells), -1);
+        const int nvert = (f.lattice_u() + 1) * (f.lattice_v() + 1);
+        f.vertex_sum.assign(size_t(nvert), Rgb(0.0));
+        f.vertex_area.assign(size_t(nvert), 0.0);
+    }
+    for (size_t pi = 0; pi < m.patches.size(); ++pi) {
+        Patch& p = m.patches[pi];
+        Face& f = m.faces[size_t(p.face)];
+        p.first_element = int(m.elements.size());
+        const bool sub = f.scale == 2 && !split.empty() && split[pi];
+        std::array<Cell, 4> cover{};
+        int ncover = 1;
+        if (f.scale == 2) {
+            cover = children(f, p.cell);
+            ncover = 4;
+        } else {
+            cover[0] = p.cell;
+        }
+        if (sub) {
+            for (int k = 0; k < 4; ++k) {
+                f.cell_element[size_t(fine_cell_index(f, cover[size_t(k)]))] =
+                    int(m.elements.size());
+                m.elements.push_back(make_element(f, int(pi), cover[size_t(k)], true));
+            }
+        } else {
+            for (int k = 0; k < ncover; ++k)
+                f.cell_element[size_t(fine_cell_index(f, cover[size_t(k)]))] =
+                    int(m.elements.size());
+            m.elements.push_back(make_element(f, int(pi), p.cell, false));
+        }
+        p.element_count = int(m.elements.size()) - p.first_element;
+    }
+}
+
+/// Shadow-ray visibility between two surface points: both ends moved off their surfaces by
+/// offset_ray_origin, the ray stopped one float short of the far end.
+struct Visibility {
+    const EmbreeScene& rt;
+    bool operator()(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny) const {
+        const Vec3f o = offset_ray_origin(Vec3f(x), Vec3f(nx), Vec3f(y - x));
+        const Vec3f e = offset_ray_origin(Vec3f(y), Vec3f(ny), Vec3f(x - y));
+        const Vec3f d = e - o;
+        const float dist = length(d);
+        if (!(dist > 0.0f)) return true;
+        RtRay r{o, d / dist, 0.0f, next_float_down(dist)};
+        return !rt.occluded(r, false);
+    }
+};
+
+/// The shadow ray of raytrace (whitted.cpp Tracer::shadow_ray): from p, moved off the side of
+/// n that wi points to by offset_ray_origin, to the light sample, strictly before it.
+RtRay shadow_ray(const Vec3& p, const Vec3& n, const LightSample& ls) {
+    RtRay r;
+    r.o = offset_ray_origin(Vec3f(p), Vec3f(n), Vec3f(ls.wi));
+    r.t_near = 0.0f;
+    if (std::isinf(ls.distance)) {
+        r.d = Vec3f(ls.wi);
+        r.t_far = std::numeric_limits<float>::infinity();
+    } else {
+        const Vec3 to = ls.position - Vec3(r.o);
+        const double dist = length(to);
+        r.d = Vec3f(to / dist);
+        r.t_far = next_float_down(float(dist)); // an occluder at the light's point is not one
+    }
+    return r;
+}
+
+/// Direct radiance toward wo at a displayed front-face hit s, every light, as raytrace's
+/// Tracer::lights() computes it for a lambert model: delta lights one sample, area lights the
+/// stratified grid with one jitter pair per stratum from the sample's stream, one shadow ray
+/// per contributing sample of a shadow-casting light.
+Rgb direct_radiance(const Scene& scene, const EmbreeScene& rt, const MaterialModel& model,
+                    const SurfaceHit& s, const Vec3& wo, const StrataGrid& area_grid, Rng& rng,
+                    int64_t& rays) {
+    Rgb L(0.0);
+    for (const Light& light : scene.lights) {
+        const bool delta = is_delta_light(light.shape);
+        const StrataGrid grid = delta ? StrataGrid{} : area_grid;
+        for (int k = 0; k < grid.count(); ++k) {
+            double jx = 0.5, jy = 0.5;
+            if (!delta) {
+                jx = rng.next_double();
+                jy = rng.next_double();
+            }
+            const LightSample ls = sample_light(light.shape, s.p, grid, k, jx, jy);
+            if (ls.e_perp == Rgb(0.0) || !(dot(s.ns, ls.wi) > 0.0)) continue;
+            if (light.shadows) {
+                ++rays;
+                if (rt.occluded(shadow_ray(s.p, s.ng, ls), true)) continue;
+            }
+            L += reflected_radiance(model, s.ns, wo, ls.wi, ls.e_perp);
+        }
+    }
+    return L;
+}
+
+/// Irradiance H at element e from the delta lights (first gather), averaged over its points.
+Rgb direct_irradiance(const Scene& scene, const EmbreeScene& rt, const Polygon& poly, int samples,
+                      int64_t& rays) {
+    Rgb sum(0.0);
+    const std::vector<Vec3> pts = radiosity::sample_points(poly, samples);
+    for (const Vec3& p : pts)
+        for (const Light& light : scene.lights) {
+            if (!is_delta_light(light.shape)) continue;
+            const LightSample ls = sample_light(light.shape, p, StrataGrid{}, 0, 0.5, 0.5);
+            const double c = dot(poly.normal, ls.wi);
+            if (c <= 0.0 || ls.e_perp == Rgb(0.0)) continue;
+            if (light.shadows) {
+                ++rays;
+                if (rt.occluded(shadow_ray(p, poly.normal, ls), false)) continue;
+            }
+            sum += ls.e_perp * c;
+        }
+    return sum / double(pts.size());
+}
+
+/// (s, t) of p in the face's (a, b) frame and its distance from the face plane.
+bool face_params(const Face& f, const Vec3& p, double& s, double& t, double& plane) {
+    const Vec3 d = p - f.o;
+    const double aa = dot(f.a, f.a), ab = dot(f.a, f.b), bb = dot(f.b, f.b);
+    const double det = aa * bb - ab * ab;
+    if (!(det > 0.0)) return false;
+    const double da = dot(d, f.a), db = dot(d, f.b);
+    s = (bb * da - ab * db) / det;
+    t = (aa * db - ab * da) / det;
+    plane = std::abs(dot(d, f.normal));
+    return true;
+}
+
+SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
+    auto it = o.values.find(k);
+    if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
+    return SourceLoc{scene.file.string(), 0, 0};
+}
+
+} // namespace
+
+std::string RadiosityMethod::description() const {
+    return "radiosity: patches and elements, form factors by Lambert's contour formula or ray "
+           "casting with Embree visibility, Jacobi / Gauss-Seidel / Southwell / direct (Eigen) "
+           "solvers, Gouraud display by camera rays; direct = gather adds every light's direct "
+           "term per pixel sample as raytrace does, the patches carrying only the indirect light";
+}
+
+std::vector<Knob> RadiosityMethod::knobs() const {
+    return {
+        {"patch_size", "0.25", "largest patch edge, metres"},
+        {"form_factor", "raycast", "raycast, analytic, hemicube"},
+        {"hemicube_res", fmt::format("{}", default_hemicube_res), "hemicube face resolution"},
+        {"samples", fmt::format("{}", default_samples),
+         "points per patch for form factors and direct light (rounded up to m x m)"},
+        {"solver", "gauss-seidel", "jacobi, gauss-seidel, southwell, direct"},
+        {"tolerance", "1e-6", "relative residual at which the iterative solvers stop"},
+        {"max_iterations", fmt::format("{}", default_max_iterations),
+         "updates / sweeps / shots before giving up"},
+        {"display", "gouraud", "gouraud (vertex radiosities interpolated) or flat"},
+        {"subdivide", "off", "on: split patches at high radiosity gradients into 4 elements"},
+        {"subdivide_threshold", "0.1", "relative radiosity step between neighbours that splits"},
+        {"direct", "gather",
+         "gather: direct light per displayed sample as raytrace, patches only the indirect; "
+         "patches: all light from the interpolated patches"},
+        {"light_samples", fmt::format("{}", default_light_samples),
+         "area-light points per displayed sample (direct = gather)"},
+        {"bounces", "0", "0: the converged solution; k: direct + exactly k indirect bounces"},
+    };
+}
+
+std::vector<std::string> RadiosityMethod::unsupported(const Scene& scene) const {
+    std::vector<std::string> why = rt::unsupported_common(
+        scene, "radiosity", [](const Material& m, std::vector<std::string>& w) {
+            if (!std::holds_alternative<Lambert>(m.model))
+                w.push_back(fmt::format("material '{}' is not lambert: radiosity patches are "
+                                        "Lambertian (no specular or view-dependent reflection)",
+                                        m.name));
+            else if (m.texture)
+                w.push_back(fmt::format("material '{}' is textured ('{}'): a radiosity patch "
+                                        "carries one albedo, texture lookup is not written",
+                                        m.name, m.texture->file));
+        });
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const Shape& s = scene.objects[i].shape;
+        if (std::holds_alternative<Sphere>(s))
+            why.push_back(fmt::format("object {} is a sphere: radiosity meshes quads, boxes and "
+                                      "meshes only (sphere display lookup not written yet)",
+                                      i));
+        if (std::holds_alternative<Csg>(s))
+            why.push_back(fmt::format("object {} is CSG: radiosity cannot mesh CSG", i));
+    }
+    if (!(scene.world.background == Rgb(0.0)))
+        why.push_back("world.background is not black: radiosity does not model environment "
+                      "light (escaping energy is lost)");
+    return why;
+}
+
+std::vector<Pass> RadiosityMethod::passes(const Scene& scene) const {
+    std::vector<Pass> p;
+    p.push_back({"meshing", true, "faces into patches of patch_size"});
+    p.push_back({"form factors", true,
+                 "N x N matrix, visibility by Embree shadow rays (raycast, analytic) or by the "
+                 "raster depth stage (hemicube)"});
+    bool delta = false, area = false;
+    for (const Light& l : scene.lights) {
+        delta = delta || is_delta_light(l.shape);
+        area = area || std::holds_alternative<AreaLight>(l.shape);
+    }
+    p.push_back({"first gather (delta lights)", delta,
+                 delta ? "point/spot/directional lights: shadow rays from every element"
+                       : "no point, spot or directional light"});
+    p.push_back({"area lights as patches", area,
+                 area ? "area lights become one-sided emitting patches" : "no area lights"});
+    p.push_back({"solve", true, "the discrete system, solver knob"});
+    p.push_back({"subdivision pass", false, "only with subdivide = on"});
+    p.push_back({"display", true, "camera rays, vertex radiosities interpolated"});
+    p.push_back({"direct light at display", !scene.lights.empty(),
+                 scene.lights.empty() ? "no lights"
+                                      : "direct = gather: every light per pixel sample with "
+                                        "shadow rays, as raytrace (off with direct = patches)"});
+    return p;
+}
+
+Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options& options) const {
+    const Stopwatch clock;
+    if (auto k = check_knobs(*this, options); !k) return k.error();
+    if (const auto why = unsupported(scene); !why.empty()) {
+        Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
+                                  "radiosity cannot render this scene: " + why.front());
+        for (size_t i = 1; i < why.size(); ++i)
+            d.notes.push_back(why[i]);
+        return d;
+    }
+    auto patch_size = options.get_double("patch_size", default_patch_size, 1e-6, 1e6);
+    if (!patch_size) return patch_size.error();
+    auto ff = options.get_choice("form_factor", "raycast", {"raycast", "analytic", "hemicube"});
+    if (!ff) return ff.error();
+    auto hemicube_res = options.get_int("hemicube_res", default_hemicube_res, 8, 8192);
+    if (!hemicube_res) return hemicube_res.error();
+    auto samples = options.get_int("samples", default_samples, 1, 1 << 12);
+    if (!samples) return samples.error();
+    auto solver = options.get_choice("solver", "gauss-seidel",
+                                     {"jacobi", "gauss-seidel", "southwell", "direct"});
+    if (!solver) return solver.error();
+    auto tolerance = options.get_double("tolerance", default_tolerance, 1e-15, 0.5);
+    if (!tolerance) return tolerance.error();
+    auto max_it = options.get_int("max_iterations", default_max_iterations, 1, int64_t(1) << 40);
+    if (!max_it) return max_it.error();
+    auto display = options.get_choice("display", "gouraud", {"gouraud", "flat"});
+    if (!display) return display.error();
+    auto subdivide = options.get_choice("subdivide", "off", {"off", "on"});
+    if (!subdivide) return subdivide.error();
+    auto threshold =
+        options.get_double("subdivide_threshold", default_subdivide_threshold, 0.0, 1e6);
+    if (!threshold) return threshold.error();
+    auto direct = options.get_choice("direct", "gather", {"gather", "patches"});
+    if (!direct) return direct.error();
+    auto light_samples =
+        options.get_int("light_samples", default_light_samples, 1, max_light_samples);
+    if (!light_samples) return light_samples.error();
+    auto bounces = options.get_int("bounces", 0, 0, 1 << 20);
+    if (!bounces) return bounces.error();
+    if (scene.image.width < 1 || scene.image.height < 1)
+        return make_error(scene.camera.loc, "image size must be at least 1 x 1");
+    const FormFactorKind kind =
+        *ff == "analytic" ? FormFactorKind::analytic : FormFactorKind::raycast;
+    const bool hemicube = *ff == "hemicube";
+    const SolverKind skind = *solver == "jacobi"      ? SolverKind::jacobi
+                             : *solver == "southwell" ? SolverKind::southwell
+                             : *solver == "direct"    ? SolverKind::direct
+                                                      : SolverKind::gauss_seidel;
+    const bool sub = *subdivide == "on";
+    const int nsamples = int(*samples);
+    const bool gather = *direct == "gather";
+    const int64_t bounce_cap = *bounces;
+
+    // ---- meshing ----------------------------------------------------------------------
+    // Faces first; their patch count is checked against the memory limit before any patch
+    // is built (a tiny patch_size must fail fast, not allocate).
+    std::vector<Face> faces;
+    std::vector<int> face_object;
+    for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& obj = scene.objects[oi];
+        const Material& mat = scene.materials[size_t(rt::resolve_material(scene, obj))];
+        const Rgb rho = std::get<Lambert>(mat.model).albedo;
+        for (Face f : object_faces(obj)) {
+            f.object = int(oi);
+            f.rho = rho;
+            f.exitance = mat.emission * std::numbers::pi;
+            faces.push_back(std::move(f));
+        }
+    }
+    for (const Light& light : scene.lights)
+        if (const auto* al = std::get_if<AreaLight>(&light.shape)) {
+            Face f =
+                parallelogram_face(al->position - al->u * 0.5 - al->v * 0.5, al->u, al->v, false);
+            f.exitance = al->radiance * std::numbers::pi;
+            faces.push_back(std::move(f));
+        }
+    double planned = 0.0;
+    for (const Face& f : faces)
+        planned += patch_count_of(f, *patch_size);
+    const double matrix_bytes =
+        planned * planned * sizeof(double) * (skind == SolverKind::direct ? 2.0 : 1.0);
+    if (matrix_bytes > max_matrix_bytes)
+        return make_error(
+            knob_loc(options, "patch_size", scene),
+            fmt::format("patch_size = {} gives {:.0f} patches: the form-factor "
+                        "matrix {}needs {:.2f} GiB, above the {:.0f} GiB limit; use "
+                        "a larger patch_size",
+                        *patch_size, planned, skind == SolverKind::direct ? "and its LU " : "",
+                        matrix_bytes / double(1u << 30), max_matrix_bytes / double(1u << 30)));
+    Model model;
+    model.object_faces.resize(scene.objects.size());
+    for (Face& f : faces) {
+        f.scale = sub ? 2 : 1;
+        if (f.object >= 0) model.object_faces[size_t(f.object)].push_back(int(model.faces.size()));
+        add_patches(model, std::move(f), *patch_size);
+    }
+    const size_t n = model.patches.size();
+    build_elements(model, {});
+
+    auto rt_scene = EmbreeScene::build(scene);
+    if (!rt_scene) return rt_scene.error();
+    const EmbreeScene& rt = **rt_scene;
+    const Visibility vis_fn{rt};
+    const radiosity::Visibility visible = [&vis_fn](const Vec3& x, const Vec3& nx, const Vec3& y,
+                                                    const Vec3& ny) {
+        return vis_fn(x, nx, y, ny);
+    };
+
+    // ---- form factors -----------------------------------------------------------------
+    const Stopwatch ff_clock;
+    std::vector<std::vector<Vec3>> points(n);
+    for (size_t i = 0; i < n; ++i)
+        points[i] = radiosity::sample_points(model.patches[i].poly, nsamples);
+    radiosity::System sys;
+    sys.n = int(n);
+    sys.F.assign(n * n, 0.0);
+    std::vector<int64_t> row_rays(n, 0);
+    std::vector<Polygon> all_polys(n);
+    std::vector<int> all_ids(n), all_faces(n);
+    for (size_t j = 0; j < n; ++j) {
+        all_polys[j] = model.patches[j].poly;
+        all_ids[j] = int(j);
+        all_faces[j] = model.patches[j].face;
+    }
+    parallel_for(int64_t(n), 1, [&](int64_t b, int64_t e) {
+        std::unique_ptr<radiosity::Hemicube> hc;
+        if (hemicube) hc = std::make_unique<radiosity::Hemicube>(int(*hemicube_res));
+        std::vector<double> row;
+        for (int64_t i = b; i < e; ++i) {
+            const Patch& pi = model.patches[size_t(i)];
+            if (hemicube) {
+                // One hemicube per sample point, each weighted 1/n: the area average of the
+                // point factors (the hemicube at the centre alone is the samples = 1 case).
+                row.assign(n, 0.0);
+                const auto& pts = points[size_t(i)];
+                for (const Vec3& x : pts)
+                    hc->accumulate(x, pi.poly.normal, all_polys, all_ids, pi.face, all_faces,
+                                   1.0 / double(pts.size()), row);
+                std::copy(row.begin(), row.end(), sys.F.begin() + i * int64_t(n));
+                continue;
+            }
+            std::vector<Vec3> fine_i; // built on the first near pair of the row
+            for (size_t j = 0; j < n; ++j) {
+                const Patch& pj = model.patches[j];
+                if (pj.face == pi.face) continue; // coplanar: F = 0
+                // RAD-5: where patches are closer than near_pair_reach patch diameters the
+                // point kernel varies across the patch and the m x m rule is coarse (a
+                // touching pair's reciprocity was 1.7e-2 at 16 points): refine that pair.
+                const double diam = std::sqrt(2.0 * std::max(pi.poly.area, pj.poly.area));
+                const bool near =
+                    length(pi.poly.centroid - pj.poly.centroid) < near_pair_reach * diam;
+                if (near) {
+                    // analytic: 16x receiver points (the contour is exact at each, and the
+                    // far end only aims the visibility ray); raycast: 4x points at both ends
+                    // (16x point pairs, so the double sum's cost stays bounded).
+                    const int refine =
+                        kind == FormFactorKind::analytic ? near_refinement : near_refinement / 4;
+                    if (fine_i.empty())
+                        fine_i = radiosity::sample_points(pi.poly, nsamples * refine);
+                    const std::vector<Vec3> fine_j =
+                        kind == FormFactorKind::analytic
+                            ? points[j]
+                            : radiosity::sample_points(pj.poly, nsamples * refine);
+                    sys.F[size_t(i) * n + j] = radiosity::patch_form_factor(
+                        pi.poly, fine_i, pj.poly, fine_j, kind, visible, row_rays[size_t(i)]);
+                    continue;
+                }
+                sys.F[size_t(i) * n + j] =
+                    radiosity::patch_form_factor(pi.poly, points[size_t(i)], pj.poly, points[j],
+                                                 kind, visible, row_rays[size_t(i)]);
+            }
+        }
+    });
+    const double ff_seconds = ff_clock.wall_seconds();
+    int64_t ff_rays = 0;
+    for (int64_t r : row_rays)
+        ff_rays += r;
+
+    // ---- first gather of delta lights, emission -----------------------------------------
+    std::vector<int64_t> elem_rays(model.elements.size(), 0);
+    auto gather_direct = [&](size_t first, size_t last) {
+        elem_rays.resize(model.elements.size(), 0);
+        parallel_for(int64_t(last - first), 4, [&](int64_t b, int64_t e) {
+            for (int64_t k = b; k < e; ++k) {
+                Element& el = model.elements[first + size_t(k)];
+                const Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
+                const Rgb H =
+                    direct_irradiance(scene, rt, el.poly, nsamples, elem_rays[first + size_t(k)]);
+                el.emission = f.exitance + f.rho * H;
+            }
+        });
+    };
+    gather_direct(0, model.elements.size());
+    // Light patches (area lights: rho 0, exitance E_l) and their exitance. Their light
+    // reaches the other patches through the source D (parameter block), so in the solve they
+    // emit nothing: B'_l = 0.
+    std::vector<int> light_patches;
+    std::vector<Rgb> light_exitance(n, Rgb(0.0));
+    for (size_t i = 0; i < n; ++i) {
+        const Face& f = model.faces[size_t(model.patches[i].face)];
+        if (f.object >= 0) continue;
+        light_patches.push_back(int(i));
+        light_exitance[i] = f.exitance;
+    }
+    std::vector<bool> is_light(n, false);
+    for (int l : light_patches)
+        is_light[size_t(l)] = true;
+    sys.area.resize(n);
+    sys.rho.resize(n);
+    sys.emission.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        const Patch& p = model.patches[i];
+        sys.area[i] = p.poly.area;
+        sys.rho[i] = model.faces[size_t(p.face)].rho;
+        if (is_light[i]) continue; // emission 0 (see above)
+        Rgb arriving(0.0);         // sum_l F_il E_l
+        for (int l : light_patches)
+            arriving += light_exitance[size_t(l)] * sys.F[i * n + size_t(l)];
+        // S_i = E_i + rho_i (H_i + sum_l F_il E_l); the element's emission holds E_i + rho H_i.
+        sys.emission[i] = model.elements[size_t(p.first_element)].emission + sys.rho[i] * arriving;
+    }
+
+    // ---- solve --------------------------------------------------------------------------
+    const Stopwatch solve_clock;
+    radiosity::SolveOptions so;
+    so.kind = skind;
+    so.tolerance = *tolerance;
+    so.max_iterations = *max_it;
+    radiosity::SolveResult sol;
+    // feed: the B' that the indirect term R = rho F feed is gathered from (parameter block):
+    // the solution, or with bounces = k the (k-1)-th Jacobi iterate.
+    std::vector<Rgb> feed;
+    if (bounce_cap == 0) {
+        sol = radiosity::solve(sys, so);
+        if (sol.status != radiosity::SolveStatus::converged)
+            return make_error(knob_loc(options, "solver", scene),
+                              fmt::format("radiosity solver {} did not converge ({}): {}",
+                                          radiosity::solver_name(skind),
+                                          radiosity::status_name(sol.status), sol.message));
+        feed = sol.B;
+    } else {
+        // Exactly k Jacobi updates from B'^(0) = S: B'^(m) holds m indirect bounces.
+        std::vector<Rgb> cur = sys.emission, next(n);
+        for (int64_t m = 0; m < bounce_cap; ++m) {
+            parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
+                for (int64_t i = b; i < e; ++i) {
+                    Rgb g(0.0);
+                    const double* row = sys.F.data() + size_t(i) * n;
+                    for (size_t j = 0; j < n; ++j)
+                        g += cur[j] * row[j];
+                    next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * g;
+                }
+            });
+            if (m + 1 == bounce_cap) feed = cur;
+            std::swap(cur, next);
+        }
+        sol.B = std::move(cur);
+        sol.ambient_display.assign(n, Rgb(0.0));
+        sol.iterations = bounce_cap;
+        sol.residual = radiosity::relative_residual(sys, sol.B);
+    }
+    const double solve_seconds = solve_clock.wall_seconds();
+
+    // R_i = rho_i sum_j F_ij feed_j (+ the Southwell ambient): what gather displays.
+    std::vector<Rgb> indirect(n, Rgb(0.0));
+    if (gather)
+        parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                Rgb g(0.0);
+                const double* row = sys.F.data() + size_t(i) * n;
+                for (size_t j = 0; j < n; ++j)
+                    g += feed[j] * row[j];
+                indirect[size_t(i)] = sys.rho[size_t(i)] * g + sol.ambient_display[size_t(i)];
+            }
+        });
+    for (size_t i = 0; i < n; ++i)
+        model.elements[size_t(model.patches[i].first_element)].B =
+            gather ? indirect[i] : sol.B[i] + sol.ambient_display[i];
+
+    // ---- optional subdivision pass ------------------------------------------------------
+    int64_t split_count = 0;
+    if (sub) {
+        std::vector<bool> split(n, false);
+        for (const Face& f : model.faces)
+            for (int a = f.first_patch; a < f.first_patch + f.patch_count; ++a)
+                for (int b = a + 1; b < f.first_patch + f.patch_count; ++b) {
+                    const Patch& pa = model.patches[size_t(a)];
+                    const Patch& pb = model.patches[size_t(b)];
+                    // Neighbours: centroids closer than 1.5 patch diameters.
+                    const double reach =
+                        1.5 * std::sqrt(2.0 * std::max(pa.poly.area, pb.poly.area));
+                    if (length(pa.poly.centroid - pb.poly.centroid) > reach) continue;
+                    const Rgb ba = sol.B[size_t(a)], bb = sol.B[size_t(b)];
+                    const double step = max_component(vabs(ba - bb));
+                    const double level = std::max(max_component(ba), max_component(bb));
+                    if (level > 0.0 && step > *threshold * level)
+                        split[size_t(a)] = split[size_t(b)] = true;
+                }
+        for (bool s : split)
+            split_count += s ? 1 : 0;
+        build_elements(model, split);
+        elem_rays.assign(model.elements.size(), 0);
+        gather_direct(0, model.elements.size());
+        // Each element gathers from every solved patch: B_e = E_e + rho sum_j F_ej B_j.
+        std::vector<int64_t> sub_rays(model.elements.size(), 0);
+        parallel_for(int64_t(model.elements.size()), 4, [&](int64_t b, int64_t e) {
+            for (int64_t k = b; k < e; ++k) {
+                Element& el = model.elements[size_t(k)];
+                const Patch& own = model.patches[size_t(el.patch)];
+                if (own.element_count == 1) {
+                    el.B = gather ? indirect[size_t(el.patch)]
+                                  : sol.B[size_t(el.patch)] + sol.ambient_display[size_t(el.patch)];
+                    continue;
+                }
+                const std::vector<Vec3> pts = radiosity::sample_points(el.poly, nsamples);
+                // gathered = sum_j F_ej feed_j (light patches have feed 0), lit = sum_l F_el E_l.
+                Rgb gathered(0.0), lit(0.0);
+                if (hemicube) {
+                    radiosity::Hemicube hc{int(*hemicube_res)};
+                    std::vector<double> row(n, 0.0);
+                    for (const Vec3& x : pts)
+                        hc.accumulate(x, el.poly.normal, all_polys, all_ids, own.face, all_faces,
+                                      1.0 / double(pts.size()), row);
+                    for (size_t j = 0; j < n; ++j) {
+                        gathered += feed[j] * row[j];
+                        lit += light_exitance[j] * row[j];
+                    }
+                } else {
+                    for (size_t j = 0; j < n; ++j) {
+                        if (model.patches[j].face == own.face) continue;
+                        const double f = radiosity::patch_form_factor(
+                            el.poly, pts, model.patches[j].poly, points[j], kind, visible,
+                            sub_rays[size_t(k)]);
+                        gathered += feed[j] * f;
+                        lit += light_exitance[j] * f;
+                    }
+                }
+                const Face& face = model.faces[size_t(own.face)];
+                const Rgb R = face.rho * gathered + sol.ambient_display[size_t(el.patch)];
+                el.B = gather ? R : el.emission + face.rho * lit + R;
+            }
+        });
+        for (int64_t r : sub_rays)
+            ff_rays += r;
+    }
+
+    // ---- vertex radiosities --------------------------------------------------------------
+    for (const Element& el : model.elements) {
+        Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
+        for (int k = 0; k < el.corners; ++k) {
+            f.vertex_sum[size_t(el.corner[size_t(k)])] += el.B * el.poly.area;
+            f.vertex_area[size_t(el.corner[size_t(k)])] += el.poly.area;
+        }
+    }
+    // Mesh triangles are faces of their own, so two coplanar triangles of one quad (the
+    // Cornell box's blocks and walls) would each average only their own elements at the
+    // shared edge and show a seam along the diagonal: lattice vertices at the same position
+    // (to vertex_merge_quantum) on coplanar triangles (same unit normal to normal_merge_quantum)
+    // of the same object pool their sums. Creases (different normals) are kept apart.
+    {
+        using Key = std::array<int64_t, 7>;
+        std::map<Key, std::pair<Rgb, double>> pooled;
+        std::vector<std::pair<size_t, Key>> members; // (face * 2^32 + vertex, key)
+        for (size_t fi = 0; fi < model.faces.size(); ++fi) {
+            const Face& f = model.faces[fi];
+            if (!f.triangle || f.object < 0 || f.patch_count == 0) continue;
+            const int ru = f.lattice_u(), rv = f.lattice_v();
+            for (int j = 0; j <= rv; ++j)
+                for (int i = 0; i + j <= ru; ++i) {
+                    const size_t v = size_t(f.vertex_index(i, j));
+                    if (!(f.vertex_area[v] > 0.0)) continue;
+                    const Vec3 p = f.o + f.a * (double(i) / ru) + f.b * (double(j) / rv);
+                    const Key key{f.object,
+                                  std::llround(p.x / vertex_merge_quantum),
+                                  std::llround(p.y / vertex_merge_quantum),
+                                  std::llround(p.z / vertex_merge_quantum),
+                                  std::llround(f.normal.x / normal_merge_quantum),
+                                  std::llround(f.normal.y / normal_merge_quantum),
+                                  std::llround(f.normal.z / normal_merge_quantum)};
+                    auto& [sum, area] = pooled[key];
+                    sum += f.vertex_sum[v];
+                    area += f.vertex_area[v];
+                    members.push_back({(fi << 32) | v, key});
+                }
+        }
+        for (const auto& [id, key] : members) {
+            Face& f = model.faces[id >> 32];
+            const size_t v = id & 0xffffffffu;
+            f.vertex_sum[v] = pooled[key].first;
+            f.vertex_area[v] = pooled[key].second;
+        }
+    }
+    for (Face& f : model.faces)
+        for (size_t v = 0; v < f.vertex_sum.size(); ++v)
+            if (f.vertex_area[v] > 0.0) f.vertex_sum[v] = f.vertex_sum[v] / f.vertex_area[v];
+    const bool gouraud = *display == "gouraud";
+
+    // ---- display by camera rays -------------------------------------------------------------
+    const rt::CameraSetup cam(scene);
+    const int W = scene.image.width, H = scene.image.height, N = std::max(1, scene.image.samples);
+    const StrataGrid pixel_grid = strata_grid(N);
+    RenderResult res;
+    res.image = Image(W, H, 3);
+    std::atomic<int64_t> nan_count{0}, camera_rays{0}, display_shadow_rays{0};
+    const StrataGrid area_grid = strata_grid(int(*light_samples));
+    std::vector<const MaterialModel*> object_model(scene.objects.size());
+    for (size_t oi = 0; oi < scene.objects.size(); ++oi)
+        object_model[oi] =
+            &scene.materials[size_t(rt::resolve_material(scene, scene.objects[oi]))].model;
+    auto radiance_at = [&](const RtHit& h, const SurfaceHit& s, const Vec3& d, Rng& rng,
+                           int64_t& shadow) -> Rgb {
+        const auto& obj_faces = model.object_faces[size_t(h.object)];
+        int best = -1;
+        double bs = 0, bt = 0;
+        if (std::holds_alternative<Mesh>(scene.objects[size_t(h.object)].shape)) {
+            if (h.prim < 0 || size_t(h.prim) >= obj_faces.size()) return Rgb(0.0);
+            best = obj_faces[size_t(h.prim)];
+            double plane = 0;
+            if (!face_params(model.faces[size_t(best)], s.p, bs, bt, plane)) return Rgb(0.0);
+        } else {
+            double best_plane = std::numeric_limits<double>::infinity();
+            for (int fi : obj_faces) {
+                const Face& f = model.faces[size_t(fi)];
+                double fs = 0, ft = 0, plane = 0;
+                if (!face_params(f, s.p, fs, ft, plane)) continue;
+                const double size = std::sqrt(length(f.a) * length(f.b));
+                if (plane > face_plane_slack * size) continue;
+                if (fs < -face_param_slack || ft < -face_param_slack || fs > 1 + face_param_slack ||
+                    ft > 1 + face_param_slack)
+                    continue;
+                if (plane < best_plane) {
+                    best_plane = plane;
+                    best = fi;
+                    bs = fs;
+                    bt = ft;
+                }
+            }
+        }
+        if (best < 0) return Rgb(0.0);
+        const Face& f = model.faces[size_t(best)];
+        if (f.patch_count == 0) return Rgb(0.0);
+        if (dot(d, f.normal) >= 0.0) return Rgb(0.0); // back face: one-sided patches
+        const int ru = f.lattice_u(), rv = f.lattice_v();
+        const double x = std::clamp(bs, 0.0, 1.0) * ru, y = std::clamp(bt, 0.0, 1.0) * rv;
+        Cell c{std::min(int(x), ru - 1), std::min(int(y), rv - 1), false};
+        if (f.triangle) {
+            if (c.i + c.j >= ru) { // rounding past the hypotenuse: the last up cell of the row
+                c.i = std::max(0, ru - 1 - c.j);
+            }
+            c.down = (x - c.i) + (y - c.j) > 1.0 && c.i + c.j + 1 < ru;
+        }
+        const int ei = f.cell_element[size_t(fine_cell_index(f, c))];
+        if (ei < 0) return Rgb(0.0);
+        const Element& el = model.elements[size_t(ei)];
+        Rgb B = el.B;
+        if (gouraud) {
+            auto vtx = [&](int k) { return f.vertex_sum[size_t(el.corner[size_t(k)])]; };
+            if (el.corners == 4) {
+                const double u = std::clamp(
+                    (x - el.lattice[0].x) / (el.lattice[1].x - el.lattice[0].x), 0.0, 1.0);
+                const double v = std::clamp(
+                    (y - el.lattice[0].y) / (el.lattice[3].y - el.lattice[0].y), 0.0, 1.0);
+                B = vtx(0) * ((1 - u) * (1 - v)) + vtx(1) * (u * (1 - v)) + vtx(2) * (u * v) +
+                    vtx(3) * ((1 - u) * v);
+            } else {
+                // Barycentrics in lattice space.
+                const Vec2 p0 = el.lattice[0], p1 = el.lattice[1], p2 = el.lattice[2];
+                const double det = (p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y);
+                double w1 = ((x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (y - p0.y)) / det;
+                double w2 = ((p1.x - p0.x) * (y - p0.y) - (x - p0.x) * (p1.y - p0.y)) / det;
+                w1 = std::clamp(w1, 0.0, 1.0);
+                w2 = std::clamp(w2, 0.0, 1.0 - w1);
+                B = vtx(0) * (1 - w1 - w2) + vtx(1) * w1 + vtx(2) * w2;
+            }
+        }
+        Rgb L = B / std::numbers::pi;
+        if (gather) { // E/pi + direct + R/pi (parameter block)
+            L += f.exitance / std::numbers::pi;
+            L += direct_radiance(scene, rt, *object_model[size_t(h.object)], s, -d, area_grid, rng,
+                                 shadow);
+        }
+        return L;
+    };
+    parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
+        int64_t nans = 0, rays = 0, shadow = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                Rgb sum(0.0);
+                for (int k = 0; k < N; ++k) {
+                    double sx = 0.5, sy = 0.5;
+                    // The raytrace stream: pixel jitter first, then the area-light jitter.
+                    Rng rng = Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k));
+                    if (N > 1) {
+                        sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
+                        sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
+                    }
+                    const rt::Ray ray = cam.ray(x + sx, y + sy);
+                    ++rays;
+                    const RtHit h = rt.intersect(ray.embree(), true);
+                    Rgb L = scene.world.background;
+                    if (h.object >= 0)
+                        L = radiance_at(h, rt.surface(ray.o, ray.d, h), ray.d, rng, shadow);
+                    if (!is_finite(L)) ++nans;
+                    sum += L; // never clamped
+                }
+                res.image.set_rgb(x, y, Vec3f(sum / double(N)));
+            }
+        nan_count += nans;
+        camera_rays += rays;
+        display_shadow_rays += shadow;
+    });
+    if (auto e = rt.check_errors(); !e) return e.error();
+
+    // ---- counters -------------------------------------------------------------------------
+    double row_min = std::numeric_limits<double>::infinity(), row_max = 0.0, recip = 0.0;
+    double max_area = 0.0;
+    for (double a : sys.area)
+        max_area = std::max(max_area, a);
+    for (size_t i = 0; i < n; ++i) {
+        double sum = 0.0;
+        for (size_t j = 0; j < n; ++j) {
+            sum += sys.F[i * n + j];
+            if (j <= i) continue;
+            const double tij = sys.area[i] * sys.F[i * n + j], tji = sys.area[j] * sys.F[j * n + i];
+            const double big = std::max(tij, tji);
+            if (big >= reciprocity_floor * max_area)
+                recip = std::max(recip, std::abs(tij - tji) / big);
+        }
+        row_min = std::min(row_min, sum);
+        row_max = std::max(row_max, sum);
+    }
+    int64_t shadow_rays = 0;
+    for (int64_t r : elem_rays)
+        shadow_rays += r;
+    res.counters["patches"] = double(n);
+    res.counters["elements"] = double(model.elements.size());
+    res.counters["elements_subdivided"] = double(split_count);
+    res.counters["form_factor_seconds"] = ff_seconds;
+    res.counters["solve_seconds"] = solve_seconds;
+    res.counters["rays_form_factor"] = double(ff_rays);
+    res.counters["rays_shadow"] = double(shadow_rays);
+    res.counters["rays_camera"] = double(camera_rays.load());
+    res.counters["rays_shadow_display"] = double(display_shadow_rays.load());
+    res.counters["solver_iterations"] = double(sol.iterations);
+    res.counters["final_residual"] = sol.residual;
+    res.counters["converged"] = bounce_cap == 0 ? 1.0 : 0.0; // bounces = k: truncated on purpose
+    res.counters["bounces"] = double(bounce_cap);
+    res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
+    res.counters["spectral_radius_estimate"] = radiosity::spectral_radius_power(sys, 30);
+    res.counters["convergence_rate"] = sol.rate;
+    res.counters["row_sum_min"] = n ? row_min : 0.0;
+    res.counters["row_sum_max"] = row_max;
+    res.counters["reciprocity_error"] = recip;
+    res.counters["matrix_bytes"] = double(n * n * sizeof(double));
+    res.counters["nan_samples"] = double(nan_count.load());
+    res.counters["triangles"] = double(rt.triangle_count());
+    res.settings["patch_size"] = fmt::format("{}", *patch_size);
+    res.settings["form_factor"] = *ff;
+    res.settings["hemicube_res"] = fmt::format("{}{}", *hemicube_res, hemicube ? "" : " (unused)");
+    res.settings["samples"] = fmt::format("{}", nsamples);
+    res.settings["solver"] = *solver;
+    res.settings["tolerance"] = fmt::format("{}", *tolerance);
+    res.settings["max_iterations"] = fmt::format("{}", *max_it);
+    res.settings["display"] = *display;
+    res.settings["subdivide"] = *subdivide;
+    res.settings["subdivide_threshold"] = fmt::format("{}", *threshold);
+    res.settings["direct"] = *direct;
+    res.settings["light_samples"] =
+        fmt::format("{}{}", *light_samples, gather ? "" : " (unused: direct = patches)");
+    res.settings["bounces"] =
+        bounce_cap == 0 ? std::string("0 (converged)") : fmt::format("{}", bounce_cap);
+    res.settings["threads"] = fmt::format("{}", thread_count());
+    res.wall_seconds = clock.wall_seconds();
+    res.cpu_seconds = clock.cpu_seconds();
+    return res;
+}
+
+std::unique_ptr<Method> make_radiosity_method() {
+    return std::make_unique<RadiosityMethod>();
+}
+
+} // namespace cl

@@ -1,0 +1,388 @@
+#include "core/radiosity/solver.h"
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cl::radiosity {
+
+namespace {
+
+// Iterations between two checks of the observed convergence rate. 64 Jacobi updates of a
+// rho = 0.999 box shrink the residual by 0.999^64 = 0.938, far from the stall margin, while
+// rho = 1 keeps it constant to rounding; a Southwell "iteration" is one shot, so its window is
+// scaled by the patch count (a sweep's worth of shots, several times).
+constexpr int64_t rate_window = 64;
+constexpr int64_t southwell_window_per_patch = 8;
+// Iterations skipped before the first rate window: Gauss-Seidel's max residual rises for the
+// first ~3 sweeps of a rho = 0.999 box (0.999 -> 1.99) before it decays; 8 clears that.
+constexpr int64_t rate_warmup = 8;
+// q >= 1 - stall_margin: the residual did not fall even by 1e-9 per iteration over a whole
+// window. Double rounding of a row sum of N <= 1e4 terms is ~1e-12, so a genuinely converging
+// system (rho <= 1 - 1e-8, the stiffest the knob range sensibly reaches) is never taken for
+// a stalled one.
+constexpr double stall_margin = 1e-9;
+// Below this relative residual double rounding dominates (N products of 1e-16 each, N up
+// to 1e4, with B/E up to 1e3): a stall there is the rounding floor, not a singular system.
+constexpr double rounding_floor = 1e-11;
+// Direct solve: a reciprocal condition number below 1e-12 gives a relative error bound
+// cond * 2^-53 >= 1e-4, worse than any tolerance the knob is for: treat as singular.
+constexpr double min_rcond = 1e-12;
+
+double max_abs_emission(const System& s) {
+    double m = 0.0;
+    for (const Rgb& e : s.emission)
+        m = std::max(m, max_component(vabs(e)));
+    return m;
+}
+
+bool all_finite(const std::vector<Rgb>& B) {
+    for (const Rgb& b : B)
+        if (!is_finite(b)) return false;
+    return true;
+}
+
+/// (F B)_i for one row.
+Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
+    const double* row = &s.F[size_t(i) * size_t(s.n)];
+    Rgb acc(0.0);
+    for (int j = 0; j < s.n; ++j)
+        acc += B[size_t(j)] * row[j];
+    return acc;
+}
+
+/// Checks the observed rate every window; returns true to stop (status set in r).
+bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
+                    const std::vector<double>& monitored, SolveResult& r) {
+    if (k < window + rate_warmup || (k - rate_warmup) % window != 0) return false;
+    const double now = monitored[size_t(k)], then = monitored[size_t(k - window)];
+    if (!(then > 0.0)) return false;
+    const double q = std::pow(now / then, 1.0 / double(window));
+    r.rate = q;
+    if (q >= 1.0 - stall_margin) {
+        r.status = SolveStatus::singular;
+        r.message = now < rounding_floor
+                        ? fmt::format("residual stalled at {:.3g}, the double rounding floor: "
+                                      "tolerance {:.3g} cannot be reached",
+                                      now, o.tolerance)
+                        : fmt::format("residual does not decrease (ratio {:.12f} per iteration "
+                                      "over {} iterations, residual {:.3g}): spectral radius "
+                                      ">= 1, the system is singular (albedo 1 in a closed "
+                                      "enclosure) or divergent",
+                                      q, window, now);
+        return true;
+    }
+    const double predicted = double(k) + std::log(o.tolerance / now) / std::log(q);
+    if (predicted > double(o.max_iterations)) {
+        r.status = SolveStatus::max_iterations;
+        r.predicted_iterations = predicted;
+        r.message = fmt::format("will not converge within max_iterations = {}: residual {:.3g} "
+                                "after {} iterations falls by {:.9f} per iteration, predicted "
+                                "total {:.4g} iterations",
+                                o.max_iterations, now, k, q, predicted);
+        return true;
+    }
+    return false;
+}
+
+void finish(const System& s, SolveResult& r) {
+    r.residual = relative_residual(s, r.B);
+    if (!all_finite(r.B)) {
+        r.status = SolveStatus::non_finite;
+        r.message = "the solution has NaN or Inf values";
+    }
+    if (r.status == SolveStatus::converged && r.ambient_display.empty())
+        r.ambient_display.assign(size_t(s.n), Rgb(0.0));
+    if (r.ambient_display.empty()) r.ambient_display.assign(size_t(s.n), Rgb(0.0));
+}
+
+void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, double e_max) {
+    r.B = s.emission;
+    std::vector<Rgb> next(size_t(s.n));
+    for (int64_t k = 0;; ++k) {
+        double res = 0.0;
+        for (int i = 0; i < s.n; ++i) {
+            next[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, r.B);
+            res = std::max(res, max_component(vabs(next[size_t(i)] - r.B[size_t(i)])));
+        }
+        res /= e_max;
+        r.history.push_back(res);
+        r.iterations = k;
+        if (!std::isfinite(res)) return;
+        if (res <= o.tolerance) return;
+        if (k >= o.max_iterations) {
+            r.status = SolveStatus::max_iterations;
+            r.message =
+                fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
+            return;
+        }
+        if (rate_says_stop(o, rate_window, k, r.history, r)) return;
+        r.B.swap(next);
+    }
+}
+
+void iterate_gauss_seidel(const System& s, const SolveOptions& o, SolveResult& r) {
+    r.B = s.emission;
+    r.history.push_back(relative_residual(s, r.B));
+    for (int64_t k = 0;; ++k) {
+        const double res = r.history.back();
+        r.iterations = k;
+        if (!std::isfinite(res) || res <= o.tolerance) return;
+        if (k >= o.max_iterations) {
+            r.status = SolveStatus::max_iterations;
+            r.message =
+                fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
+            return;
+        }
+        if (rate_says_stop(o, rate_window, k, r.history, r)) return;
+        for (int i = 0; i < s.n; ++i)
+            r.B[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, r.B);
+        r.history.push_back(relative_residual(s, r.B));
+    }
+}
+
+void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, double e_max) {
+    const size_t n = size_t(s.n);
+    r.B = s.emission;
+    std::vector<Rgb> unshot = s.emission; // = E + rho F B - B, the residual (invariant)
+    double total_area = 0.0, rho_area = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        total_area += s.area[i];
+        rho_area += s.area[i] * max_component(s.rho[i]);
+    }
+    const int64_t window = std::max<int64_t>(rate_window, southwell_window_per_patch * s.n);
+    auto residual_now = [&] {
+        double m = 0.0;
+        for (const Rgb& u : unshot)
+            m = std::max(m, max_component(vabs(u)));
+        return m / e_max;
+    };
+    // The rate is watched on the total unshot power sum A_i |dB_i| (relative to its start),
+    // not on the max residual: shooting k changes it by -A_k dB_k (1 - rho_k sum_i F_ki) (with
+    // reciprocity), so it never grows while rho F is a contraction and stays put when rho = 1
+    // in a closed box, whereas the max residual rises while the first shots spread energy.
+    auto power_now = [&] {
+        double p = 0.0;
+        for (size_t i = 0; i < n; ++i)
+            p += s.area[i] * max_component(vabs(unshot[i]));
+        return p;
+    };
+    const double power0 = power_now();
+    std::vector<double> power{1.0};
+    r.history.push_back(residual_now());
+    for (int64_t k = 0;; ++k) {
+        const double res = r.history.back();
+        r.iterations = k;
+        if (!std::isfinite(res) || res <= o.tolerance) break;
+        if (k >= o.max_iterations) {
+            r.status = SolveStatus::max_iterations;
+            r.message = fmt::format("max_iterations = {} shots reached, residual {:.3g}",
+                                    o.max_iterations, res);
+            break;
+        }
+        if (rate_says_stop(o, window, k, power, r)) break;
+        // The shooter: most unshot power (sum over channels of A |dB|).
+        size_t shooter = 0;
+        double best = -1.0;
+        for (size_t i = 0; i < n; ++i) {
+            const Rgb u = vabs(unshot[i]);
+            const double unshot_power = s.area[i] * (u.x + u.y + u.z);
+            if (unshot_power > best) {
+                best = unshot_power;
+                shooter = i;
+            }
+        }
+        const Rgb shot = unshot[shooter];
+        unshot[shooter] = Rgb(0.0);
+        // Receiver i gets rho_i F_ik dB_k: the gathering form of row i, column k (F_ik is
+        // the matrix entry itself, no reciprocity assumed).
+        for (size_t i = 0; i < n; ++i) {
+            const double f = s.F[i * n + shooter];
+            if (f == 0.0) continue;
+            const Rgb add = s.rho[i] * shot * f;
+            r.B[i] += add;
+            unshot[i] += add;
+        }
+        r.history.push_back(residual_now());
+        power.push_back(power_now() / power0);
+    }
+    // Ambient term for display (Cohen et al. 1988): the unshot energy spread uniformly.
+    Rgb unshot_area(0.0);
+    for (size_t i = 0; i < n; ++i)
+        unshot_area += unshot[i] * s.area[i];
+    r.ambient_display.assign(n, Rgb(0.0));
+    if (total_area > 0.0 && rho_area < total_area) {
+        const double reflection_factor = 1.0 / (1.0 - rho_area / total_area);
+        const Rgb ambient = unshot_area * (reflection_factor / total_area);
+        for (size_t i = 0; i < n; ++i)
+            r.ambient_display[i] = s.rho[i] * ambient;
+    }
+}
+
+void solve_direct(const System& s, SolveResult& r) {
+    const int n = s.n;
+    r.B.assign(size_t(n), Rgb(0.0));
+    for (int c = 0; c < 3; ++c) {
+        Eigen::MatrixXd K(n, n);
+        Eigen::VectorXd e(n);
+        for (int i = 0; i < n; ++i) {
+            const double rho = s.rho[size_t(i)][c];
+            for (int j = 0; j < n; ++j)
+                K(i, j) = (i == j ? 1.0 : 0.0) - rho * s.F[size_t(i) * size_t(n) + size_t(j)];
+            e(i) = s.emission[size_t(i)][c];
+        }
+        const Eigen::PartialPivLU<Eigen::MatrixXd> lu(K);
+        const double rcond = lu.rcond();
+        if (!(rcond >= min_rcond)) {
+            r.status = SolveStatus::singular;
+            r.message = fmt::format("I - rho F is singular in channel {} (reciprocal condition "
+                                    "{:.3g} < {:.0e}): albedo 1 in a closed enclosure has no "
+                                    "unique finite solution",
+                                    c, rcond, min_rcond);
+            return;
+        }
+        const Eigen::VectorXd b = lu.solve(e);
+        for (int i = 0; i < n; ++i)
+            r.B[size_t(i)][c] = b(i);
+    }
+    r.iterations = 1;
+}
+
+} // namespace
+
+double relative_residual(const System& s, const std::vector<Rgb>& B) {
+    double res = 0.0;
+    for (int i = 0; i < s.n; ++i) {
+        const Rgb g = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, B);
+        res = std::max(res, max_component(vabs(g - B[size_t(i)])));
+    }
+    const double e_max = max_abs_emission(s);
+    if (e_max == 0.0) return res == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+    return res / e_max;
+}
+
+double spectral_radius_bound(const System& s) {
+    double m = 0.0;
+    for (int i = 0; i < s.n; ++i) {
+        double sum = 0.0;
+        for (int j = 0; j < s.n; ++j)
+            sum += s.F[size_t(i) * size_t(s.n) + size_t(j)];
+        m = std::max(m, sum * max_component(s.rho[size_t(i)]));
+    }
+    return m;
+}
+
+double spectral_radius_power(const System& s, int steps) {
+    // Power iteration from the all-ones vector (positive, so it has a component along the
+    // Perron vector of the nonnegative matrix); the estimate is the growth of the max norm.
+    std::vector<double> x(size_t(s.n), 1.0), y(size_t(s.n));
+    double lambda = 0.0;
+    for (int k = 0; k < steps; ++k) {
+        double norm = 0.0;
+        for (int i = 0; i < s.n; ++i) {
+            const double* row = &s.F[size_t(i) * size_t(s.n)];
+            double acc = 0.0;
+            for (int j = 0; j < s.n; ++j)
+                acc += row[j] * x[size_t(j)];
+            y[size_t(i)] = max_component(s.rho[size_t(i)]) * acc;
+            norm = std::max(norm, std::abs(y[size_t(i)]));
+        }
+        lambda = norm; // x has max norm 1
+        if (!(norm > 0.0)) return 0.0;
+        for (int i = 0; i < s.n; ++i)
+            x[size_t(i)] = y[size_t(i)] / norm;
+    }
+    return lambda;
+}
+
+SolveResult solve(const System& s, const SolveOptions& o) {
+    SolveResult r;
+    const double e_max = max_abs_emission(s);
+    if (s.n == 0 || e_max == 0.0) { // no light: B = 0 exactly
+        r.B.assign(size_t(s.n), Rgb(0.0));
+        r.ambient_display.assign(size_t(s.n), Rgb(0.0));
+        r.history.push_back(0.0);
+        return r;
+    }
+    // Collatz-Wielandt with x = 1: for a nonnegative matrix, min_i (A 1)_i <= spectral radius.
+    // If every row of rho F (in some channel) sums to >= 1 - stall_margin, the system is
+    // singular or divergent before a single iteration (RAD-9: rho = 1, closed enclosure).
+    if (o.kind != SolverKind::direct) {
+        for (int c = 0; c < 3; ++c) {
+            double lower = std::numeric_limits<double>::infinity();
+            for (int i = 0; i < s.n; ++i) {
+                double sum = 0.0;
+                for (int j = 0; j < s.n; ++j)
+                    sum += s.F[size_t(i) * size_t(s.n) + size_t(j)];
+                lower = std::min(lower, s.rho[size_t(i)][c] * sum);
+            }
+            if (lower >= 1.0 - stall_margin) {
+                r.status = SolveStatus::singular;
+                r.B = s.emission;
+                r.history.push_back(relative_residual(s, r.B));
+                r.message = fmt::format(
+                    "every row of rho F sums to at least {:.15f} in channel {}: the spectral "
+                    "radius is >= 1 (Collatz-Wielandt bound), the system is singular (albedo 1 "
+                    "in a closed enclosure) and no iteration can converge",
+                    lower, c);
+                finish(s, r);
+                return r;
+            }
+        }
+    }
+    switch (o.kind) {
+    case SolverKind::jacobi:
+        iterate_jacobi(s, o, r, e_max);
+        break;
+    case SolverKind::gauss_seidel:
+        iterate_gauss_seidel(s, o, r);
+        break;
+    case SolverKind::southwell:
+        iterate_southwell(s, o, r, e_max);
+        break;
+    case SolverKind::direct:
+        solve_direct(s, r);
+        break;
+    }
+    if (r.status == SolveStatus::converged && !r.history.empty() && r.history.size() > 8) {
+        // Observed rate over the last quarter of the run (at least one step).
+        const size_t last = r.history.size() - 1, span = std::max<size_t>(1, last / 4);
+        const double a = r.history[last - span], b = r.history[last];
+        if (a > 0.0 && b > 0.0) r.rate = std::pow(b / a, 1.0 / double(span));
+    }
+    finish(s, r);
+    return r;
+}
+
+const char* solver_name(SolverKind k) {
+    switch (k) {
+    case SolverKind::jacobi:
+        return "jacobi";
+    case SolverKind::gauss_seidel:
+        return "gauss-seidel";
+    case SolverKind::southwell:
+        return "southwell";
+    case SolverKind::direct:
+        return "direct";
+    }
+    return "?";
+}
+
+const char* status_name(SolveStatus s) {
+    switch (s) {
+    case SolveStatus::converged:
+        return "converged";
+    case SolveStatus::max_iterations:
+        return "max_iterations";
+    case SolveStatus::singular:
+        return "singular";
+    case SolveStatus::non_finite:
+        return "non_finite";
+    }
+    return "?";
+}
+
+} // namespace cl::radiosity
