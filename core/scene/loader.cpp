@@ -1092,10 +1092,10 @@ class Loader {
                 c.tolerances.emplace(std::string(key->str()), read_tolerance(*key, *value));
         if (const toml::node* s = t.get("settings"))
             for (const auto& [key, value] :
-                 in_file_order(table(*s, "settings", "[check.settings.METHOD]"))) {
+                 in_file_order(table(*s, "settings", "[check.settings.NAME]"))) {
                 const std::string method(key->str());
                 if (!valid_name(method, true))
-                    fail(*key, fmt::format("method name '{}' must match {}", method,
+                    fail(*key, fmt::format("method or oracle name '{}' must match {}", method,
                                            element_name_pattern));
                 const std::string shown = fmt::format("[check.settings.{}]", method);
                 auto& knobs = c.settings[method];
@@ -1157,6 +1157,7 @@ class Loader {
         const toml::table& t = table(value, pair, "{ metric, max, why }");
         Tolerance tol;
         tol.loc = loc(t.source());
+        tol.key_loc = loc(key.source());
         const toml::node& metric = required(t, "metric", context);
         tol.metric = choice(metric, "metric", k_metrics);
         const bool higher_better = contains(k_higher_is_better, tol.metric);

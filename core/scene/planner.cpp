@@ -90,15 +90,35 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
             }
         }
     }
-    for (const auto& [method_name, knobs] : check.settings) {
+    // [check.settings.NAME]: the method or the oracle NAME validates its own keys.
+    for (const auto& [owner, knobs] : check.settings) {
         const Method* m = nullptr;
         for (const Method* c : methods)
-            if (c->name() == method_name) m = c;
+            if (c->name() == owner) m = c;
+        const OracleCandidate* oc = nullptr;
+        for (const auto& c : oracles)
+            if (c.name == owner) oc = &c;
         SourceLoc loc = knobs.empty() ? check.loc : knobs.begin()->second.loc;
-        if (!m) return make_error(loc, fmt::format("[check.settings.{}]: unknown method", method_name));
-        Options o;
-        o.values = knobs;
-        if (Status s = check_knobs(*m, o); !s) return s.error();
+        if (m) {
+            Options o;
+            o.values = knobs;
+            if (Status s = check_knobs(*m, o); !s) return s.error();
+        } else if (oc) {
+            if (oc->check_settings) {
+                if (Status s = oc->check_settings(knobs); !s) return s.error();
+            } else if (!knobs.empty()) {
+                return make_error(loc, fmt::format("[check.settings.{}]: unknown setting '{}' (oracle "
+                                                   "'{}' takes no settings)",
+                                                   owner, knobs.begin()->first, owner));
+            }
+        } else {
+            std::vector<std::string> names;
+            for (const Method* c : methods) names.push_back(c->name());
+            for (const auto& c : oracles) names.push_back(c.name);
+            return make_error(loc, fmt::format("[check.settings.{}]: neither a method nor an oracle "
+                                               "(known: {})",
+                                               owner, fmt::join(names, ", ")));
+        }
     }
 
     for (const Method* m : methods) {
@@ -123,10 +143,42 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
         po.runs = po.reasons.empty();
         plan.oracles.push_back(std::move(po));
     }
+    // Tolerance keys name real things: a typo would silently drop the bound otherwise.
+    const auto is_method = [&](const std::string& n) {
+        return std::any_of(methods.begin(), methods.end(), [&](const Method* m) { return m->name() == n; });
+    };
+    const auto is_oracle = [&](const std::string& n) {
+        return std::any_of(oracles.begin(), oracles.end(), [&](const OracleCandidate& o) { return o.name == n; });
+    };
+    for (const auto& [pair, tol] : check.tolerances) {
+        const size_t colon = pair.find(':');
+        const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
+        const SourceLoc at = tol.key_loc.known() ? tol.key_loc : tol.loc;
+        if (!is_method(a) && !is_oracle(a))
+            return make_error(at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method nor an oracle", pair, a));
+        if (b != "golden" && !is_method(b) && !is_oracle(b))
+            return make_error(at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method, an oracle nor "
+                                              "\"golden\"", pair, b));
+        if (a == b) return make_error(at, fmt::format("[check.tolerance] \"{}\": a renderer against itself", pair));
+    }
+
+    const auto runs = [](const auto& list, const std::string& n) {
+        return std::any_of(list.begin(), list.end(), [&](const auto& x) { return x.name == n && x.runs; });
+    };
     for (const auto& pm : plan.methods) {
         if (!pm.runs) continue;
-        for (const auto& po : plan.oracles)
-            if (po.runs) plan.comparisons.push_back({pm.name, po.name, "oracle"});
+        for (size_t i = 0; i < plan.oracles.size(); ++i) {
+            const PlannedOracle& po = plan.oracles[i];
+            const auto& only = oracles[i].reference_for;
+            if (po.runs && (only.empty() || contains(only, pm.name)))
+                plan.comparisons.push_back({pm.name, po.name, "oracle"});
+        }
+        for (const auto& [pair, tol] : check.tolerances) {
+            const size_t colon = pair.find(':');
+            const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
+            if (a == pm.name && is_method(b) && runs(plan.methods, b))
+                plan.comparisons.push_back({pm.name, b, "cross"});
+        }
         plan.comparisons.push_back({pm.name, "golden", "regression"});
     }
     plan.probes = !check.probes.empty();

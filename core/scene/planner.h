@@ -7,6 +7,8 @@
 #include "core/scene/method.h"
 #include "core/scene/scene.h"
 
+#include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,10 @@ SceneFeatures scene_features(const Scene& scene);
 struct OracleCandidate {
     std::string name;
     std::vector<std::string> unsupported;
+    std::vector<std::string> reference_for; ///< methods it is compared with; empty: all
+    /// Validates the scene's [check.settings.NAME] for this oracle (unknown key or bad value:
+    /// bad_input at its location). Empty: the oracle takes no settings (any key is an error).
+    std::function<Status(const std::map<std::string, SettingValue>&)> check_settings;
 };
 
 struct PlannedMethod {
@@ -49,8 +55,8 @@ struct PlannedOracle {
 
 struct PlannedComparison {
     std::string method;
-    std::string against; ///< an oracle name, or "golden" (regression)
-    std::string kind;    ///< "oracle" | "regression"
+    std::string against; ///< an oracle name, a method name (cross), or "golden" (regression)
+    std::string kind;    ///< "oracle" | "cross" | "regression"
 };
 
 struct Plan {
@@ -63,8 +69,10 @@ struct Plan {
     std::string truth;   ///< ground truth for error-vs-time ("" when none runs)
 };
 
-/// Builds the plan. Names in [check].methods/oracles/truth that are not in the tables are
-/// bad_input errors at their location.
+/// Builds the plan. Names in [check].methods/oracles/truth and in [check.tolerance] keys that
+/// are not in the tables are bad_input errors at their location. Method-against-method
+/// ("cross") comparisons run only where the scene names the pair in [check.tolerance]: two
+/// algorithms agree only as far as their discretisations do, so the bound is the scene's.
 Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& methods,
                          const std::vector<OracleCandidate>& oracles);
 

@@ -213,6 +213,7 @@ struct Tolerance {
     double threshold = 0.01; ///< fraction_over only: relative error a pixel may have
     std::string why;
     SourceLoc loc;
+    SourceLoc key_loc; ///< of the "a:b" key, for unknown-name errors
 };
 
 /// A knob value as written; the method that owns the knob parses and checks it.

@@ -11,13 +11,23 @@
 /// | quality         | ignored                       | a closed form has one quality                  |
 ///
 /// Recognised scenes (anything else: unsupported() gives each recogniser's reason):
-/// 1. lambert-plane: one quad, lambert material (no texture), any number of point, spot and
-///    directional lights (no area light). A single plane cannot shadow itself or see itself,
-///    so the answer is exact for every method (direct light = all light):
+/// 1. lambert-plane: one quad, lambert (or phong / blinn-phong: see below) material (a
+///    nearest/bilinear texture multiplies rho:
+///    texture.h, GL 4.5 section 8.14.2, pixel centres only), any number of point, spot,
+///    directional and area lights; area lights must be rectangles parallel to the plane.
+///    A single plane cannot shadow itself or see itself, so the answer is exact for every
+///    method (direct light = all light):
 ///      L = emission (front face seen) + sum_lights (rho/pi) E_perp max(0, n.l),
 ///    E_perp = I/r^2 (point), I smoothstep(t)/r^2 (spot), E (directional); n turned toward the
 ///    viewer (two-sided). Sources: scene-format.md "Lights", Lambert's cosine law;
-///    RT-11 for E = I h/(h^2+x^2)^1.5.
+///    RT-11 for E = I h/(h^2+x^2)^1.5. Area light of radiance L_e: rho L_e F with F the
+///    point-to-parallel-rectangle view factor (Howell B-3 summed over four signed
+///    sub-rectangles, closed_forms.h); 0 behind the emitter's plane.
+///    Empirical models (scene-format.md "Materials"; Phong, CACM 18(6) 1975; Blinn, SIGGRAPH
+///    1977) add rho (x) I_a once and, per delta light with n.l > 0, k_s (E_perp/pi)
+///    max(0, r.v)^h (phong, r = 2(n.l)n - l) or k_s (E_perp/pi) max(0, n.h)^h (blinn-phong,
+///    h = normalize(l + v)); v toward the eye. A highlight under an area light has no closed
+///    form here (refused).
 /// 2. mirror-emitter: two quads, one mirror (reflectance rho, optional emission), one emitter
 ///    (lambert, albedo 0, emission L_e), no lights. Per ray: the nearest quad; mirror pixels
 ///    are emission + rho * (L_e if the mirrored ray meets the emitter's front face, 0 on its
@@ -41,12 +51,18 @@
 ///    A method that stops after b bounces gives E (1 - rho^(b+1)) / (1 - rho) (closed_forms.h
 ///    furnace_radiance_truncated): relative deficit rho^(b+1). Source: the furnace test,
 ///    stiff-cases.md RAD-6; DESIGN.md section 5. Whitted ray tracing gives E (no GI).
+/// 5. emitter-quads (camera-projection grid, DESIGN.md section 5): any number of quads, all
+///    lambert with albedo 0 (each may emit), no lights. Per ray: the nearest quad's emission on
+///    its front face, 0 on its back, background on a miss; albedo 0 makes it exact for GI
+///    methods too. With samples = 1 this is the point-sampled image, each pixel centre decided
+///    inside or outside in double: a camera that is a pixel off, or a wrong fov, fails it.
 
 #include "oracles/analytic/analytic.h"
 
 #include "core/base/timing.h"
 #include "core/math/transform.h"
 #include "oracles/analytic/closed_forms.h"
+#include "oracles/analytic/texture.h"
 
 #include <fmt/format.h>
 
@@ -54,7 +70,9 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
+#include <vector>
 
 namespace cl {
 
@@ -63,6 +81,10 @@ namespace {
 constexpr double series_cutoff = 1e-12;
 constexpr int max_internal_paths = 128; // F^m < 1e-12 needs m = 9 at F = 0.04; F <= 0.8 fits
 constexpr double inf = std::numeric_limits<double>::infinity();
+// Area lights: |cos| between u and v, and |sin| between the light's and the plane's normals,
+// allowed for "a rectangle parallel to the plane". Scene vectors are exact decimals (a tilt of
+// 1e-12 rad changes the view factor by ~1e-12 relative, below the oracle's double rounding).
+constexpr double rectangle_tolerance = 1e-12;
 
 // 8-point Gauss-Legendre on [-1, 1] (Abramowitz and Stegun, table 25.4).
 constexpr std::array<double, 4> gl_x = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
@@ -171,20 +193,34 @@ class Solver {
 
 class LambertPlane final : public Solver {
   public:
-    LambertPlane(const Scene& s, const WQuad& q, const Material& m)
-        : m_scene(s), m_q(q), m_rho(std::get<Lambert>(m.model).albedo), m_emission(m.emission) {}
+    LambertPlane(const Scene& s, const WQuad& q, const Material& m,
+                 std::shared_ptr<const analytic::PlaneTexture> tex = nullptr)
+        : m_scene(s), m_q(q), m_emission(m.emission), m_tex(std::move(tex)) {
+        if (const auto* l = std::get_if<Lambert>(&m.model)) {
+            m_rho = l->albedo;
+        } else if (const auto* p = std::get_if<Phong>(&m.model)) {
+            m_rho = p->albedo, m_ks = p->specular, m_h = p->exponent, m_lobe = Lobe::phong;
+        } else {
+            const auto& b = std::get<BlinnPhong>(m.model);
+            m_rho = b.albedo, m_ks = b.specular, m_h = b.exponent, m_lobe = Lobe::blinn;
+        }
+    }
     std::string model() const override { return "lambert-plane"; }
     std::string formula() const override {
-        return "L = emission(front) + sum_lights rho/pi * E_perp * max(0, n.l); E_perp = I/r^2 "
-               "(point), I*smoothstep(t)/r^2 (spot), E (directional)";
+        return "L = emission(front) [+ rho I_a + k_s E_perp/pi lobe^h for phong/blinn-phong] + sum_lights rho/pi * E_perp * max(0, n.l); E_perp = I/r^2 "
+               "(point), I*smoothstep(t)/r^2 (spot), E (directional); area: rho L_e F, F the "
+               "point-to-parallel-rectangle view factor (Howell B-3, four sub-rectangles)";
     }
     Eval eval(const Ray& r) const override {
         double t = 0;
         if (!m_q.hit(r, t)) return {m_scene.world.background, true, 0};
         const Vec3 p = r.o + r.d * t;
+        const Rgb rho = m_tex ? m_rho * m_tex->at(p) : m_rho; // texture.h
         const bool front = dot(r.d, m_q.n) < 0;
         const Vec3 n = front ? m_q.n : -m_q.n;
         Rgb L = front ? m_emission : Rgb(0.0);
+        if (m_lobe != Lobe::none) L += rho * m_scene.world.ambient; // once, not per light
+        const Vec3 v = -normalize(r.d);
         for (const Light& light : m_scene.lights) {
             Vec3 l;
             Rgb e;
@@ -199,21 +235,48 @@ class LambertPlane final : public Solver {
                 l = to / std::sqrt(r2);
                 const double cos_a = dot(normalize(sl->direction), -l);
                 e = sl->intensity * (analytic::spot_factor(cos_a, sl->cone, sl->blend) / r2);
+            } else if (const auto* al = std::get_if<AreaLight>(&light.shape)) {
+                L += rho * area_light_factor(*al, p, n);
+                continue;
             } else {
                 const auto& dl = std::get<DirectionalLight>(light.shape);
                 l = -normalize(dl.direction);
                 e = dl.irradiance;
             }
             const double c = dot(n, l);
-            if (c > 0) L += m_rho * e * (c / std::numbers::pi);
+            if (!(c > 0)) continue; // below the horizon: no term at all (brdf.h convention)
+            L += rho * e * (c / std::numbers::pi);
+            if (m_lobe == Lobe::none) continue;
+            const double x = m_lobe == Lobe::phong ? dot(n * (2.0 * c) - l, v) : dot(n, normalize(l + v));
+            if (x > 0) L += m_ks * e * (std::pow(x, m_h) / std::numbers::pi);
         }
         return {L, true, front ? 1 : 2};
     }
 
   private:
+    /// L_e F for a rectangular area light parallel to the plane (the recogniser checked both):
+    /// F the point-to-parallel-rectangle view factor (closed_forms.h), 0 when the point is
+    /// behind the emitter or the viewer-facing side of the plane looks away from it.
+    static Rgb area_light_factor(const AreaLight& a, const Vec3& p, const Vec3& n) {
+        const Vec3 nl = normalize(cross(a.u, a.v));
+        const Vec3 dp = p - a.position;
+        const double h = dot(dp, nl);
+        if (!(h > 0) || !(dot(n, nl) < 0)) return Rgb(0.0);
+        const double lu = length(a.u), lv = length(a.v);
+        const double x = dot(dp, a.u / lu), y = dot(dp, a.v / lv);
+        const double f = analytic::parallel_rectangle_view_factor(-0.5 * lu - x, 0.5 * lu - x,
+                                                                  -0.5 * lv - y, 0.5 * lv - y, h);
+        return a.radiance * f;
+    }
+
+    enum class Lobe { none, phong, blinn };
     const Scene& m_scene;
     WQuad m_q;
     Rgb m_rho, m_emission;
+    Rgb m_ks{0.0};
+    double m_h = 1.0;
+    Lobe m_lobe = Lobe::none;
+    std::shared_ptr<const analytic::PlaneTexture> m_tex; ///< null: untextured
 };
 
 // ---- 2. Perfect mirror in front of an emitter ---------------------------------------------
@@ -399,6 +462,38 @@ class Furnace final : public Solver {
     Rgb m_L;
 };
 
+// ---- 5. Emitter quads: the camera-projection grid -------------------------------------------
+
+class EmitterQuads final : public Solver {
+  public:
+    EmitterQuads(const Scene& s, std::vector<WQuad> quads, std::vector<Rgb> emission)
+        : m_scene(s), m_q(std::move(quads)), m_e(std::move(emission)) {}
+    std::string model() const override { return "emitter-quads"; }
+    std::string formula() const override {
+        return "L = emission of the nearest quad's front face (0 on a back face), background on "
+               "a miss; every quad lambert with albedo 0, no lights";
+    }
+    Eval eval(const Ray& r) const override {
+        double best = inf;
+        int hit = -1;
+        for (size_t i = 0; i < m_q.size(); ++i) {
+            double t = 0;
+            if (m_q[i].hit(r, t) && t < best) {
+                best = t;
+                hit = int(i);
+            }
+        }
+        if (hit < 0) return {m_scene.world.background, true, 0};
+        const bool front = dot(r.d, m_q[size_t(hit)].n) < 0;
+        return {front ? m_e[size_t(hit)] : Rgb(0.0), true, 1 + 2 * hit + (front ? 0 : 1)};
+    }
+
+  private:
+    const Scene& m_scene;
+    std::vector<WQuad> m_q;
+    std::vector<Rgb> m_e;
+};
+
 // ---- recognition ---------------------------------------------------------------------------
 
 std::string textured(const Material& m) {
@@ -420,14 +515,30 @@ Expected<std::unique_ptr<Solver>> lambert_plane(const Scene& s) {
     if (s.objects.size() != 1 || !std::holds_alternative<Quad>(s.objects[0].shape))
         return make_error({}, "needs exactly one object, a quad");
     const Material* m = material_of(s, s.objects[0]);
-    if (!m || !std::holds_alternative<Lambert>(m->model))
-        return make_error({}, "the quad's material is not lambert");
-    if (m->texture) return make_error({}, textured(*m));
+    if (!m || !(std::holds_alternative<Lambert>(m->model) || std::holds_alternative<Phong>(m->model) ||
+                std::holds_alternative<BlinnPhong>(m->model)))
+        return make_error({}, "the quad's material is not lambert, phong or blinn-phong");
+    const bool empirical = !std::holds_alternative<Lambert>(m->model);
+    std::shared_ptr<const analytic::PlaneTexture> tex;
+    if (m->texture) {
+        auto t = analytic::PlaneTexture::load(s, s.objects[0], *m);
+        if (!t) return t.error();
+        tex = std::make_shared<const analytic::PlaneTexture>(std::move(*t));
+    }
     if (s.lights.empty()) return make_error({}, "needs at least one light");
+    const WQuad q = WQuad::of(s.objects[0]);
     for (const auto& l : s.lights)
-        if (std::holds_alternative<AreaLight>(l.shape))
-            return make_error({}, "area lights have no closed form here yet");
-    return std::unique_ptr<Solver>(new LambertPlane(s, WQuad::of(s.objects[0]), *m));
+        if (const auto* a = std::get_if<AreaLight>(&l.shape)) {
+            const double lu = length(a->u), lv = length(a->v);
+            if (std::fabs(dot(a->u, a->v)) > rectangle_tolerance * lu * lv)
+                return make_error({}, "an area light is not a rectangle (u not perpendicular to v)");
+            if (empirical)
+                return make_error({}, "a phong/blinn-phong highlight under an area light has no closed form here");
+            if (length(cross(normalize(cross(a->u, a->v)), q.n)) > rectangle_tolerance)
+                return make_error({}, "an area light is not parallel to the plane (only the "
+                                      "parallel-rectangle view factor is solved here)");
+        }
+    return std::unique_ptr<Solver>(new LambertPlane(s, q, *m, std::move(tex)));
 }
 
 Expected<std::unique_ptr<Solver>> mirror_emitter(const Scene& s) {
@@ -571,21 +682,37 @@ Expected<std::unique_ptr<Solver>> furnace(const Scene& s) {
     return std::unique_ptr<Solver>(new Furnace(rho, e));
 }
 
+Expected<std::unique_ptr<Solver>> emitter_quads(const Scene& s) {
+    if (!s.lights.empty()) return make_error({}, "the closed form covers emission only: no lights");
+    if (s.objects.empty()) return make_error({}, "needs at least one quad");
+    std::vector<WQuad> quads;
+    std::vector<Rgb> emission;
+    for (const auto& o : s.objects) {
+        if (!std::holds_alternative<Quad>(o.shape)) return make_error({}, "every object must be a quad");
+        const Material* m = material_of(s, o);
+        if (!m) return make_error({}, "unknown material");
+        if (auto why = emitter_reason(*m); !why.empty()) return make_error({}, why);
+        quads.push_back(WQuad::of(o));
+        emission.push_back(m->emission);
+    }
+    return std::unique_ptr<Solver>(new EmitterQuads(s, std::move(quads), std::move(emission)));
+}
+
 Expected<std::unique_ptr<Solver>> recognise(const Scene& s, std::vector<std::string>* reasons) {
     std::vector<std::string> why;
     if (s.image.width < 1 || s.image.height < 1) {
         if (reasons) reasons->push_back("empty image");
         return make_error({}, "empty image");
     }
-    for (auto* fn : {&lambert_plane, &mirror_emitter, &glass_slab, &furnace}) {
+    for (auto* fn : {&lambert_plane, &mirror_emitter, &glass_slab, &furnace, &emitter_quads}) {
         auto r = fn(s);
         if (r) return r;
         why.push_back(r.error().message);
     }
     const std::string all = fmt::format(
         "not a calibration scene with a closed form here (lambert-plane: {}; mirror-emitter: {}; "
-        "glass-slab: {}; furnace: {})",
-        why[0], why[1], why[2], why[3]);
+        "glass-slab: {}; furnace: {}; emitter-quads: {})",
+        why[0], why[1], why[2], why[3], why[4]);
     if (reasons) reasons->push_back(all);
     return make_error({}, all);
 }
@@ -593,9 +720,9 @@ Expected<std::unique_ptr<Solver>> recognise(const Scene& s, std::vector<std::str
 } // namespace
 
 std::string AnalyticOracle::description() const {
-    return "closed forms: Lambertian plane under point/spot/directional lights, mirror in front "
+    return "closed forms: Lambertian plane under point/spot/directional lights and parallel rectangular area lights, mirror in front "
            "of an emitter, glass slab (all internal reflections summed) in front of an emitter, "
-           "furnace box (L = E / (1 - rho))";
+           "furnace box (L = E / (1 - rho)), emissive quads seen point-sampled (camera grid)";
 }
 
 std::vector<std::string> AnalyticOracle::unsupported(const Scene& scene) const {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace cl::analytic {
 
@@ -51,6 +52,17 @@ double furnace_radiance_truncated(double emission, double rho, int bounces) {
     for (int i = 0; i <= bounces; ++i, term *= rho)
         sum += term;
     return sum;
+}
+
+double corner_view_factor(double x, double y, double h) {
+    const double a = x / h, b = y / h;
+    const double sa = std::sqrt(1.0 + a * a), sb = std::sqrt(1.0 + b * b);
+    return (a / sa * std::atan(b / sa) + b / sb * std::atan(a / sb)) / (2.0 * std::numbers::pi);
+}
+
+double parallel_rectangle_view_factor(double x0, double x1, double y0, double y1, double h) {
+    return corner_view_factor(x1, y1, h) - corner_view_factor(x0, y1, h) -
+           corner_view_factor(x1, y0, h) + corner_view_factor(x0, y0, h);
 }
 
 } // namespace cl::analytic

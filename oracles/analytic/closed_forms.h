@@ -48,4 +48,21 @@ double furnace_radiance(double emission, double rho);
 /// (b is small where it matters; the geometric form loses digits as rho -> 1).
 double furnace_radiance_truncated(double emission, double rho, int bounces);
 
+/// View factor from a differential area to a parallel rectangle [0, X] x [0, Y] whose corner
+/// lies straight above it at height h (both facing each other): Howell, "A Catalog of Radiation
+/// Heat Transfer Configuration Factors", case B-3, with A = X/h, B = Y/h:
+///   F = 1/(2 pi) [ A/sqrt(1+A^2) atan(B/sqrt(1+A^2)) + B/sqrt(1+B^2) atan(A/sqrt(1+B^2)) ].
+/// It is F = integral over the rectangle of cos(theta) cos(theta') / (pi r^2) dA with
+/// cos = h/r on both sides, and the formula is odd in X and in Y (as that integral is when
+/// X or Y changes sign), so negative X, Y give the signed integral.
+double corner_view_factor(double x, double y, double h);
+
+/// View factor to the parallel rectangle [x0, x1] x [y0, y1], coordinates in the emitter plane
+/// measured from the foot of the receiving point, height h > 0: the corner form summed over
+/// four signed sub-rectangles (inclusion-exclusion, valid inside and outside the footprint):
+///   F = G(x1, y1) - G(x0, y1) - G(x1, y0) + G(x0, y0),  G = corner_view_factor.
+/// A Lambertian emitter of radiance L_e gives the irradiance E = pi L_e F, and a Lambertian
+/// receiver of albedo rho the radiance rho E / pi = rho L_e F.
+double parallel_rectangle_view_factor(double x0, double x1, double y0, double y1, double h);
+
 } // namespace cl::analytic

@@ -3,6 +3,7 @@
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
 #include "core/math/transform.h"
+#include "core/scene/method.h"
 #include "core/scene/tessellate.h"
 #include "oracles/common/cache.h"
 #include "oracles/common/process.h"
@@ -217,12 +218,38 @@ json blender_description(const Scene& scene, BlenderEngine engine, Quality quali
         d["meshes"].push_back(jm);
     }
     const bool ci = quality == Quality::ci;
-    d["cycles"] = {{"samples", ci ? 64 : 1024}, {"max_bounces", 16}, {"diffuse_bounces", 0},
+    // check_settings() has validated the value before any render; a bad one here means 0.
+    const auto gi = blender_cycles_bounces(scene);
+    const int diffuse = gi ? *gi : 0;
+    const bool gi_given = scene.check.settings.count("cycles") && scene.check.settings.at("cycles").count("bounces");
+    d["cycles"] = {{"samples", ci ? 64 : 1024}, {"max_bounces", 16 + diffuse}, {"diffuse_bounces", diffuse},
                    {"glossy_bounces", 16}, {"transmission_bounces", 16}, {"caustics", false}};
+    if (gi_given) d["cycles"]["emitters_as_lights"] = false;
     d["eevee"] = {{"samples", area_lights ? (ci ? 16 : 64) : 1}, {"soft_shadows", area_lights},
                   {"shadow_map", ci ? 2048 : 4096}, {"filter_size", area_lights ? 0.01 : 1.5}};
     d["seeds"] = engine == BlenderEngine::cycles && ci ? json::array({0, 1}) : json::array({0});
     return d;
+}
+
+Expected<int> blender_cycles_bounces(const Scene& scene) {
+    const auto it = scene.check.settings.find("cycles");
+    if (it == scene.check.settings.end()) return 0;
+    Options o;
+    o.values = it->second;
+    for (const auto& [k, v] : o.values)
+        if (k != "bounces")
+            return make_error(v.loc, fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces)", k));
+    auto b = o.get_int("bounces", 0, 0, 1000); // pathtrace's own range
+    if (!b) return b.error();
+    return int(*b);
+}
+
+Status BlenderOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
+    if (m_engine != BlenderEngine::cycles) return Oracle::check_settings(settings);
+    Scene probe;
+    probe.check.settings["cycles"] = settings;
+    if (auto b = blender_cycles_bounces(probe); !b) return b.error();
+    return Ok{};
 }
 
 Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality, const fs::path& work_dir) const {

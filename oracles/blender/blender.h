@@ -8,7 +8,7 @@
 /// | setting            | ci            | full          | meaning                                       |
 /// |--------------------|---------------|---------------|-----------------------------------------------|
 /// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for the noise floor |
-/// | cycles bounces     | diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what Whitted ray tracing computes |
+/// | cycles bounces     | diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k (blender_cycles_bounces) |
 /// | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within +-0.015 px of the pixel centre |
 /// | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA samples; 1 = the pixel centre      |
 /// | eevee shadow maps  | 2048          | 4096          | cube and cascade size, high bit depth         |
@@ -34,6 +34,9 @@ class BlenderOracle final : public Oracle {
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
+    /// cycles: [check.settings.cycles] bounces (see blender_cycles_bounces); eevee and
+    /// workbench take no settings.
+    Status check_settings(const std::map<std::string, SettingValue>& settings) const override;
 
   private:
     BlenderEngine m_engine;
@@ -41,6 +44,17 @@ class BlenderOracle final : public Oracle {
 };
 
 std::unique_ptr<Oracle> make_blender_oracle(BlenderEngine engine, const OracleConfig& config);
+
+/// [check.settings.cycles] bounces = k (0..1000, default 0): Cycles diffuse_bounces = k and
+/// max_bounces = k + 16 (room for the 16 glossy/transmission bounces), so that k means what
+/// pathtrace `bounces` means: direct light plus k diffuse inter-reflections from light sources
+/// (sheet 6: Cycles max = diffuse = k equals POV recursion_limit k). Cycles also samples
+/// emissive meshes as lights (NEE), which adds one more reflection at a path's last vertex
+/// than pathtrace sees (sheet 6, the furnace: Cycles k-1 = POV k); with bounces given, the
+/// materials' "multiple importance" (sample_as_light) is therefore switched off, so emissive
+/// surfaces are reached by BSDF rays only, as in pathtrace, and k counts the same for both.
+/// Unknown keys and bad values: bad_input at the value's location.
+Expected<int> blender_cycles_bounces(const Scene& scene);
 
 /// The JSON the loader reads (without output_dir and save_blend), for `crosslight export --to blender`.
 nlohmann::json blender_description(const Scene& scene, BlenderEngine engine, Quality quality);

@@ -200,6 +200,11 @@ def main():
     scene.camera = cam_ob
 
     materials = [make_material(i, m) for i, m in enumerate(d.get("materials", []))]
+    # With diffuse bounces asked for, emissive meshes are reached by BSDF rays only (as in
+    # pathtrace): no NEE to them, so a bounce count means the same for both (blender.h).
+    if not bool((d.get("cycles") or {}).get("emitters_as_lights", True)):
+        for mat in materials:
+            mat.cycles.sample_as_light = False
     for i, m in enumerate(d.get("meshes", [])):
         make_mesh(i, m, materials)
     for i, l in enumerate(d.get("lights", [])):

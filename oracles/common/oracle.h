@@ -5,6 +5,7 @@
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
+#include "core/scene/planner.h"
 #include "core/scene/scene.h"
 
 #include <cstdint>
@@ -42,6 +43,9 @@ struct Reference {
     /// A second render with another seed (Monte Carlo references at ci quality): the
     /// difference of the two measures the reference's own noise floor.
     std::optional<Image> second_seed;
+    /// Extra per-pixel outputs of the reference by name (e.g. the opengl oracle's "coverage",
+    /// "depth"); empty when the oracle has none. Stored in the cache as aov_<name>.exr.
+    std::map<std::string, Image> aovs;
     Provenance provenance;
 };
 
@@ -60,9 +64,20 @@ class Oracle {
     virtual std::string description() const = 0;
     /// Reasons this oracle cannot render the scene; empty when it can.
     virtual std::vector<std::string> unsupported(const Scene& scene) const = 0;
+    /// The methods this oracle is a reference for; empty: every method. A twin of one
+    /// algorithm (opengl draws what raster draws: the same tessellation) says so here, so the
+    /// planner does not compare it with methods that render exact shapes.
+    virtual std::vector<std::string> reference_for() const { return {}; }
     /// Renders in `work_dir` (created by the caller, private to this call).
     virtual Expected<Reference> render(const Scene& scene, Quality quality,
                                        const std::filesystem::path& work_dir) const = 0;
+    /// Checks the scene's [check.settings.NAME] table for this oracle: every key must be one
+    /// the oracle reads, with a valid value (bad_input at the key's location otherwise).
+    /// Default: the oracle takes no settings, so any key is an error.
+    virtual Status check_settings(const std::map<std::string, SettingValue>& settings) const;
 };
+
+/// The oracle as the planner sees it for this scene: name, unsupported() and check_settings().
+OracleCandidate oracle_candidate(const Oracle& oracle, const Scene& scene);
 
 } // namespace cl

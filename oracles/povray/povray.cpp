@@ -70,15 +70,26 @@ Diagnostic parse_failure(const Scene& scene, const Sdl& sdl, const std::string& 
 Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, const fs::path& work_dir) const {
     const std::string version = povray_version();
     if (version.empty()) return make_error(SourceLoc{}, "povray is not installed (Debian package povray)", ErrorKind::tool);
-    SdlOptions so;
-    so.area_light_grid = quality == Quality::ci ? 8 : 16;
+    auto sdl_options = povray_sdl_options(scene, quality);
+    if (!sdl_options) return sdl_options.error();
+    const SdlOptions so = *sdl_options;
+    const bool radiosity = so.radiosity.recursion_limit > 0;
+    // Radiosity with more than one thread is not reproducible (sheet 5); +WT1 is.
+    const std::string threads = radiosity ? "+WT1" : "+WT2";
     const Sdl sdl = write_sdl(scene, so);
     const int w = scene.image.width, h = scene.image.height;
     std::map<std::string, std::string> settings{
         {"quality", quality_name(quality)}, {"width", std::to_string(w)}, {"height", std::to_string(h)},
         {"area_light_grid", std::to_string(so.area_light_grid)}, {"max_trace_level", std::to_string(so.max_trace_level)},
         {"adc_bailout", fmt::format("{}", so.adc_bailout)}, {"fade_distance", fmt::format("{}", so.fade_distance)},
-        {"output", "+FE (half EXR)"}, {"antialias", "-A"}, {"threads", "+WT2"}};
+        {"output", "+FE (half EXR)"}, {"antialias", "-A"}, {"threads", threads}};
+    if (radiosity) {
+        const SdlRadiosity& r = so.radiosity;
+        settings["radiosity"] = fmt::format("recursion_limit {} count {} nearest_count {} error_bound {} "
+                                            "pretrace_end {} low_error_factor {} adc_bailout {}",
+                                            r.recursion_limit, r.count, r.nearest_count, r.error_bound,
+                                            r.pretrace_end, r.low_error_factor, r.adc_bailout);
+    }
     const std::string key = reference_key(sdl.text, version, settings);
     const std::optional<ReferenceCache> cache =
         m_config.cache_root.empty() ? std::nullopt : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
@@ -101,7 +112,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     ProcessSpec spec;
     bool sandboxed = false;
     spec.argv = povray_command(work_dir, {"-D", "+Iscene.pov", "+Oout.exr", "+FE", fmt::format("+W{}", w),
-                                          fmt::format("+H{}", h), "-A", "-UA", "+WT2", "-P"},
+                                          fmt::format("+H{}", h), "-A", "-UA", threads, "-P"},
                                sandboxed);
     spec.work_dir = work_dir;
     spec.timeout_seconds = timeout;
@@ -133,6 +144,23 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     if (cache)
         if (Status s = cache->store(name(), key, ref); !s) p.log += "\n[crosslight] cache store failed: " + s.error().message;
     return ref;
+}
+
+Expected<SdlOptions> povray_sdl_options(const Scene& scene, Quality quality) {
+    SdlOptions so;
+    so.area_light_grid = quality == Quality::ci ? 8 : 16;
+    auto gi = povray_radiosity_settings(scene, quality == Quality::ci);
+    if (!gi) return gi.error();
+    so.radiosity = *gi;
+    if (gi->area_light_grid > 0) so.area_light_grid = gi->area_light_grid;
+    return so;
+}
+
+Status PovrayOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
+    Scene probe;
+    probe.check.settings["povray"] = settings;
+    if (auto r = povray_radiosity_settings(probe, true); !r) return r.error();
+    return Ok{};
 }
 
 std::unique_ptr<Oracle> make_povray_oracle(const OracleConfig& config) { return std::make_unique<PovrayOracle>(config); }

@@ -4,11 +4,13 @@
 /// Parameter block
 /// | setting          | ci     | full   | meaning                                              |
 /// |------------------|--------|--------|------------------------------------------------------|
-/// | area_light_grid  | 8      | 16     | N x N midpoint samples per area light                |
+/// | area_light_grid  | 8      | 16     | N x N midpoint point lights per area light (own shadow rays) |
 /// | timeout (s)      | 120    | 1800   | wall time before the process group is killed         |
 /// | output           | +FE    | +FE    | OpenEXR half: relative precision 2^-11 = 4.9e-4      |
 /// | anti-aliasing    | -A     | -A     | one ray through each pixel centre (scenes with samples > 1 are n.a.) |
 /// | threads          | +WT2   | +WT2   | POV is deterministic without radiosity or jitter     |
+/// | radiosity        | off    | off    | on with [check.settings.povray] bounces = N (recursion_limit N); then +WT1, the only reproducible radiosity (sheet 5) |
+/// | radiosity preset | count 400, error_bound 0.2, nearest_count 20, pretrace_end 0.005 | count 1600, error_bound 0.05, low_error_factor 1 | sheet 6 measured presets; count and error_bound may be overridden per scene |
 ///
 /// File I/O: POV-Ray runs inside a bubblewrap sandbox (Debian package bubblewrap) that sees
 /// /usr and /etc/povray read-only, an empty /tmp, and its work folder as the only writable and
@@ -33,12 +35,20 @@ class PovrayOracle final : public Oracle {
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
+    /// [check.settings.povray]: bounces, count, error_bound (sdl.h povray_radiosity_settings).
+    Status check_settings(const std::map<std::string, SettingValue>& settings) const override;
 
   private:
     OracleConfig m_config;
 };
 
 std::unique_ptr<Oracle> make_povray_oracle(const OracleConfig& config);
+
+/// The SDL options the oracle renders this scene with at this quality: the area-light grid
+/// and the scene's radiosity settings (a bad [check.settings.povray] value is bad_input).
+/// `crosslight export --to povray` writes the same SDL.
+struct SdlOptions;
+Expected<SdlOptions> povray_sdl_options(const Scene& scene, Quality quality);
 
 /// The command that runs POV-Ray with `args` in `work_dir`: inside bwrap when it is installed.
 /// `sandboxed` says which.

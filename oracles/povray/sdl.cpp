@@ -1,6 +1,7 @@
 #include "oracles/povray/sdl.h"
 
 #include "core/math/transform.h"
+#include "core/scene/method.h"
 
 #include <fmt/format.h>
 
@@ -149,10 +150,28 @@ double far_distance(const Scene& scene) {
     return 10.0 * r + 1000.0;
 }
 
+/// POV's `shadowless` lights are fill lights: they add no phong or specular highlight
+/// (oracle-conventions.md 3.1; measured: a phong 0.5 sphere under a shadowless light has no
+/// highlight at all). So when no light casts shadows, the lights stay normal and every object
+/// gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
+/// povray_unsupported() refuses that mix where a material has a highlight.
+bool no_light_casts_shadows(const Scene& scene) {
+    return std::none_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.shadows; });
+}
+
+bool has_highlight(const MaterialModel& m) {
+    return std::visit(Overloaded{
+                          [](const Phong& p) { return max_component(p.specular) > 0.0; },
+                          [](const BlinnPhong& p) { return max_component(p.specular) > 0.0; },
+                          [](const auto&) { return false; },
+                      },
+                      m);
+}
+
 void light(Writer& w, const Scene& scene, const Light& l) {
     const double fd = w.o().fade_distance;
     const std::string fade = fmt::format("fade_distance {} fade_power 2", num(fd));
-    const std::string shadows = l.shadows ? "" : " shadowless";
+    const std::string shadows = l.shadows || no_light_casts_shadows(scene) ? "" : " shadowless";
     w.mark(l.loc);
     std::visit(Overloaded{
                    [&](const PointLight& p) {
@@ -172,15 +191,26 @@ void light(Writer& w, const Scene& scene, const Light& l) {
                                           vec(s.position), rgb(s.intensity / (2.0 * k_pi * fd * fd)), fade,
                                           vec(s.position + s.direction), num(s.cone), num(radius), shadows));
                    },
+                   // N x N point lights at the midpoints of an N x N grid of cells, each with its
+                   // own shadow ray. Not POV's area_light: with area_illumination it multiplies
+                   // the grid's AVERAGE visibility by the average of cos * atten (sheet 2.1), so
+                   // where visibility and cos are correlated (a face that sees part of the light
+                   // past its own plane, a penumbra) it is biased; measured on the Cornell box's
+                   // tall block: -38% direct light. Separate lights make it the plain midpoint rule
+                   // of the visibility-weighted integrand, the same as area_illumination where
+                   // nothing is shadowed.
                    [&](const AreaLight& a) {
                        const int n = w.o().area_light_grid;
                        const Vec3 nrm = normalize(cross(a.u, a.v));
                        const double area = length(cross(a.u, a.v));
-                       const double k = double(n - 1) / double(n);
-                       w.line(fmt::format("light_source {{ {} color {} {} spotlight point_at {} radius 90 falloff 90 "
-                                          "tightness 1 area_light {}, {}, {}, {} area_illumination on{} }}",
-                                          vec(a.position), rgb(a.radiance * (area / (2.0 * k_pi * fd * fd))), fade,
-                                          vec(a.position + nrm), vec(a.u * k), vec(a.v * k), n, n, shadows));
+                       const Rgb colour = a.radiance * (area / (double(n) * n * 2.0 * k_pi * fd * fd));
+                       for (int i = 0; i < n; ++i)
+                           for (int j = 0; j < n; ++j) {
+                               const Vec3 p = a.position + a.u * ((i + 0.5) / n - 0.5) + a.v * ((j + 0.5) / n - 0.5);
+                               w.line(fmt::format("light_source {{ {} color {} {} spotlight point_at {} radius 90 "
+                                                  "falloff 90 tightness 1{} }}",
+                                                  vec(p), rgb(colour), fade, vec(p + nrm), shadows));
+                           }
                    },
                },
                l.shape);
@@ -222,18 +252,67 @@ std::vector<std::string> povray_unsupported(const Scene& scene) {
     for (const auto& l : scene.lights)
         if (const auto* s = std::get_if<SpotLight>(&l.shape); s && s->cone >= 90.0)
             why.push_back("spot light with a 90-degree cone: POV's spotlight falloff must stay below 90");
+    if (!no_light_casts_shadows(scene) &&
+        std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return !l.shadows; }))
+        for (const auto& m : scene.materials)
+            if (has_highlight(m.model))
+                why.push_back(fmt::format("material '{}' has a highlight and some lights cast no shadows: POV's "
+                                          "shadowless lights add no highlights",
+                                          m.name));
     if (scene.image.samples > 1)
         why.push_back("pixel supersampling: POV's anti-aliasing (centre twice, recursive corners) is not our "
                       "stratified jitter, so edges would differ by construction");
     return why;
 }
 
+Expected<SdlRadiosity> povray_radiosity_settings(const Scene& scene, bool ci) {
+    SdlRadiosity r;
+    if (!ci) {
+        r.count = 1600;
+        r.nearest_count = 20;
+        r.error_bound = 0.05;
+        r.low_error_factor = 1.0;
+    }
+    const auto it = scene.check.settings.find("povray");
+    if (it == scene.check.settings.end()) return r;
+    Options o;
+    o.values = it->second;
+    for (const auto& [k, v] : o.values)
+        if (k != "bounces" && k != "count" && k != "error_bound" && k != "area_light_grid")
+            return make_error(v.loc, fmt::format("[check.settings.povray]: unknown setting '{}' (settings: "
+                                                 "bounces, count, error_bound, area_light_grid)",
+                                                 k));
+    // POV's own limits: recursion_limit 1..20 (0 here = off), count up to its 4096 pool.
+    auto bounces = o.get_int("bounces", 0, 0, 20);
+    if (!bounces) return bounces.error();
+    auto count = o.get_int("count", r.count, 1, 4096);
+    if (!count) return count.error();
+    auto eb = o.get_double("error_bound", r.error_bound, 1e-6, 10.0);
+    if (!eb) return eb.error();
+    auto grid = o.get_int("area_light_grid", 0, 1, 64); // 64^2 lights is already slow
+    if (!grid) return grid.error();
+    r.area_light_grid = int(*grid);
+    r.recursion_limit = int(*bounces);
+    r.count = int(*count);
+    r.error_bound = *eb;
+    return r;
+}
+
 Sdl write_sdl(const Scene& scene, const SdlOptions& o) {
     Writer w(o);
     w.line("// Generated by crosslight from a scene file; numbers only, no names or paths.");
     w.line("#version 3.7;");
-    w.line(fmt::format("global_settings {{ assumed_gamma 1.0 ambient_light rgb 1 max_trace_level {} adc_bailout {} }}",
-                       o.max_trace_level, num(o.adc_bailout)));
+    const SdlRadiosity& r = o.radiosity;
+    const std::string radiosity =
+        r.recursion_limit <= 0
+            ? std::string()
+            : fmt::format(" radiosity {{ count {} nearest_count {} error_bound {} recursion_limit {} "
+                          "pretrace_start 0.08 pretrace_end {} low_error_factor {} adc_bailout {} "
+                          "brightness 1 gray_threshold 0 always_sample off }}",
+                          r.count, r.nearest_count, num(r.error_bound), r.recursion_limit,
+                          num(r.pretrace_end), num(r.low_error_factor), num(r.adc_bailout));
+    w.line(fmt::format("global_settings {{ assumed_gamma 1.0 ambient_light rgb 1 max_trace_level {} adc_bailout {}{} }}",
+                       o.max_trace_level, num(o.adc_bailout), radiosity));
     w.line(fmt::format("background {{ {} }}", rgb(scene.world.background)));
     const Camera& c = scene.camera;
     const double aspect = double(scene.image.width) / double(scene.image.height);
@@ -253,12 +332,15 @@ Sdl write_sdl(const Scene& scene, const SdlOptions& o) {
         const std::string body = shape_body(obj.shape);
         const std::string mat = matrix(obj.transform.matrix());
         w.mark(obj.loc);
-        if (std::holds_alternative<Glass>(m.model)) {
+        if (no_light_casts_shadows(scene)) {
+            // No shadows anywhere: objects cast none, lights stay normal (see light()).
+            w.line(fmt::format("{} {} no_shadow {} }}", body, tex, mat));
+        } else if (std::holds_alternative<Glass>(m.model)) {
             // Our Whitted glass is opaque to shadow rays (delta lights cannot be seen through a
             // refracting surface); POV's shadow rays pass through it. The glass casts none, an
             // invisible opaque twin casts the shadow (oracle-conventions.md 3.1).
             w.line(fmt::format("{} {} no_shadow {} }}", body, tex, mat));
-            w.line(fmt::format("{} texture {{ pigment {{ rgb 0 }} }} no_image no_reflection {} }}", body, mat));
+            w.line(fmt::format("{} texture {{ pigment {{ rgb 0 }} }} no_image no_reflection no_radiosity {} }}", body, mat));
         } else {
             w.line(fmt::format("{} {} {} }}", body, tex, mat));
         }

@@ -72,6 +72,123 @@ TEST(ClosedForms, FurnaceRAD6) {
     EXPECT_NEAR(analytic::furnace_radiance(64, 128.0 / 255.0), 16320.0 / 127.0, 1e-12);
 }
 
+/// F by quadrature, independent of the closed form: composite Gauss-Legendre (8 points per
+/// panel, `panels` x `panels` panels) of cos(theta) cos(theta') / (pi r^2) = h^2 / (pi r^4)
+/// over [x0, x1] x [y0, y1], the receiving point at the origin, height h. The integrand is
+/// analytic on the rectangle (r >= h > 0), so the composite rule converges geometrically:
+/// 64 x 64 panels of 8 points leave < 1e-14 relative for the rectangles below (checked by
+/// halving the panel count: the results agree to that).
+double view_factor_by_quadrature(double x0, double x1, double y0, double y1, double h,
+                                 int panels = 64) {
+    static constexpr double gx[4] = {0.1834346424956498, 0.5255324099163290,
+                                     0.7966664774136267, 0.9602898564975363};
+    static constexpr double gw[4] = {0.3626837833783620, 0.3137066458778873,
+                                     0.2223810344533745, 0.1012285362903763};
+    const double pi = 3.14159265358979323846;
+    double sum = 0;
+    const double dx = (x1 - x0) / panels, dy = (y1 - y0) / panels;
+    for (int a = 0; a < panels; ++a)
+        for (int b = 0; b < panels; ++b)
+            for (int i = 0; i < 8; ++i)
+                for (int j = 0; j < 8; ++j) {
+                    const double u = i < 4 ? -gx[3 - i] : gx[i - 4], wu = gw[i < 4 ? 3 - i : i - 4];
+                    const double v = j < 4 ? -gx[3 - j] : gx[j - 4], wv = gw[j < 4 ? 3 - j : j - 4];
+                    const double x = x0 + dx * (a + 0.5 + 0.5 * u), y = y0 + dy * (b + 0.5 + 0.5 * v);
+                    const double r2 = x * x + y * y + h * h;
+                    sum += wu * wv * 0.25 * dx * dy * h * h / (pi * r2 * r2);
+                }
+    return sum;
+}
+
+// The point-to-parallel-rectangle view factor (Howell B-3, four signed sub-rectangles) against
+// direct quadrature, with the foot of the point inside, outside, on an edge and at a corner.
+TEST(ClosedForms, ParallelRectangleViewFactorMatchesQuadrature) {
+    // Quadrature (< 1e-14) against a closed form evaluated in double (a few ulps of the
+    // atan/sqrt terms, summed with alternating signs): 1e-12 relative.
+    constexpr double view_factor_tol = 1e-12;
+    struct Case {
+        double x0, x1, y0, y1, h;
+    };
+    for (const Case& c : {Case{-0.4, 0.4, -0.25, 0.25, 1.0}, Case{0.3, 1.1, -0.2, 0.3, 1.0},
+                          Case{-2.0, -0.5, 0.1, 0.9, 0.7}, Case{0.0, 1.0, 0.0, 1.0, 1.0},
+                          Case{-0.1, 3.0, 0.0, 0.5, 0.2}, Case{-2, 2, -2, 2, 0.5}}) {
+        const double q = view_factor_by_quadrature(c.x0, c.x1, c.y0, c.y1, c.h);
+        const double f = analytic::parallel_rectangle_view_factor(c.x0, c.x1, c.y0, c.y1, c.h);
+        EXPECT_NEAR(f, q, view_factor_tol * q)
+            << c.x0 << " " << c.x1 << " " << c.y0 << " " << c.y1 << " " << c.h;
+    }
+    // Published corner values: unit square at unit height, F = atan(1/sqrt 2) / (sqrt(2) pi)
+    // = 0.1385316; an infinite quadrant sees a quarter of the hemisphere: F -> 1/4.
+    EXPECT_NEAR(analytic::corner_view_factor(1, 1, 1), std::atan(1 / std::sqrt(2.0)) / (std::sqrt(2.0) * 3.14159265358979323846), 1e-15);
+    EXPECT_NEAR(analytic::corner_view_factor(1e9, 1e9, 1), 0.25, 1e-9);
+    // A 1% larger emitter side is visible: the closed form is not flat in its arguments.
+    const double f = analytic::parallel_rectangle_view_factor(-0.4, 0.4, -0.25, 0.25, 1.0);
+    EXPECT_GT(std::fabs(analytic::parallel_rectangle_view_factor(-0.404, 0.404, -0.25, 0.25, 1.0) - f),
+              1e3 * view_factor_tol * f);
+}
+
+// scenes/calibration/area-light.toml built in code: the oracle's image at the probes, whose
+// values were derived by quadrature (python3, float64), not by the closed form.
+TEST(AnalyticOracle, AreaLightProbes) {
+    const Reference r = render(area_light());
+    expect_pixel(r, 32, 31, {0.255491014, 0.133068236, 0.0532272945});
+    expect_pixel(r, 0, 0, {0.138920609, 0.0723544837, 0.0289417935});
+    expect_pixel(r, 63, 63, {0.149948035, 0.078097935, 0.031239174});
+    expect_pixel(r, 50, 12, {0.24781011, 0.129067766, 0.0516271063});
+    expect_pixel(r, 10, 45, {0.17612676, 0.0917326877, 0.0366930751});
+    // Seen from below the light is dark: flip the floor's viewer side by moving the camera
+    // under the floor; the plane is two-sided, but the light is then behind it.
+    Scene below = area_light();
+    below.camera.position = {0, -0.8, 0};
+    below.camera.up = {0, 0, 1};
+    const Reference b = render(below);
+    expect_pixel(b, 32, 31, {0, 0, 0});
+}
+
+// camera-grid.toml: the point-sampled image is known by construction (every rectangle covers
+// whole pixels, the nearer wins where two overlap), so the oracle's image is checked pixel by
+// pixel against that, and a camera one pixel off or with a 2% wider fov must differ.
+TEST(AnalyticOracle, CameraGridIsThePointSampledProjection) {
+    const Scene s = camera_grid();
+    const Reference r = render(s);
+    ASSERT_FALSE(r.image.empty());
+    const auto rects = camera_grid_rects();
+    const auto expected = [&](int i, int j) {
+        Rgb v = s.world.background;
+        double nearest = 1e300;
+        for (const auto& g : rects)
+            if (i >= g.i0 && i < g.i1 && j >= g.j0 && j < g.j1 && g.depth < nearest) {
+                nearest = g.depth;
+                v = g.emission;
+            }
+        return v;
+    };
+    for (int j = 0; j < 48; ++j)
+        for (int i = 0; i < 64; ++i)
+            EXPECT_EQ(r.image.rgb(i, j), Vec3f(expected(i, j))) << i << "," << j;
+
+    // Known-wrong cameras: the pixel count that changes is whole edges of rectangles.
+    const auto changed = [&](const Scene& wrong) {
+        const Reference w = render(wrong);
+        int n = 0;
+        for (int j = 0; j < 48; ++j)
+            for (int i = 0; i < 64; ++i) n += w.image.rgb(i, j) != r.image.rgb(i, j) ? 1 : 0;
+        return n;
+    };
+    Scene shifted = s; // one pixel to the right: the eye and target move by one pixel's width
+    const double px = 2 * std::tan(20 * 3.14159265358979323846 / 180) / 48 * 4; // at 4 m
+    const Vec3 right = normalize(cross(s.camera.look_at - s.camera.position, s.camera.up));
+    shifted.camera.position = s.camera.position + right * px;
+    shifted.camera.look_at = s.camera.look_at + right * px;
+    EXPECT_GE(changed(shifted), 8); // at least the r0 and r4 columns (3 rows each) move
+    Scene wide = s;
+    wide.camera.fov = 40 * 1.02;
+    EXPECT_GE(changed(wide), 4); // r2's outer column (4 rows) at least
+    Scene horizontal = s; // the vertical fov mistaken for the horizontal one
+    horizontal.camera.fov = 2 * std::atan(std::tan(20 * 3.14159265358979323846 / 180) * 0.75) * 180 / 3.14159265358979323846;
+    EXPECT_GE(changed(horizontal), 20);
+}
+
 TEST(AnalyticOracle, LambertPointProbes) {
     const Reference r = render(lambert_point());
     expect_pixel(r, 32, 31, {0.934236903, 0.48658172, 0.194632688});
@@ -159,11 +276,17 @@ TEST(AnalyticOracle, UnsupportedScenesSayWhy) {
     ASSERT_EQ(why.size(), 1u);
     EXPECT_NE(why[0].find("lambert-plane"), std::string::npos);
 
+    // A tilted area light (u x v = (0, -1, 0.5), not parallel to the floor) has no closed form.
     Scene area = lambert_point();
-    area.lights[0].shape = AreaLight{{0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {1, 1, 1}};
+    area.lights[0].shape = AreaLight{{0, 1, 0}, {1, 0, 0}, {0, 0.5, 1}, {1, 1, 1}};
     why = o.unsupported(area);
     ASSERT_EQ(why.size(), 1u);
-    EXPECT_NE(why[0].find("area light"), std::string::npos);
+    EXPECT_NE(why[0].find("not parallel"), std::string::npos) << why[0];
+    Scene skew = lambert_point(); // a parallelogram, not a rectangle
+    skew.lights[0].shape = AreaLight{{0, 1, 0}, {1, 0, 0.2}, {0, 0, 1}, {1, 1, 1}};
+    why = o.unsupported(skew);
+    ASSERT_EQ(why.size(), 1u);
+    EXPECT_NE(why[0].find("not a rectangle"), std::string::npos) << why[0];
 
     Scene tex = lambert_point();
     tex.materials[0].texture = TextureRef{"textures/x.png", "textures/x.png", {}};

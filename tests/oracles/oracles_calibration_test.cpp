@@ -77,7 +77,7 @@ TEST_P(PovrayCalibration, MatchesAnalyticToHalfPrecision) {
 
 INSTANTIATE_TEST_SUITE_P(Calibration, PovrayCalibration,
                          ::testing::Values("lambert-point", "lambert-directional", "spot-light", "mirror-emitter",
-                                           "glass-slab-emitter"),
+                                           "glass-slab-emitter", "camera-grid"),
                          [](const auto& info) {
                              std::string n = info.param;
                              for (char& ch : n)

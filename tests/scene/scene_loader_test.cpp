@@ -4,6 +4,7 @@
 // FILE:LINE:COL.
 
 #include "core/scene/loader.h"
+#include "core/scene/planner.h"
 #include "core/scene/obj.h"
 
 #include <gtest/gtest.h>
@@ -653,7 +654,16 @@ TEST_P(MalformedCorpus, FailsWithTheExpectedMessageAtTheExpectedLocation) {
         fs::create_symlink(outside, scene.parent_path() / e.link);
     }
 
-    const Expected<Scene> s = load_scene(scene);
+    // A scene that loads may still fail the planner (names in [check.settings.NAME]): plan it
+    // against the oracles' names, none of which validates here (each then takes no settings;
+    // the CLI corpus test runs the real table).
+    Expected<Scene> s = load_scene(scene);
+    if (s) {
+        std::vector<OracleCandidate> oracles;
+        for (const char* n : {"analytic", "povray", "cycles", "eevee", "workbench"})
+            oracles.push_back({n, {}, {}, {}});
+        if (auto plan = make_plan(*s, {}, oracles); !plan) s = plan.error();
+    }
     ASSERT_FALSE(s) << scene << " loaded, but should fail with: " << e.message;
     const Diagnostic& d = s.error();
     EXPECT_EQ(d.kind, ErrorKind::bad_input) << d.format();
