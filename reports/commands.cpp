@@ -6,6 +6,7 @@
 #include "core/scene/planner.h"
 #include "oracles/blender/blender.h"
 #include "oracles/common/scene_json.h"
+#include "oracles/povray/povray.h"
 #include "oracles/povray/sdl.h"
 #include "reports/evaluate.h"
 #include "reports/metrics.h"
@@ -41,9 +42,7 @@ json number(double v) {
 }
 
 Expected<Plan> plan_for(const Registry& registry, const Scene& scene) {
-    std::vector<OracleCandidate> candidates;
-    for (const auto& o : registry.oracles) candidates.push_back({o->name(), o->unsupported(scene)});
-    return make_plan(scene, registry.method_list(), candidates);
+    return make_plan(scene, registry.method_list(), registry.candidates(scene));
 }
 
 /// A method that exists and can render the scene, or the diagnostic saying why not.
@@ -295,7 +294,9 @@ int cmd_export(const CommandArgs& a) {
     } else if (a.export_to == "povray") {
         if (auto why = povray_unsupported(*scene); !why.empty())
             std::fprintf(stderr, "warning: POV-Ray cannot render this scene exactly: %s\n", fmt::format("{}", fmt::join(why, "; ")).c_str());
-        text = write_sdl(*scene, SdlOptions{}).text;
+        auto so = povray_sdl_options(*scene, a.quality == "full" ? Quality::full : Quality::ci);
+        if (!so) return fail_with(so.error());
+        text = write_sdl(*scene, *so).text;
     } else {
         // The description the fixed loader (oracles/blender/loader.py) reads; render it with
         // blender -b --factory-startup --python loader.py -- FILE after setting output_dir.
@@ -334,6 +335,7 @@ int cmd_study(const Registry& registry, const CommandArgs& a) {
     o.method = a.method;
     o.sweeps = a.sweeps;
     o.sets = a.sets;
+    o.truth_sets = a.truth_sets;
     o.out = a.out_dir.empty() ? "study" : a.out_dir;
     o.json = a.json;
     o.command_line = a.command_line;

@@ -12,7 +12,7 @@ namespace cl {
 struct CommandArgs {
     std::string command_line;
     std::string scene, method, oracle, output, aov_dir;
-    std::vector<std::string> sets, sweeps, inputs;
+    std::vector<std::string> sets, sweeps, inputs, truth_sets;
     std::string quality = "ci";
     bool refresh = false, json = false, all = false, no_progress = false;
     std::string image_a, image_b, mask, metric, maps_dir;

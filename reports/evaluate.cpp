@@ -45,6 +45,16 @@ std::optional<ToleranceSpec> default_tolerance(const std::string& against) {
                              "+5.2e-4, sun -5e-4) and its shadows are shadow maps, so up to 1% of pixels (shadow "
                              "edges) may exceed 2e-3",
                              false};
+    if (against == "opengl")
+        return ToleranceSpec{"max_rel", 1e-3, false, 0.01,
+                             "opengl default: the same geometry, matrices, rasterization rules and formulas, shaded in "
+                             "float32 GLSL against our double: ~50 float operations give ~3e-6 relative (measured 3.2e-6 "
+                             "and 4.0e-6 on the phong/blinn calibration planes), and a highlight of exponent h multiplies "
+                             "the float error of its cosine by h (measured 1.6e-4 at h = 60 on raster-million-triangles); "
+                             "1e-3 leaves room to h ~ 500 and fails a 1% brighter light. Coverage must match exactly "
+                             "(coverage_mismatch). Textured scenes state their own bound: llvmpipe approximates the "
+                             "mip level",
+                             false};
     return std::nullopt;
 }
 

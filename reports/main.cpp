@@ -85,6 +85,9 @@ int main(int argc, char** argv) {
     study->add_option("--method,-m", a.method, "method")->required();
     study->add_option("--sweep", a.sweeps, "knob=v1,v2,... (repeatable: the product is swept)")->required();
     study->add_option("--set", a.sets, "fixed knob=value (repeatable)");
+    study->add_option("--truth-set", a.truth_sets,
+                      "the truth is the method itself with these knob=value on top (repeatable; e.g. samples=256 "
+                      "for a supersampled reference)");
     study->add_option("--out", a.out_dir, "output folder (default: study)");
     study->add_flag("--json", a.json, "print one JSON object on stdout");
 

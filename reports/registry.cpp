@@ -1,9 +1,12 @@
 #include "reports/registry.h"
 
+#include "core/radiosity/radiosity.h"
+#include "core/raster/raster.h"
 #include "core/raytrace/pathtrace.h"
 #include "core/raytrace/whitted.h"
 #include "oracles/analytic/analytic.h"
 #include "oracles/blender/blender.h"
+#include "oracles/opengl/opengl.h"
 #include "oracles/povray/povray.h"
 
 namespace cl {
@@ -11,14 +14,17 @@ namespace cl {
 Registry make_registry(const OracleConfig& config) {
     Registry r;
     // Methods, in the order of DESIGN.md section 3.
+    r.methods.push_back(make_raster_method());
     r.methods.push_back(make_raytrace_method());
     r.methods.push_back(make_pathtrace_method());
+    r.methods.push_back(make_radiosity_method());
     // Oracles, most exact first (the default ground truth is the first that runs).
     r.oracles.push_back(make_analytic_oracle());
     r.oracles.push_back(make_povray_oracle(config));
     r.oracles.push_back(make_blender_oracle(BlenderEngine::cycles, config));
     r.oracles.push_back(make_blender_oracle(BlenderEngine::eevee, config));
     r.oracles.push_back(make_blender_oracle(BlenderEngine::workbench, config));
+    r.oracles.push_back(make_opengl_oracle(config));
     return r;
 }
 
@@ -43,6 +49,12 @@ std::vector<const Method*> Registry::method_list() const {
 std::vector<std::string> Registry::method_names() const {
     std::vector<std::string> v;
     for (const auto& m : methods) v.push_back(m->name());
+    return v;
+}
+
+std::vector<OracleCandidate> Registry::candidates(const Scene& scene) const {
+    std::vector<OracleCandidate> v;
+    for (const auto& o : oracles) v.push_back(oracle_candidate(*o, scene));
     return v;
 }
 

@@ -3,6 +3,7 @@
 /// every method and every oracle crosslight knows, in the order plans and reports list them.
 
 #include "core/scene/method.h"
+#include "core/scene/planner.h"
 #include "oracles/common/oracle.h"
 
 #include <memory>
@@ -19,6 +20,8 @@ struct Registry {
     std::vector<const Method*> method_list() const;
     std::vector<std::string> method_names() const;
     std::vector<std::string> oracle_names() const;
+    /// Every oracle as the planner sees it for this scene (name, reasons, whom it checks).
+    std::vector<OracleCandidate> candidates(const Scene& scene) const;
 };
 
 /// The tables; external oracles run with `config` (cache, refresh, timeout).

@@ -127,9 +127,7 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     }
 
     // Ground truth: the plan's truth oracle if one runs, else the last sweep point.
-    std::vector<OracleCandidate> candidates;
-    for (const auto& orc : registry.oracles) candidates.push_back({orc->name(), orc->unsupported(*scene)});
-    Expected<Plan> plan = make_plan(*scene, registry.method_list(), candidates);
+    Expected<Plan> plan = make_plan(*scene, registry.method_list(), registry.candidates(*scene));
     if (!plan) return fail_with(plan.error());
     std::optional<Image> truth;
     Image truth_mask;
@@ -143,7 +141,18 @@ int run_study(const Registry& registry, const StudyOptions& o) {
                 for (const auto& kv : c)
                     if (kv.rfind("samples=", 0) == 0)
                         truth_scene.image.samples = std::max(truth_scene.image.samples, std::atoi(kv.c_str() + 8));
-    if (const Oracle* t = plan->truth.empty() ? nullptr : registry.oracle(plan->truth)) {
+    if (!o.truth_sets.empty()) {
+        // A reference made by the method itself at settings the user names (a supersampled
+        // pixel integral for texture filters, a converged sample count, ...).
+        std::vector<std::string> all = o.sets;
+        all.insert(all.end(), o.truth_sets.begin(), o.truth_sets.end());
+        Expected<Options> topt = method_options(*scene, *m, all);
+        if (!topt) return fail_with(topt.error());
+        Expected<RenderResult> tr = m->render(*scene, *topt);
+        if (!tr) return fail_with(tr.error());
+        truth = std::move(tr->image);
+        truth_name = fmt::format("{} at {} (the method's own reference)", o.method, fmt::join(o.truth_sets, " "));
+    } else if (const Oracle* t = plan->truth.empty() ? nullptr : registry.oracle(plan->truth)) {
         const fs::path work = fs::temp_directory_path() / fmt::format("crosslight-study-{}", ::getpid());
         fs::create_directories(work);
         Expected<Reference> ref = t->render(truth_scene, Quality::full, work);

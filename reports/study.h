@@ -16,6 +16,9 @@ struct StudyOptions {
     std::string scene, method;
     std::vector<std::string> sweeps; ///< "knob=v1,v2,..."; several sweeps form a product
     std::vector<std::string> sets;   ///< fixed knobs
+    /// Non-empty: the truth is the method itself with these knobs on top of `sets` (e.g.
+    /// samples=256 filter=nearest: a supersampled pixel integral), instead of the plan's truth.
+    std::vector<std::string> truth_sets;
     std::string out = "study";
     bool json = false;
     std::string command_line;

@@ -129,6 +129,71 @@ std::string write_png(const fs::path& root, const std::string& rel, const Image&
     return rel;
 }
 
+/// Method against method where one side is Monte Carlo with a `variance` AOV (pathtrace): is
+/// the difference explained by that side's noise? The noisy side plays the test (its variance
+/// AOV), the other the reference with zero noise (given twice), and the signed bias is turned
+/// back to test minus reference. Two noisy sides add their variances.
+void cross_noise_test(ComparisonRecord& c, const Scene& scene, const RenderResult& test,
+                      const RenderResult& other, std::vector<std::string>& notes) {
+    const auto tv = test.aovs.find("variance");
+    const auto ov = other.aovs.find("variance");
+    const bool test_noisy = tv != test.aovs.end(), other_noisy = ov != other.aovs.end();
+    if (!test_noisy && !other_noisy) return;
+    Image variance;
+    if (test_noisy && other_noisy) {
+        variance = tv->second;
+        if (!variance.same_shape(ov->second)) return;
+        for (size_t k = 0; k < variance.data().size(); ++k) variance.data()[k] += ov->second.data()[k];
+    } else {
+        variance = test_noisy ? tv->second : ov->second;
+    }
+    const Image& noisy = other_noisy && !test_noisy ? other.image : test.image;
+    const Image& exact = other_noisy && !test_noisy ? test.image : other.image;
+    const double sign = other_noisy && !test_noisy ? -1.0 : 1.0;
+    Expected<NoiseTest> nt = two_sample_test(noisy, variance, exact, exact);
+    if (!nt) {
+        notes.push_back(nt.error().format());
+        return;
+    }
+    c.metrics["bias_z"] = nt->bias_z;
+    c.metrics["fdr_fraction"] = nt->fdr_fraction;
+    c.metrics["mean_difference"] = sign * nt->mean_difference;
+    if (const auto tol = tolerance_for(scene, c.method, c.against);
+        tol && (tol->metric == "bias_z" || tol->metric == "fdr_fraction")) {
+        Comparison cc;
+        cc.metrics = c.metrics;
+        cc.after_gain = c.after_gain;
+        cc.gain = c.gain;
+        apply_tolerance(c, cc, tol);
+    }
+}
+
+/// Where both sides report which pixels their triangles cover (raster and its OpenGL twin),
+/// coverage must be identical: both follow the same rules (8 sub-pixel bits, top-left fill,
+/// pixel-centre samples), so one differing pixel is a real rasterization difference, not
+/// precision. Counted and shown as coverage_mismatch; any mismatch fails the comparison.
+void check_coverage(ComparisonRecord& c, const RenderResult& test, const Reference& ref) {
+    const auto a = test.aovs.find("coverage");
+    const auto b = ref.aovs.find("coverage");
+    if (a == test.aovs.end() || b == ref.aovs.end()) return;
+    if (!a->second.same_shape(b->second)) {
+        c.verdict = Verdict::error;
+        c.reason = "coverage images differ in shape";
+        return;
+    }
+    int64_t differ = 0;
+    const auto& x = a->second.data();
+    const auto& y = b->second.data();
+    for (size_t k = 0; k < x.size(); ++k) differ += x[k] != y[k];
+    c.metrics["coverage_mismatch"] = double(differ);
+    if (differ > 0 && (c.verdict == Verdict::pass || c.verdict == Verdict::warn)) {
+        c.verdict = Verdict::fail;
+        c.reason = fmt::format("coverage differs in {} pixel(s): the same rasterization rules must cover the "
+                               "same pixels; {}",
+                               differ, c.reason);
+    }
+}
+
 void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, const Image& ref,
                   const Image& mask, const fs::path& staging, const std::string& prefix,
                   std::vector<std::string>& notes, const Image* test_variance = nullptr,
@@ -254,9 +319,7 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
             ++load_errors;
             continue;
         }
-        std::vector<OracleCandidate> candidates;
-        for (const auto& o : registry.oracles) candidates.push_back({o->name(), o->unsupported(*scene)});
-        Expected<Plan> plan = make_plan(*scene, registry.method_list(), candidates);
+        Expected<Plan> plan = make_plan(*scene, registry.method_list(), registry.candidates(*scene));
         if (!plan) {
             std::fputs(plan.error().format().c_str(), stderr);
             ++load_errors;
@@ -450,6 +513,21 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
                 } else {
                     compare_pair(c, w.scene, test, *g, Image(), staging, prefix, notes);
                 }
+            } else if (pc.kind == "cross") {
+                // Method against method (the scene named the pair and its bound).
+                const auto oi = std::find_if(w.record.renders.begin(), w.record.renders.end(),
+                                             [&](const RenderRecord& r) { return r.method == pc.against; });
+                const size_t oix = size_t(oi - w.record.renders.begin());
+                c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name,
+                                        pc.method, w.scene.name, pc.against);
+                if (oi == w.record.renders.end() || !oi->ok) {
+                    c.verdict = Verdict::error;
+                    c.reason = "render failed: " + (oi == w.record.renders.end() ? std::string("not run") : oi->error);
+                } else {
+                    const RenderResult& other = w.results[oix];
+                    compare_pair(c, w.scene, test, other.image, Image(), staging, prefix, notes);
+                    cross_noise_test(c, w.scene, w.results[rix], other, notes);
+                }
             } else {
                 const auto fi = std::find_if(w.record.references.begin(), w.record.references.end(),
                                              [&](const ReferenceRecord& r) { return r.oracle == pc.against; });
@@ -465,6 +543,7 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
                     compare_pair(c, w.scene, test, ref.image, ref.mask, staging, prefix, notes,
                                  var != w.results[rix].aovs.end() ? &var->second : nullptr,
                                  ref.second_seed ? &*ref.second_seed : nullptr);
+                    check_coverage(c, w.results[rix], ref);
                 }
             }
             w.record.comparisons.push_back(c);

@@ -283,3 +283,23 @@ TEST(Cli, AcceptThenRegressionPassesAndBrighterLightFails) {
     EXPECT_EQ(regression, "fail");
     EXPECT_EQ(*cl::history_run_count(s / "h.sqlite"), 3);
 }
+
+// Issue 5's texture-filter figure: each filter against the method's own supersampled pixel
+// integral (--truth-set). On a checkerboard receding to the horizon the error must fall from
+// nearest (aliasing) to bilinear to trilinear (mip-mapped); measured RMSE 0.297 / 0.120 /
+// 0.100. Trilinear keeps an error against the pixel integral: GL's isotropic footprint
+// (the longer derivative decides the level) over-blurs along the grazing direction.
+TEST(Cli, StudyAgainstTheMethodsOwnSupersampledReference) {
+    Scratch s;
+    const std::string scene = (k_source / "scenes/raster/checker-horizon.toml").string();
+    const Result r = s.crosslight("--no-cache study '" + scene + "' --method raster --sweep filter=nearest,bilinear,trilinear "
+                                  "--truth-set samples=64 --truth-set filter=nearest --out st --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j["points"].size(), 3u);
+    const double nearest = j["points"][0]["rmse"], bilinear = j["points"][1]["rmse"], trilinear = j["points"][2]["rmse"];
+    EXPECT_GT(nearest, bilinear);
+    EXPECT_GT(bilinear, trilinear);
+    EXPECT_GT(trilinear, 0.0); // a real reference, not the last sweep point standing in
+    EXPECT_NE(j.dump().find("the method's own reference"), std::string::npos);
+}

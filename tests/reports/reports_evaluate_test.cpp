@@ -148,3 +148,27 @@ depth = 3
     ASSERT_TRUE(bad);
     EXPECT_FALSE(bad->get_int("depth", 8, 0, 64)); // malformed value: an error, not a default
 }
+
+// raster against its OpenGL twin: the default passes the float-shading error measured on the
+// raster scenes (1.6e-4 at a tight highlight) and fails a light only 1% brighter.
+TEST(ToleranceFor, OpenglDefaultPassesFloatShadingAndFailsABrighterLight) {
+    Expected<Scene> s = load_scene_from_string(R"(format = 1
+name = "tol"
+[image]
+width = 4
+height = 4
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+)",
+                                               "tol.toml");
+    ASSERT_TRUE(s) << s.error().format();
+    const auto t = tolerance_for(*s, "raster", "opengl");
+    ASSERT_TRUE(t);
+    ComparisonRecord a = record(), b = record();
+    apply_tolerance(a, comparison_with(t->metric, 1.6e-4), t);
+    apply_tolerance(b, comparison_with(t->metric, 1e-2), t);
+    EXPECT_EQ(a.verdict, Verdict::pass);
+    EXPECT_EQ(b.verdict, Verdict::fail);
+}

@@ -36,9 +36,7 @@ Expected<Plan> plan_of(const std::string& text) {
     Expected<Scene> s = load_scene_from_string(text, "plan-test.toml");
     if (!s) return s.error();
     static const Registry registry = make_registry();
-    std::vector<OracleCandidate> oracles;
-    for (const auto& o : registry.oracles) oracles.push_back({o->name(), o->unsupported(*s)});
-    return make_plan(*s, registry.method_list(), oracles);
+    return make_plan(*s, registry.method_list(), registry.candidates(*s));
 }
 
 const PlannedMethod* find_method(const Plan& p, const std::string& name) {
@@ -120,4 +118,34 @@ TEST(Planner, FormatPlanNamesEveryMethodAndOracle) {
     const std::string text = format_plan(*p);
     for (const auto& m : p->methods) EXPECT_NE(text.find(m.name), std::string::npos);
     for (const auto& o : p->oracles) EXPECT_NE(text.find(o.name), std::string::npos);
+}
+
+// A tolerance key names real renderers: a typo ("povary") must not silently drop the bound.
+TEST(Planner, ToleranceKeyWithUnknownNameIsAnErrorAtTheKey) {
+    const std::string tol = "[check.tolerance]\n\"raytrace:povary\" = { metric = \"max_rel\", max = 1e-3, why = \"w\" }\n";
+    auto p = plan_of(k_base + tol);
+    ASSERT_FALSE(p);
+    EXPECT_NE(p.error().message.find("'povary' is neither"), std::string::npos) << p.error().message;
+    EXPECT_EQ(p.error().loc.line, 20); // k_base is 18 lines, then the table header
+    EXPECT_EQ(p.error().loc.col, 1);
+    auto q = plan_of(k_base + "[check.tolerance]\n\"raytarce:golden\" = { metric = \"max_rel\", max = 1e-3, why = \"w\" }\n");
+    ASSERT_FALSE(q);
+    EXPECT_NE(q.error().message.find("'raytarce' is neither"), std::string::npos) << q.error().message;
+}
+
+// Method against method only where the scene names the pair (with its bound and why).
+TEST(Planner, CrossComparisonOnlyWhenTheSceneNamesThePair) {
+    const std::string light = "[[light]]\ntype = \"point\"\nposition = [0.0, 0.0, 2.0]\nintensity = [1.0, 1.0, 1.0]\n";
+    const auto has_cross = [](const Plan& p) {
+        return std::any_of(p.comparisons.begin(), p.comparisons.end(), [](const PlannedComparison& c) {
+            return c.kind == "cross" && c.method == "pathtrace" && c.against == "raytrace";
+        });
+    };
+    auto without = plan_of(k_base + light);
+    ASSERT_TRUE(without) << without.error().format();
+    EXPECT_FALSE(has_cross(*without));
+    auto with = plan_of(k_base + light +
+                        "[check.tolerance]\n\"pathtrace:raytrace\" = { metric = \"max_rel\", max = 1e-6, why = \"w\" }\n");
+    ASSERT_TRUE(with) << with.error().format();
+    EXPECT_TRUE(has_cross(*with));
 }
