@@ -1,12 +1,20 @@
 # Benchmarks (DESIGN.md section 11): measured, not asserted, so cl_bench is NOT a ctest test.
-# Only cl_bench_smoke is: it runs one fast case so the binary is known to run.
+# Only cl_bench_smoke is: it runs fast cases so the binary is known to run (one Embree case and
+# the 64 x 64 variant of the raster-vs-llvmpipe fill case, which runs crosslight-gl: label oracle).
 find_package(benchmark REQUIRED)
 
-add_executable(cl_bench bench_main.cpp)
+add_executable(cl_bench bench_main.cpp raster_bench.cpp)
 # embree directly: the bare-Embree bound builds its own device and scene (bench only).
 target_link_libraries(cl_bench PRIVATE cl_raytrace cl_oracle_povray cl_metrics embree
                       benchmark::benchmark fmt::fmt)
+# raster_bench.cpp: our raster method against the opengl oracle's crosslight-gl (found by
+# opengl_helper(), which knows the build tree's copy), on the repo's raster scenes.
+target_link_libraries(cl_bench PRIVATE cl_raster cl_oracle_opengl cl_scene cl_image
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(cl_bench PRIVATE
+                           CL_BENCH_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes/raster")
 
 add_test(NAME cl_bench_smoke
-         COMMAND cl_bench --benchmark_min_time=0.01 --benchmark_filter=^BM_EmbreeBare_Intersect16/)
-set_tests_properties(cl_bench_smoke PROPERTIES LABELS "bench;smoke" TIMEOUT 120)
+         COMMAND cl_bench --benchmark_min_time=0.01
+                 "--benchmark_filter=^BM_EmbreeBare_Intersect16/|^BM_Raster/fill/64/|^BM_GL/fill/64/")
+set_tests_properties(cl_bench_smoke PROPERTIES LABELS "bench;smoke;oracle" TIMEOUT 120)

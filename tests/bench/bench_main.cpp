@@ -34,6 +34,7 @@
 ///   POV's own "Trace Time" (provenance settings["trace_time"]) against our render()'s whole
 ///   wall time (includes our BVH build and AOVs, so it is conservative for us); both the
 ///   minimum of 3 runs. Image agreement from reports/metrics.h compare_images(ours, pov).
+/// - BM_Raster / BM_GL: the raster method against llvmpipe (crosslight-gl), raster_bench.cpp.
 
 #include "core/base/parallel.h"
 #include "core/math/robust.h"
@@ -43,6 +44,7 @@
 #include "core/scene/tessellate.h"
 #include "oracles/povray/povray.h"
 #include "reports/metrics.h"
+#include "raster_bench.h"
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -875,6 +877,7 @@ void print_summary() {
           "EmbreeBare_Occluded16");
     std::printf("POV-Ray peer (3 Lambert spheres + floor quad, point light, 512^2, 1 ray/pixel):\n%s",
                 g_note.count("povray") ? g_note["povray"].c_str() : "  n/a (case not run)\n");
+    cl::bench::print_raster_summary();
 }
 
 } // namespace
