@@ -226,6 +226,24 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
                                  badge(p.pass ? Verdict::pass : Verdict::fail));
             h += "</table>";
         }
+        for (const auto& st : s.studies) {
+            // Informational: error against time for the settings swept, never a verdict.
+            h += fmt::format("<table><caption>study: {} with {}{} &mdash; error against {}; fitted order "
+                             "RMSE &prop; time<sup>{}</sup>. Informational: studies make no verdict.{}</caption>"
+                             "<tr><th>settings</th><th>time (s)</th><th>RMSE</th><th>mean rel</th><th>max rel</th></tr>",
+                             esc(st.method), esc(fmt::format("{}", fmt::join(st.sweep, " x "))),
+                             st.set.empty() ? "" : esc(fmt::format(" ({})", fmt::join(st.set, " "))),
+                             esc(st.truth), num(st.order), st.why.empty() ? "" : " " + esc(st.why));
+            for (const auto& p : st.points)
+                h += fmt::format("<tr><td>{}</td><td class=num>{}</td><td class=num>{}</td><td class=num>{}</td>"
+                                 "<td class=num>{}</td></tr>",
+                                 esc(fmt::format("{}", fmt::join(p.settings, " "))) +
+                                     (p.error.empty() ? "" : "<pre>" + esc(p.error) + "</pre>"),
+                                 num(p.wall_seconds), num(p.rmse), num(p.mean_rel), num(p.max_rel));
+            if (!st.error.empty())
+                h += fmt::format("<tr><td colspan=5><b>study error</b><pre>{}</pre></td></tr>", esc(st.error));
+            h += "</table>";
+        }
         for (const auto& c : s.comparisons) h += comparison_card(s, c);
     }
     h += "<script>";

@@ -137,6 +137,19 @@ json to_json(const RunRecord& run) {
                               {"rel_tol", p.rel_tol}, {"abs_tol", p.abs_tol},
                               {"worst_rel", number(p.worst_rel)}, {"pass", p.pass}, {"why", p.why}});
         js["probes"] = probes;
+        json studies = json::array();
+        for (const auto& st : s.studies) {
+            json points = json::array();
+            for (const auto& p : st.points)
+                points.push_back({{"settings", p.settings}, {"wall_seconds", p.wall_seconds},
+                                  {"cpu_seconds", p.cpu_seconds}, {"rmse", number(p.rmse)},
+                                  {"mean_rel", number(p.mean_rel)}, {"max_rel", number(p.max_rel)},
+                                  {"error", p.error}});
+            studies.push_back({{"method", st.method}, {"sweep", st.sweep}, {"set", st.set},
+                               {"truth_set", st.truth_set}, {"why", st.why}, {"truth", st.truth},
+                               {"error", st.error}, {"points", points}, {"order", number(st.order)}});
+        }
+        js["studies"] = studies;
         scenes.push_back(js);
     }
     j["scenes"] = scenes;

@@ -82,6 +82,24 @@ struct ProbeRecord {
     std::string why;
 };
 
+/// One [[check.study]] as validate ran it: informational (error against time), no verdict.
+struct StudyPointRecord {
+    std::vector<std::string> settings; ///< the swept knob=value of this point
+    double wall_seconds = 0.0, cpu_seconds = 0.0;
+    double rmse = 0.0, mean_rel = 0.0, max_rel = 0.0; ///< NaN when not measured
+    std::string error;
+};
+
+struct StudyRecord {
+    std::string method;
+    std::vector<std::string> sweep, set, truth_set;
+    std::string why;
+    std::string truth; ///< what the error is against, in words
+    std::string error; ///< the study could not run (bad knob value, truth failed, ...)
+    std::vector<StudyPointRecord> points;
+    double order = 0.0; ///< fitted slope of log RMSE over log wall time (NaN: < 2 points)
+};
+
 struct SceneRecord {
     std::string name;
     std::string file;
@@ -92,6 +110,7 @@ struct SceneRecord {
     std::vector<ReferenceRecord> references;
     std::vector<ComparisonRecord> comparisons;
     std::vector<ProbeRecord> probes;
+    std::vector<StudyRecord> studies;
 };
 
 struct RunRecord {

@@ -24,12 +24,7 @@ using nlohmann::json;
 
 namespace {
 
-struct Point {
-    std::vector<std::string> sets; ///< the swept knob=value of this point
-    double wall = 0, cpu = 0;
-    double rmse = NAN, mean_rel = NAN, max_rel = NAN;
-    std::string error;
-};
+using Point = StudyPoint;
 
 int fail_with(const Diagnostic& d) {
     std::fputs(d.format().c_str(), stderr);
@@ -89,21 +84,20 @@ double loglog_slope(const std::vector<double>& x, const std::vector<double>& y) 
     return den != 0.0 ? (n * sxy - sx * sy) / den : NAN;
 }
 
-int run_study(const Registry& registry, const StudyOptions& o) {
-    Expected<Scene> scene = load_scene(o.scene);
-    if (!scene) return fail_with(scene.error());
+Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene,
+                                     const StudyRequest& o, const Reference* plan_truth) {
     const Method* m = registry.method(o.method);
     if (!m)
-        return fail_with(make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("unknown method '{}'", o.method)));
-    if (auto r = m->unsupported(*scene); !r.empty())
-        return fail_with(make_error(SourceLoc{scene->file.string(), 0, 0},
-                                    fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; "))));
+        return make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("unknown method '{}'", o.method));
+    if (auto r = m->unsupported(scene); !r.empty())
+        return make_error(SourceLoc{scene.file.string(), 0, 0},
+                          fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
     // Expand the sweeps into their product, validating every value before rendering anything.
     std::vector<std::vector<std::string>> combos{{}};
     for (const auto& sw : o.sweeps) {
         const auto eq = sw.find('=');
         if (eq == std::string::npos || eq == 0 || eq + 1 >= sw.size())
-            return fail_with(make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("--sweep '{}': expected knob=v1,v2,...", sw)));
+            return make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("--sweep '{}': expected knob=v1,v2,...", sw));
         const std::string knob = sw.substr(0, eq);
         std::vector<std::string> values;
         for (size_t b = eq + 1; b <= sw.size();) {
@@ -123,45 +117,50 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     for (const auto& c : combos) {
         std::vector<std::string> all = o.sets;
         all.insert(all.end(), c.begin(), c.end());
-        if (auto opt = method_options(*scene, *m, all); !opt) return fail_with(opt.error());
+        if (auto opt = method_options(scene, *m, all); !opt) return opt.error();
     }
 
     // Ground truth: the plan's truth oracle if one runs, else the last sweep point.
-    Expected<Plan> plan = make_plan(*scene, registry.method_list(), registry.candidates(*scene));
-    if (!plan) return fail_with(plan.error());
+    Expected<Plan> plan = make_plan(scene, registry.method_list(), registry.candidates(scene));
+    if (!plan) return plan.error();
     std::optional<Image> truth;
     Image truth_mask;
     std::string truth_name;
     // Sweeping pixel samples changes what a pixel means (centre value -> pixel integral), so the
     // truth is the pixel integral then: the scene rendered with the largest swept count.
-    Scene truth_scene = *scene;
+    Scene truth_scene = scene;
     for (const auto& sw : o.sweeps)
         if (sw.rfind("samples=", 0) == 0)
             for (const auto& c : combos)
                 for (const auto& kv : c)
                     if (kv.rfind("samples=", 0) == 0)
                         truth_scene.image.samples = std::max(truth_scene.image.samples, std::atoi(kv.c_str() + 8));
+    const Oracle* t = plan->truth.empty() ? nullptr : registry.oracle(plan->truth);
     if (!o.truth_sets.empty()) {
         // A reference made by the method itself at settings the user names (a supersampled
         // pixel integral for texture filters, a converged sample count, ...).
         std::vector<std::string> all = o.sets;
         all.insert(all.end(), o.truth_sets.begin(), o.truth_sets.end());
-        Expected<Options> topt = method_options(*scene, *m, all);
-        if (!topt) return fail_with(topt.error());
-        Expected<RenderResult> tr = m->render(*scene, *topt);
-        if (!tr) return fail_with(tr.error());
+        Expected<Options> topt = method_options(scene, *m, all);
+        if (!topt) return topt.error();
+        Expected<RenderResult> tr = m->render(scene, *topt);
+        if (!tr) return tr.error();
         truth = std::move(tr->image);
         truth_name = fmt::format("{} at {} (the method's own reference)", o.method, fmt::join(o.truth_sets, " "));
-    } else if (const Oracle* t = plan->truth.empty() ? nullptr : registry.oracle(plan->truth)) {
+    } else if (t && plan_truth && truth_scene.image.samples == scene.image.samples) {
+        truth = plan_truth->image;
+        truth_mask = plan_truth->mask;
+        truth_name = t->name();
+    } else if (t) {
         const fs::path work = fs::temp_directory_path() / fmt::format("crosslight-study-{}", ::getpid());
         fs::create_directories(work);
         Expected<Reference> ref = t->render(truth_scene, Quality::full, work);
         std::error_code ec;
         fs::remove_all(work, ec);
-        if (!ref) return fail_with(ref.error());
+        if (!ref) return ref.error();
         truth = ref->image;
         truth_mask = ref->mask;
-        truth_name = truth_scene.image.samples == scene->image.samples
+        truth_name = truth_scene.image.samples == scene.image.samples
                          ? t->name()
                          : fmt::format("{} (pixel integral: {} samples)", t->name(), truth_scene.image.samples);
     }
@@ -171,10 +170,10 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     for (const auto& c : combos) {
         std::vector<std::string> all = o.sets;
         all.insert(all.end(), c.begin(), c.end());
-        Options opt = *method_options(*scene, *m, all);
+        Options opt = *method_options(scene, *m, all);
         Point p;
         p.sets = c;
-        Expected<RenderResult> r = m->render(*scene, opt);
+        Expected<RenderResult> r = m->render(scene, opt);
         if (!r) {
             p.error = r.error().format();
             images.emplace_back();
@@ -214,7 +213,22 @@ int run_study(const Registry& registry, const StudyOptions& o) {
         xs.push_back(p.wall);
         ys.push_back(p.rmse);
     }
-    const double slope = loglog_slope(xs, ys);
+    StudyOutcome out;
+    out.points = std::move(points);
+    out.truth = std::move(truth_name);
+    out.order = loglog_slope(xs, ys);
+    return out;
+}
+
+int run_study(const Registry& registry, const StudyOptions& o) {
+    Expected<Scene> scene = load_scene(o.scene);
+    if (!scene) return fail_with(scene.error());
+    Expected<StudyOutcome> outcome =
+        measure_study(registry, *scene, StudyRequest{o.method, o.sweeps, o.sets, o.truth_sets});
+    if (!outcome) return fail_with(outcome.error());
+    const std::vector<Point>& points = outcome->points;
+    const std::string& truth_name = outcome->truth;
+    const double slope = outcome->order;
 
     // Outputs, into a staging folder renamed into place when complete.
     const fs::path out = o.out, staging = o.out + fmt::format(".tmp{}", ::getpid());

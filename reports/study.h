@@ -7,6 +7,7 @@
 
 #include "reports/registry.h"
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,35 @@ struct StudyOptions {
 };
 
 int run_study(const Registry& registry, const StudyOptions& options);
+
+/// What a study asks for, as `crosslight study` flags or a scene's [[check.study]].
+struct StudyRequest {
+    std::string method;
+    std::vector<std::string> sweeps;     ///< "knob=v1,v2,..."
+    std::vector<std::string> sets;       ///< "knob=value"
+    std::vector<std::string> truth_sets; ///< "knob=value"; non-empty: the method's own truth
+};
+
+struct StudyPoint {
+    std::vector<std::string> sets; ///< the swept knob=value of this point
+    double wall = 0, cpu = 0;
+    double rmse = NAN, mean_rel = NAN, max_rel = NAN;
+    std::string error;
+};
+
+struct StudyOutcome {
+    std::vector<StudyPoint> points; ///< one per point of the product of the sweeps, in order
+    std::string truth;              ///< what the error is against, in words
+    double order = NAN;             ///< loglog_slope(wall, rmse)
+};
+
+/// Renders every point of the sweep product and measures it against the truth: the method at
+/// `truth_sets` when given, else the plan's truth oracle (`plan_truth` when the caller already
+/// rendered it for this scene and no samples sweep changes the pixel's meaning), else the last
+/// point. Bad knobs or an unsupported scene: the Diagnostic; a failed point: its `error`.
+Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene,
+                                     const StudyRequest& request,
+                                     const Reference* plan_truth = nullptr);
 
 /// Least-squares slope of log(y) on log(x) over the points with x, y > 0 (NaN if < 2 points).
 double loglog_slope(const std::vector<double>& x, const std::vector<double>& y);

@@ -10,6 +10,7 @@
 #include "reports/html.h"
 #include "reports/junit.h"
 #include "reports/statistics.h"
+#include "reports/study.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -239,6 +240,38 @@ void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, co
 }
 
 /// Replaces `out` by `staging` so a reader sees the old report or the new one, never half.
+/// One [[check.study]] of a scene, after its cells: the plan's truth reference is reused when
+/// the cells rendered it. Informational: a study never makes a verdict.
+StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const StudySpec& spec) {
+    StudyRecord rec;
+    rec.method = spec.method;
+    rec.why = spec.why;
+    StudyRequest req;
+    req.method = spec.method;
+    for (const auto& v : spec.sweeps) req.sweeps.push_back(v.text);
+    for (const auto& v : spec.sets) req.sets.push_back(v.text);
+    for (const auto& v : spec.truth_sets) req.truth_sets.push_back(v.text);
+    rec.sweep = req.sweeps;
+    rec.set = req.sets;
+    rec.truth_set = req.truth_sets;
+    const Reference* plan_truth = nullptr;
+    for (size_t i = 0; i < w.record.references.size(); ++i)
+        if (w.record.references[i].oracle == w.plan.truth && w.record.references[i].ok && w.refs[i])
+            plan_truth = &*w.refs[i];
+    std::fprintf(stderr, "study %s: %s\n", w.scene.name.c_str(), spec.method.c_str());
+    Expected<StudyOutcome> out = measure_study(registry, w.scene, req, plan_truth);
+    rec.order = NAN;
+    if (!out) {
+        rec.error = out.error().format();
+        return rec;
+    }
+    rec.truth = out->truth;
+    rec.order = out->order;
+    for (const StudyPoint& p : out->points)
+        rec.points.push_back({p.sets, p.wall, p.cpu, p.rmse, p.mean_rel, p.max_rel, p.error});
+    return rec;
+}
+
 Status swap_into_place(const fs::path& staging, const fs::path& out) {
     std::error_code ec;
     const fs::path old = out.string() + ".old";
@@ -595,6 +628,12 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
                 }
                 w.record.comparisons.push_back(c);
             }
+        }
+        // Error-vs-time studies the scene asks for, where their method runs in the plan.
+        for (const StudySpec& spec : w.scene.check.studies) {
+            const bool runs = std::any_of(w.plan.methods.begin(), w.plan.methods.end(),
+                                          [&](const PlannedMethod& m) { return m.name == spec.method && m.runs; });
+            if (runs) w.record.studies.push_back(run_scene_study(registry, w, spec));
         }
         // Failures first, within a scene too.
         std::stable_sort(w.record.comparisons.begin(), w.record.comparisons.end(),

@@ -28,7 +28,8 @@
 //   [[light]]    per type, every listed key required; shadows (true); name (optional)
 //   [material.N] per type; keys with a default in the table are optional, the others required
 //   [[object]]   type, material required; name, transform optional; per-type keys
-//   [check]      methods, oracles, truth, [[check.probe]], [check.tolerance], [check.settings.M]
+//   [check]      methods, oracles, truth, [[check.probe]], [check.tolerance], [check.settings.M],
+//                [[check.study]] (method, sweep, set, truth_set, why)
 
 namespace cl {
 
@@ -1066,7 +1067,8 @@ class Loader {
     }
 
     Check read_check(const toml::table& t) {
-        check_keys(t, {"methods", "oracles", "truth", "probe", "tolerance", "settings"}, "[check]");
+        check_keys(t, {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study"},
+                   "[check]");
         Check c;
         c.loc = loc(t.source());
         if (const toml::node* m = t.get("methods"))
@@ -1103,7 +1105,63 @@ class Loader {
                      in_file_order(table(*value, fmt::format("settings.{}", method), shown)))
                     knobs.emplace(std::string(k->str()), setting(*k, *v));
             }
+        if (const toml::node* st = t.get("study")) {
+            const toml::array& studies = table_array(*st, "check.study");
+            for (size_t i = 0; i < studies.size(); ++i)
+                c.studies.push_back(read_study(*studies.get(i)->as_table(),
+                                               fmt::format("[[check.study]] #{}", i + 1)));
+        }
         return c;
+    }
+
+    /// "knob=value" strings (sweep: "knob=v1,v2,..."); the planner checks the knob names and
+    /// the method the values.
+    std::vector<SettingValue> knob_strings(const toml::node& n, std::string_view what,
+                                           bool sweep) const {
+        const toml::array* a = n.as_array();
+        if (!a)
+            fail(n, fmt::format("'{}' must be an array of strings, got {}", what, type_name(n)));
+        std::vector<SettingValue> out;
+        for (size_t i = 0; i < a->size(); ++i) {
+            const toml::node& e = *a->get(i);
+            SettingValue v;
+            v.text = string(e, fmt::format("{}[{}]", what, i));
+            v.loc = loc(e);
+            const size_t eq = v.text.find('=');
+            const bool shaped = eq != std::string::npos && eq > 0 && eq + 1 < v.text.size() &&
+                                valid_name(v.text.substr(0, eq), true);
+            if (!shaped)
+                fail(e, fmt::format("'{}' entry '{}' must be \"{}\"", what, v.text,
+                                    sweep ? "knob=v1,v2,..." : "knob=value"));
+            if (sweep) {
+                const std::string values = v.text.substr(eq + 1);
+                if (values.front() == ',' || values.back() == ',' ||
+                    values.find(",,") != std::string::npos)
+                    fail(e, fmt::format("'{}' entry '{}' has an empty value", what, v.text));
+            }
+            out.push_back(std::move(v));
+        }
+        return out;
+    }
+
+    StudySpec read_study(const toml::table& t, const std::string& context) const {
+        check_keys(t, {"method", "sweep", "set", "truth_set", "why"}, context);
+        StudySpec s;
+        s.loc = loc(t.source());
+        const toml::node& m = required(t, "method", context);
+        s.method = string(m, "method");
+        if (!valid_name(s.method, true))
+            fail(m, fmt::format("'method' '{}' is not a valid name ({})", s.method,
+                                element_name_pattern));
+        s.method_loc = loc(m);
+        const toml::node& sw = required(t, "sweep", context);
+        s.sweeps = knob_strings(sw, "sweep", true);
+        if (s.sweeps.empty()) fail(sw, "'sweep' must name at least one knob=v1,v2,...");
+        if (const toml::node* n = t.get("set")) s.sets = knob_strings(*n, "set", false);
+        if (const toml::node* n = t.get("truth_set"))
+            s.truth_sets = knob_strings(*n, "truth_set", false);
+        if (const toml::node* w = t.get("why")) s.why = reason(*w, "why");
+        return s;
     }
 
     Probe read_probe(const toml::table& t, const std::string& context) const {

@@ -121,6 +121,27 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
         }
     }
 
+    // [[check.study]]: the method must exist and every knob named must be one of its knobs
+    // (the values are the method's to check when the study runs).
+    for (const StudySpec& st : check.studies) {
+        const Method* m = nullptr;
+        for (const Method* c : methods)
+            if (c->name() == st.method) m = c;
+        if (!m) {
+            std::vector<std::string> names;
+            for (const Method* c : methods) names.push_back(c->name());
+            return make_error(st.method_loc,
+                              fmt::format("[[check.study]]: unknown method '{}' (methods: {})",
+                                          st.method, fmt::join(names, ", ")));
+        }
+        for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
+            for (const SettingValue& kv : *list) {
+                Options o;
+                o.values.emplace(kv.text.substr(0, kv.text.find('=')), kv);
+                if (Status s = check_knobs(*m, o); !s) return s.error();
+            }
+    }
+
     for (const Method* m : methods) {
         PlannedMethod pm;
         pm.name = m->name();

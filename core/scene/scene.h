@@ -222,6 +222,18 @@ struct SettingValue {
     SourceLoc loc;
 };
 
+/// One [[check.study]]: an error-vs-time sweep of one method that `crosslight validate` runs
+/// and reports (informational: no verdict). Each entry keeps the location of its string.
+struct StudySpec {
+    std::string method;
+    SourceLoc method_loc;
+    std::vector<SettingValue> sweeps;     ///< "knob=v1,v2,..."; several form a product
+    std::vector<SettingValue> sets;       ///< "knob=value", fixed on every point
+    std::vector<SettingValue> truth_sets; ///< "knob=value": the truth is the method at these
+    std::string why;
+    SourceLoc loc;
+};
+
 struct Check {
     std::optional<std::vector<std::string>> methods; ///< default: every method that supports it
     std::optional<std::vector<std::string>> oracles;
@@ -232,6 +244,7 @@ struct Check {
     std::vector<Probe> probes;
     std::map<std::string, Tolerance> tolerances; ///< "method:oracle" or "method:golden"
     std::map<std::string, std::map<std::string, SettingValue>> settings; ///< method -> knob -> value
+    std::vector<StudySpec> studies; ///< [[check.study]], in file order
     SourceLoc loc;
 };
 

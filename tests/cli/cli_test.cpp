@@ -303,3 +303,31 @@ TEST(Cli, StudyAgainstTheMethodsOwnSupersampledReference) {
     EXPECT_GT(trilinear, 0.0); // a real reference, not the last sweep point standing in
     EXPECT_NE(j.dump().find("the method's own reference"), std::string::npos);
 }
+
+// Issue 5: validate runs the scene's [[check.study]] and records it (informational, no verdict).
+TEST(Cli, ValidateRunsTheScenesStudyIntoResultsJson) {
+    Scratch s;
+    const fs::path scenes = copy_scenes(s, "raster");
+    const Result r = s.crosslight("validate scenes/raster/checker-horizon.toml --out rep --history h.sqlite "
+                                  "--no-progress");
+    ASSERT_LE(r.code, 1) << r.err;
+    const auto results = nlohmann::json::parse(slurp(s / "rep/results.json"));
+    ASSERT_EQ(results["scenes"].size(), 1u);
+    const auto& studies = results["scenes"][0]["studies"];
+    ASSERT_EQ(studies.size(), 1u) << studies.dump(2);
+    EXPECT_EQ(studies[0]["method"], "raster");
+    EXPECT_EQ(studies[0]["error"], "");
+    const auto& pts = studies[0]["points"];
+    ASSERT_EQ(pts.size(), 3u);
+    EXPECT_EQ(pts[0]["settings"][0], "filter=nearest");
+    EXPECT_EQ(pts[2]["settings"][0], "filter=trilinear");
+    // The same ordering `crosslight study` shows (StudyAgainstTheMethodsOwnSupersampledReference).
+    const double nearest = pts[0]["rmse"], bilinear = pts[1]["rmse"], trilinear = pts[2]["rmse"];
+    EXPECT_GT(nearest, bilinear);
+    EXPECT_GT(bilinear, trilinear);
+    EXPECT_GT(trilinear, 0.0);
+    EXPECT_NE(studies[0]["truth"].get<std::string>().find("the method's own reference"), std::string::npos);
+    const std::string html = slurp(s / "rep/index.html");
+    EXPECT_NE(html.find("study: raster"), std::string::npos);
+    EXPECT_NE(html.find("Informational: studies make no verdict"), std::string::npos);
+}

@@ -1,6 +1,7 @@
 // results.json, JUnit, the SQLite history and the study's fitted order.
 
 #include "reports/history.h"
+#include "reports/html.h"
 #include "reports/junit.h"
 #include "reports/results.h"
 #include "reports/study.h"
@@ -84,4 +85,58 @@ TEST(Study, LogLogSlopeOfAPowerLaw) {
     for (double x : t) e.push_back(3.0 * std::pow(x, -0.5));
     EXPECT_NEAR(loglog_slope(t, e), -0.5, 1e-12); // exact power law: slope recovered to rounding
     EXPECT_TRUE(std::isnan(loglog_slope({1.0}, {1.0})));
+}
+
+namespace {
+
+/// A run whose scene has one study of two points, the second not measured (NaN).
+RunRecord run_with_study() {
+    RunRecord run = sample_run();
+    StudyRecord st;
+    st.method = "raster";
+    st.sweep = {"filter=nearest,trilinear"};
+    st.truth_set = {"samples=64", "filter=nearest"};
+    st.truth = "raster at samples=64 filter=nearest (the method's own reference)";
+    st.why = "pixel integral";
+    st.points.push_back({{"filter=nearest"}, 0.5, 0.9, 0.25, 0.1, 2.0, ""});
+    st.points.push_back({{"filter=trilinear"}, 1.0, 1.8, NAN, NAN, NAN, "render failed"});
+    st.order = NAN;
+    run.scenes[0].studies.push_back(st);
+    return run;
+}
+
+} // namespace
+
+TEST(Results, StudiesGoToJsonWithPointsAndNanAsString) {
+    const nlohmann::json j = to_json(run_with_study());
+    const auto& studies = j["scenes"][0]["studies"];
+    ASSERT_EQ(studies.size(), 1u);
+    EXPECT_EQ(studies[0]["method"], "raster");
+    EXPECT_EQ(studies[0]["sweep"][0], "filter=nearest,trilinear");
+    EXPECT_EQ(studies[0]["truth"], "raster at samples=64 filter=nearest (the method's own reference)");
+    ASSERT_EQ(studies[0]["points"].size(), 2u);
+    EXPECT_EQ(studies[0]["points"][0]["settings"][0], "filter=nearest");
+    EXPECT_EQ(studies[0]["points"][0]["rmse"], 0.25);
+    EXPECT_EQ(studies[0]["points"][0]["wall_seconds"], 0.5);
+    EXPECT_EQ(studies[0]["points"][1]["rmse"], "nan"); // never a silent 0 or null
+    EXPECT_EQ(studies[0]["points"][1]["error"], "render failed");
+    EXPECT_EQ(studies[0]["order"], "nan");
+    // A scene without studies still has the key (an empty list), so readers need no special case.
+    EXPECT_TRUE(to_json(sample_run())["scenes"][0]["studies"].empty());
+}
+
+TEST(Results, StudiesMakeNoVerdict) {
+    // Same totals and exit code with and without the study: studies are informational.
+    EXPECT_EQ(run_with_study().totals(), sample_run().totals());
+    EXPECT_EQ(run_with_study().exit_code(), sample_run().exit_code());
+}
+
+TEST(Html, StudyTableNamesTheTruthAndSaysItIsInformational) {
+    const std::string h = render_html(run_with_study(), {});
+    EXPECT_NE(h.find("study: raster"), std::string::npos);
+    EXPECT_NE(h.find("the method&apos;s own reference"), std::string::npos) << "truth not named";
+    EXPECT_NE(h.find("Informational: studies make no verdict"), std::string::npos);
+    EXPECT_NE(h.find("<td>filter=nearest</td>"), std::string::npos);
+    EXPECT_NE(h.find("render failed"), std::string::npos);
+    EXPECT_EQ(render_html(sample_run(), {}).find("study: "), std::string::npos);
 }

@@ -149,3 +149,26 @@ TEST(Planner, CrossComparisonOnlyWhenTheSceneNamesThePair) {
     ASSERT_TRUE(with) << with.error().format();
     EXPECT_TRUE(has_cross(*with));
 }
+
+namespace {
+// k_base ends with a newline: the appended text's first line is this one.
+int first_appended_line() { return int(std::count(k_base.begin(), k_base.end(), '\n')) + 1; }
+} // namespace
+
+TEST(Planner, StudyKnobsAreTheMethodsKnobs) {
+    const std::string study = "[[check.study]]\nmethod = \"raster\"\n";
+    EXPECT_TRUE(plan_of(k_base + study + "sweep = [\"filter=nearest,trilinear\"]\nset = [\"samples=4\"]\n"));
+    // "filtre" is not a raster knob: bad_input at the string that names it.
+    Expected<Plan> p = plan_of(k_base + study + "sweep = [\"filter=nearest\"]\ntruth_set = [\"filtre=nearest\"]\n");
+    ASSERT_FALSE(p);
+    EXPECT_EQ(p.error().kind, ErrorKind::bad_input);
+    EXPECT_EQ(p.error().loc.line, first_appended_line() + 3);
+    EXPECT_EQ(p.error().loc.col, 14);
+    EXPECT_NE(p.error().message.find("no knob 'filtre'"), std::string::npos) << p.error().message;
+    // An unknown method: at its name.
+    p = plan_of(k_base + "[[check.study]]\nmethod = \"rastr\"\nsweep = [\"filter=nearest\"]\n");
+    ASSERT_FALSE(p);
+    EXPECT_EQ(p.error().loc.line, first_appended_line() + 1);
+    EXPECT_EQ(p.error().loc.col, 10);
+    EXPECT_NE(p.error().message.find("unknown method 'rastr'"), std::string::npos) << p.error().message;
+}

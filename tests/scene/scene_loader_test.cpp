@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <fstream>
 #include <regex>
@@ -588,6 +589,64 @@ INSTANTIATE_TEST_SUITE_P(
         ObjDefect{"zero_normal", "vn 0 0 0\n", 1, 1, "zero length"},
         ObjDefect{"empty", "# nothing here\n", 0, 0, "mesh has no faces"}),
     [](const ::testing::TestParamInfo<ObjDefect>& p) { return std::string(p.param.name); });
+
+// ---- [[check.study]] ----------------------------------------------------------------------
+
+int appended_line(int k) { return int(std::count(k_base, k_base + std::strlen(k_base), '\n')) + k; }
+
+TEST(SceneLoader, StudyKeepsItsStringsWithTheirLocations) {
+    const Expected<Scene> s = load_text(std::string(k_base) + R"([[check.study]]
+method = "raster"
+sweep = ["filter=nearest,trilinear", "samples=1,4"]
+set = ["shadows=map"]
+truth_set = ["samples=64", "filter=nearest"]
+why = "pixel integral"
+)");
+    ASSERT_TRUE(s) << s.error().format();
+    ASSERT_EQ(s->check.studies.size(), 1u);
+    const StudySpec& st = s->check.studies[0];
+    EXPECT_EQ(st.method, "raster");
+    EXPECT_EQ(st.method_loc.line, appended_line(2));
+    ASSERT_EQ(st.sweeps.size(), 2u);
+    EXPECT_EQ(st.sweeps[1].text, "samples=1,4");
+    EXPECT_EQ(st.sweeps[1].loc.line, appended_line(3));
+    EXPECT_EQ(st.sweeps[1].loc.col, 38); // the second string's opening quote
+    ASSERT_EQ(st.sets.size(), 1u);
+    EXPECT_EQ(st.sets[0].text, "shadows=map");
+    ASSERT_EQ(st.truth_sets.size(), 2u);
+    EXPECT_EQ(st.why, "pixel integral");
+}
+
+TEST(SceneLoader, StudyShapesAreCheckedWithExactLocations) {
+    struct Case {
+        std::string body;
+        int line, col;
+        std::string message;
+    };
+    const std::vector<Case> cases = {
+        {"sweep = [\"filter=nearest\"]\n", 1, 1, "missing required key 'method'"},
+        {"method = \"raster\"\n", 1, 1, "missing required key 'sweep'"},
+        {"method = 3\nsweep = [\"filter=nearest\"]\n", 2, 10, "'method' must be a string"},
+        {"method = \"raster\"\nsweep = \"filter=nearest\"\n", 3, 9, "'sweep' must be an array of strings"},
+        {"method = \"raster\"\nsweep = []\n", 3, 9, "at least one"},
+        {"method = \"raster\"\nsweep = [\"=nearest\"]\n", 3, 10, "must be \"knob=v1,v2,...\""},
+        {"method = \"raster\"\nsweep = [\"filter=nearest,,trilinear\"]\n", 3, 10, "empty value"},
+        {"method = \"raster\"\nsweep = [\"filter=nearest\"]\nset = [\"samples\"]\n", 4, 8,
+         "must be \"knob=value\""},
+        {"method = \"raster\"\nsweep = [\"filter=nearest\"]\ntruth_set = [1]\n", 4, 14,
+         "'truth_set[0]' must be a string"},
+        {"method = \"raster\"\nsweep = [\"filter=nearest\"]\nwhy = \"\"\n", 4, 7, "must say why"},
+        {"method = \"raster\"\nsweep = [\"filter=nearest\"]\ntruth = \"x\"\n", 4, 1, "truth"},
+    };
+    for (const Case& c : cases) {
+        const Expected<Scene> s = load_text(std::string(k_base) + "[[check.study]]\n" + c.body);
+        ASSERT_FALSE(s) << c.body;
+        EXPECT_EQ(s.error().kind, ErrorKind::bad_input) << c.body;
+        EXPECT_EQ(s.error().loc.line, appended_line(c.line)) << c.body << s.error().format();
+        EXPECT_EQ(s.error().loc.col, c.col) << c.body << s.error().format();
+        EXPECT_NE(s.error().message.find(c.message), std::string::npos) << s.error().format();
+    }
+}
 
 // ---- the malformed corpus -----------------------------------------------------------------
 
