@@ -287,18 +287,9 @@ class Tracer {
         Rgb L = front ? mat.emission : Rgb(0.0);
         const Vec3 wo = -d;
         MaterialModel textured;
-        const MaterialModel* model = &mat.model;
-        if (const Texture* tex = m_textures.of_material(mi)) {
-            ++c.n[tex_lookups];
-            SurfaceUv su;
-            CL_CHECK(m_rt.surface_uv(h, s, su)); // unsupported() rejects shapes without uv
-            Vec2 dx, dy;
-            rt::uv_derivatives(ray.diff, d, s.t, s.ng, su, dx, dy);
-            const Vec3f texel = tex->sample(su.uv, dx, dy, rt::to_tex_filter(mat.filter),
-                                            rt::to_tex_wrap(mat.wrap));
-            textured = rt::textured_model(mat.model, Rgb(texel));
-            model = &textured;
-        }
+        bool looked_up = false;
+        const MaterialModel* model = &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
+        if (looked_up) ++c.n[tex_lookups];
 
         if (const auto* m = std::get_if<Mirror>(&mat.model)) {
             L += m->reflectance *

@@ -1,5 +1,7 @@
 #include "core/raytrace/texturing.h"
 
+#include "core/base/check.h"
+
 #include <cmath>
 #include <limits>
 #include <map>
@@ -125,6 +127,21 @@ MaterialModel textured_model(const MaterialModel& model, const Rgb& texel) {
         },
         m);
     return m;
+}
+
+const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene& rt, const Ray& ray,
+                               const RtHit& h, const SurfaceHit& s, int mi, const Material& mat,
+                               MaterialModel& storage, bool& looked_up) {
+    const Texture* tex = textures.of_material(mi);
+    looked_up = tex != nullptr;
+    if (!tex) return mat.model;
+    SurfaceUv su;
+    CL_CHECK(rt.surface_uv(h, s, su)); // unsupported() rejects shapes without uv
+    Vec2 dx, dy;
+    uv_derivatives(ray.diff, ray.d, s.t, s.ng, su, dx, dy);
+    const Vec3f texel = tex->sample(su.uv, dx, dy, to_tex_filter(mat.filter), to_tex_wrap(mat.wrap));
+    storage = textured_model(mat.model, Rgb(texel));
+    return storage;
 }
 
 } // namespace cl::rt

@@ -69,4 +69,12 @@ RayDifferential refracted_differential(const RayDifferential& rd, const Vec3& d,
 /// cook-torrance, oren-nayar; mirror and glass are unsupported with a texture).
 MaterialModel textured_model(const MaterialModel& model, const Rgb& texel);
 
+/// The model to shade a hit of material `mi` with, for both ray tracers: the material's own
+/// model when it has no texture, else its model with the albedo multiplied by the texel at the
+/// hit (filtered with the ray's footprint), stored in `storage`. `looked_up` says whether a
+/// texel was read (the texture_lookups counter).
+const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene& rt, const Ray& ray,
+                               const RtHit& h, const SurfaceHit& s, int mi, const Material& mat,
+                               MaterialModel& storage, bool& looked_up);
+
 } // namespace cl::rt

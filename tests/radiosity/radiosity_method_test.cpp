@@ -463,7 +463,7 @@ TEST(CornellBox, ConvergesWithColourBleeding) {
     // next to the green wall (x = 0), because the red wall reflects R 0.63 vs G 0.065 and the
     // green one the other way round. The oracle comparison (pathtrace, Cycles) is the suite's.
     const Scene s = load("scenes/radiosity/cornell-box.toml");
-    if (s.objects.empty()) GTEST_SKIP() << "cornell-box.toml not loadable";
+    ASSERT_FALSE(s.objects.empty()) << "cornell-box.toml must load";
     const RenderResult r = render(s, {{"patch_size", "0.1"}, {"samples", "4"}});
     std::printf("cornell: %g patches, form factors %.3f s (%g rays), solve %.4f s, %g sweeps, "
                 "row sums [%.4f, %.4f], reciprocity %.2e, wall %.3f s\n",
