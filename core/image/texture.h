@@ -35,7 +35,7 @@ enum class TexWrap { repeat, clamp };
 
 class Texture {
   public:
-    Texture() = default; ///< an empty texture (levels() == 0); only useful as a placeholder
+    Texture() = default; ///< an empty texture (levels() == 0), for containers and later assignment
 
     /// Reads an image file: 8-/16-bit integer formats are sRGB-decoded (core/image/color.h),
     /// EXR/HDR/float are linear. Grey (1-2 channels) is replicated to RGB; alpha is ignored.
