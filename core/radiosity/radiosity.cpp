@@ -579,14 +579,7 @@ std::vector<Pass> RadiosityMethod::passes(const Scene& scene) const {
 
 Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
-    if (auto k = check_knobs(*this, options); !k) return k.error();
-    if (const auto why = unsupported(scene); !why.empty()) {
-        Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
-                                  "radiosity cannot render this scene: " + why.front());
-        for (size_t i = 1; i < why.size(); ++i)
-            d.notes.push_back(why[i]);
-        return d;
-    }
+    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     auto patch_size = options.get_double("patch_size", default_patch_size, 1e-6, 1e6);
     if (!patch_size) return patch_size.error();
     auto ff = options.get_choice("form_factor", "raycast", {"raycast", "analytic", "hemicube"});

@@ -575,14 +575,7 @@ std::vector<Pass> RasterMethod::passes(const Scene& scene) const {
 
 Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
-    if (auto k = check_knobs(*this, options); !k) return k.error();
-    if (const auto why = unsupported(scene); !why.empty()) {
-        Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
-                                  "raster cannot render this scene: " + why.front());
-        for (size_t i = 1; i < why.size(); ++i)
-            d.notes.push_back(why[i]);
-        return d;
-    }
+    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     auto shading = options.get_choice("shading", "phong", {"flat", "gouraud", "phong"});
     if (!shading) return shading.error();
     auto visibility = options.get_choice("visibility", "zbuffer", {"zbuffer", "painter"});

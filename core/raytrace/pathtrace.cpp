@@ -457,11 +457,7 @@ std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
     p.push_back({"specular paths", specular,
                  specular ? "an object uses a mirror or glass material (both glass branches)"
                           : "no object uses a mirror or glass material"});
-    const bool textured =
-        uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
-    p.push_back({"texture sampling", textured,
-                 textured ? "an object uses a textured material"
-                          : "no object uses a textured material"});
+    p.push_back(rt::texture_pass(scene));
     const int spp = scene.image.samples;
     p.push_back({"anti-aliasing", spp > 1,
                  spp > 1 ? "image.samples > 1: paths start uniform over the pixel (box filter)"
@@ -471,14 +467,7 @@ std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
 
 Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
-    if (auto k = check_knobs(*this, options); !k) return k.error();
-    if (const auto why = unsupported(scene); !why.empty()) {
-        Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
-                                  "pathtrace cannot render this scene: " + why.front());
-        for (size_t i = 1; i < why.size(); ++i)
-            d.notes.push_back(why[i]);
-        return d;
-    }
+    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     auto spp = options.get_int("spp", default_spp, 1, max_spp_knob);
     if (!spp) return spp.error();
     auto bounces = options.get_int("bounces", default_bounces, 0, max_bounces_knob);

@@ -144,4 +144,10 @@ const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene&
     return storage;
 }
 
+Pass texture_pass(const Scene& scene) {
+    const bool textured = uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
+    return {"texture sampling", textured,
+            textured ? "an object uses a textured material" : "no object uses a textured material"};
+}
+
 } // namespace cl::rt

@@ -22,6 +22,7 @@
 #include "core/image/texture.h"
 #include "core/raytrace/camera.h"
 #include "core/raytrace/embree_scene.h"
+#include "core/scene/method.h"
 #include "core/scene/scene.h"
 
 #include <memory>
@@ -68,6 +69,10 @@ RayDifferential refracted_differential(const RayDifferential& rd, const Vec3& d,
 /// The material's model with its albedo multiplied by `texel` (lambert, phong, blinn-phong,
 /// cook-torrance, oren-nayar; mirror and glass are unsupported with a texture).
 MaterialModel textured_model(const MaterialModel& model, const Rgb& texel);
+
+/// The "texture sampling" pass of both ray tracers: needed only when an object uses a
+/// textured material.
+Pass texture_pass(const Scene& scene);
 
 /// The model to shade a hit of material `mi` with, for both ray tracers: the material's own
 /// model when it has no texture, else its model with the albedo multiplied by the texel at the

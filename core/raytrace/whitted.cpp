@@ -378,11 +378,7 @@ std::vector<Pass> RaytraceMethod::passes(const Scene& scene) const {
     p.push_back(
         {"CSG interval classification", csg, csg ? "the scene has CSG objects" : "no CSG objects"});
 
-    const bool textured =
-        uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
-    p.push_back({"texture sampling", textured,
-                 textured ? "an object uses a textured material"
-                          : "no object uses a textured material"});
+    p.push_back(rt::texture_pass(scene));
 
     p.push_back({"anti-aliasing", spp > 1,
                  spp > 1 ? fmt::format("image.samples = {}: stratified jittered pixel samples", spp)
@@ -392,14 +388,7 @@ std::vector<Pass> RaytraceMethod::passes(const Scene& scene) const {
 
 Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
-    if (auto k = check_knobs(*this, options); !k) return k.error();
-    if (const auto why = unsupported(scene); !why.empty()) {
-        Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
-                                  "raytrace cannot render this scene: " + why.front());
-        for (size_t i = 1; i < why.size(); ++i)
-            d.notes.push_back(why[i]);
-        return d;
-    }
+    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     auto depth = options.get_int("depth", default_depth, 0, max_depth_knob);
     if (!depth) return depth.error();
     int64_t spp_fallback = scene.image.samples;

@@ -65,4 +65,14 @@ Status check_knobs(const Method& method, const Options& options) {
     return Ok{};
 }
 
+Status check_renderable(const Method& method, const Scene& scene, const Options& options) {
+    if (Status k = check_knobs(method, options); !k) return k;
+    const auto why = method.unsupported(scene);
+    if (why.empty()) return Ok{};
+    Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
+                              method.name() + " cannot render this scene: " + why.front());
+    for (size_t i = 1; i < why.size(); ++i) d.notes.push_back(why[i]);
+    return d;
+}
+
 } // namespace cl

@@ -68,4 +68,8 @@ class Method {
 /// Checks that every key in options is a knob of `method` (bad_input at its location if not).
 Status check_knobs(const Method& method, const Options& options);
 
+/// The guard every render() starts with: the knobs are the method's, and the scene is one it
+/// supports (else bad_input "M cannot render this scene: reason", further reasons as notes).
+Status check_renderable(const Method& method, const Scene& scene, const Options& options);
+
 } // namespace cl
