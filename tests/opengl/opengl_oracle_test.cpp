@@ -12,6 +12,7 @@
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 #include "oracles/opengl/opengl.h"
+#include "tests/opengl/gl_test_support.h"
 
 #include <algorithm>
 #include <gtest/gtest.h>
@@ -34,35 +35,8 @@ namespace {
 // float32 unit roundoff: the GL side shades in float (GLSL 4.50 highp = IEEE binary32).
 constexpr double k_float_eps = 0x1p-24;
 
-/// A scratch folder per test, removed afterwards.
-struct Scratch {
-    fs::path dir;
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = fs::temp_directory_path() / (std::string("cl-gl-") + info->test_suite_name() + "-" +
-                                           info->name() + "-" + std::to_string(::getpid()));
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    /// Writes `toml` as a scene file and loads it (the oracle draws from the file).
-    Scene scene(const std::string& toml, const std::string& name = "scene") const {
-        const fs::path p = dir / (name + ".toml");
-        std::ofstream(p) << toml;
-        Expected<Scene> s = load_scene(p);
-        EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().format());
-        return s ? *s : Scene{};
-    }
-    Expected<Reference> draw(const Scene& s, OracleConfig config = {},
-                             const std::string& work = "work") const {
-        const fs::path w = dir / work;
-        fs::create_directories(w);
-        return make_opengl_oracle(config)->render(s, Quality::ci, w);
-    }
-};
+using gltest::Scratch;
+using gltest::with;
 
 /// Scoped environment variable (restored on exit).
 struct EnvVar {
@@ -146,11 +120,6 @@ v = [0.0, 0.0, -6.0]
 @EXTRA@
 )";
 
-std::string with(std::string text, const std::string& key, const std::string& value) {
-    for (size_t at; (at = text.find(key)) != std::string::npos;)
-        text.replace(at, key.size(), value);
-    return text;
-}
 
 const Vec3 k_rho{0.5, 0.4, 0.3};
 const Vec3 k_point_light{0.4, 1.0, 0.3};

@@ -23,6 +23,7 @@
 #include "core/scene/tessellate.h"
 #include "core/shadows/light_space.h"
 #include "oracles/opengl/opengl.h"
+#include "tests/opengl/gl_test_support.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -40,38 +41,9 @@ using namespace cl;
 
 namespace {
 
-struct Scratch {
-    fs::path dir;
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = fs::temp_directory_path() / (std::string("cl-glsh-") + info->test_suite_name() + "-" +
-                                           info->name() + "-" + std::to_string(::getpid()));
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    Scene scene(const std::string& toml, const std::string& name = "scene") const {
-        const fs::path p = dir / (name + ".toml");
-        std::ofstream(p) << toml;
-        Expected<Scene> s = load_scene(p);
-        EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().format());
-        return s ? *s : Scene{};
-    }
-    Expected<Reference> draw(const Scene& s, const std::string& work = "work") const {
-        const fs::path w = dir / work;
-        fs::create_directories(w);
-        return make_opengl_oracle({})->render(s, Quality::ci, w);
-    }
-};
+using gltest::Scratch;
+using gltest::with;
 
-std::string with(std::string text, const std::string& key, const std::string& value) {
-    for (size_t at; (at = text.find(key)) != std::string::npos;)
-        text.replace(at, key.size(), value);
-    return text;
-}
 
 // ---- the ray-cast reference ------------------------------------------------------------------
 
