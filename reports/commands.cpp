@@ -372,9 +372,14 @@ int cmd_study(const Registry& registry, const CommandArgs& a) {
     for (const auto& [list, flag] : {Flag{&a.sets, "--set"}, Flag{&a.sweeps, "--sweep"},
                                      Flag{&a.truth_sets, "--truth-set"}, Flag{&fixed_and_swept, "--set and --sweep"}})
         if (Status s = check_unique_knobs(*list, flag); !s) return fail_with(s.error());
+    if (a.method.empty() == a.oracle.empty())
+        return fail_with(make_error(SourceLoc{"<command line>", 0, 0},
+                                    "study needs --method M or --oracle O (one of them)"));
     StudyOptions o;
     o.scene = a.scene;
-    o.method = a.method;
+    o.method = a.method.empty() ? a.oracle : a.method;
+    o.is_oracle = !a.oracle.empty();
+    o.quality = a.quality == "full" ? Quality::full : Quality::ci;
     o.sweeps = a.sweeps;
     o.sets = a.sets;
     o.truth_sets = a.truth_sets;

@@ -236,6 +236,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
             else h += study_html(st.outcome);
             h += "</section>";
         }
+        for (const auto& [name, members] : scene_figures(s)) h += figure_html(name, members);
         for (const auto& c : s.comparisons) h += comparison_card(s, c);
     }
     h += "<script>";

@@ -111,7 +111,13 @@ int main(int argc, char** argv) {
 
     auto* study = app.add_subcommand("study", "sweep a knob: error against run time");
     study->add_option("scene", a.scene, "scene file")->required();
-    study->add_option("--method,-m", a.method, "method")->required();
+    auto* study_method = study->add_option("--method,-m", a.method, "the method whose knobs are swept");
+    auto* study_oracle =
+        study->add_option("--oracle", a.oracle, "instead of --method: an oracle whose settings are swept (fresh "
+                                                "renders, timed by the tool's own render clock)");
+    study_method->excludes(study_oracle);
+    study->add_option("--quality", a.quality, "ci | full: the quality an oracle renders at (default ci)")
+        ->check(CLI::IsMember({"ci", "full"}));
     study->add_option("--sweep", a.sweeps, "knob=v1,v2,... (repeatable: the product is swept)")->required();
     study->add_option("--set", a.sets, "fixed knob=value (repeatable)");
     study->add_option("--truth-set", a.truth_sets,

@@ -13,6 +13,7 @@ namespace cl {
 
 Registry make_registry(const OracleConfig& config) {
     Registry r;
+    r.config = config;
     // Methods, in the order of DESIGN.md section 3.
     r.methods.push_back(make_raster_method());
     r.methods.push_back(make_raytrace_method());

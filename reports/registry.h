@@ -14,6 +14,7 @@ namespace cl {
 struct Registry {
     std::vector<std::unique_ptr<Method>> methods;
     std::vector<std::unique_ptr<Oracle>> oracles; ///< most exact first: analytic leads
+    OracleConfig config; ///< how the external oracles run (a study makes an uncached twin)
 
     const Method* method(const std::string& name) const;
     const Oracle* oracle(const std::string& name) const;

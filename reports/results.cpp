@@ -142,11 +142,15 @@ json to_json(const RunRecord& run) {
         json studies = json::array();
         for (const auto& st : s.studies) {
             json js_study = study_json(st.outcome);
-            js_study.update({{"method", st.method}, {"sweep", st.sweep}, {"set", st.set},
+            js_study.update({{"method", st.method}, {"subject", st.is_oracle ? "oracle" : "method"},
+                             {"figure", st.figure}, {"sweep", st.sweep}, {"set", st.set},
                              {"truth_set", st.truth_set}, {"why", st.why}, {"error", st.error}});
             studies.push_back(std::move(js_study));
         }
         js["studies"] = studies;
+        json figures = json::array();
+        for (const auto& [name, members] : scene_figures(s)) figures.push_back(figure_json(name, members));
+        js["figures"] = figures;
         scenes.push_back(js);
     }
     j["scenes"] = scenes;

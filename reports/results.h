@@ -124,12 +124,15 @@ struct StudyOutcome {
     std::string truth_rmse_how;     ///< how it was estimated, or why it is not known
     std::vector<StudyFit> fits;
     int repeat = 1, seeds = 1;
+    std::string clock; ///< what `seconds` measures, in words (render() wall time, a tool's own clock)
 };
 
 /// One [[check.study]] as validate ran it. With expect_order it also has a verdict (a
 /// comparison of kind "study" in the scene), otherwise it is informational.
 struct StudyRecord {
-    std::string method;
+    std::string method; ///< or the oracle's name, with is_oracle
+    bool is_oracle = false;
+    std::string figure; ///< the [[check.study]]'s figure; empty: none
     std::vector<std::string> sweep, set, truth_set;
     std::string why;
     std::string error; ///< the study could not run (bad knob value, truth failed, ...)

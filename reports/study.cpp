@@ -111,51 +111,162 @@ double rmse_between(const Image& a, const Image& b, const Image& mask) {
     return c ? c->metrics.at("rmse") : NAN;
 }
 
-struct Truth {
-    Image image, mask;
-    std::string name;
-    double rmse = NAN;
-    std::string how;
-};
-
 /// The mean of two independent renders has half the RMSE between them as its own RMSE:
 /// Var[(a+b)/2] = s^2/2 and E|a-b|^2 = 2 s^2, so rms((a+b)/2 - truth) = rms(a-b)/2.
-void set_two_seed_truth(Truth& t, const Image& a, const Image& b) {
+void set_two_seed_truth(StudyTruth& t, const Image& a, const Image& b) {
     t.rmse = rmse_between(a, b, t.mask) / 2;
     t.image = mean_of(a, b);
     t.how = "half the RMSE between its two seeds (the truth is their mean)";
 }
 
-/// The method's own reference at the truth settings; two seeds when the method has them.
-Expected<Truth> method_truth(const Method& m, const Scene& scene, const StudyRequest& o) {
+/// One timed render of a study's subject: its image(s), one per seed it rendered.
+struct SubjectRun {
+    std::vector<Image> images;
+    double wall_seconds = NAN, cpu_seconds = NAN;
+};
+
+/// Whose error a study measures. A method renders one seed per call; an oracle renders the
+/// scene with the study's settings as its [check.settings.ORACLE], fresh (an uncached twin of
+/// the registry's oracle: a cached reference has no time to measure), and returns every seed
+/// the oracle renders at that quality.
+class Subject {
+  public:
+    virtual ~Subject() = default;
+    virtual std::string name() const = 0;
+    /// Whether the study gives each point its own seeds (a method with a `seed` knob).
+    virtual bool takes_seeds() const = 0;
+    virtual Status check(const std::vector<std::string>& sets) const = 0;
+    /// `seed` < 0: none given (the subject's own).
+    virtual Expected<SubjectRun> render(const std::vector<std::string>& sets, int seed) const = 0;
+    virtual std::string clock() const = 0;
+};
+
+class MethodSubject final : public Subject {
+  public:
+    MethodSubject(const Method& m, const Scene& scene) : m_method(m), m_scene(scene) {}
+    std::string name() const override { return m_method.name(); }
+    bool takes_seeds() const override { return has_knob(m_method, "seed"); }
+    Status check(const std::vector<std::string>& sets) const override {
+        if (auto opt = method_options(m_scene, m_method, sets); !opt) return opt.error();
+        return Ok{};
+    }
+    Expected<SubjectRun> render(const std::vector<std::string>& sets, int seed) const override {
+        std::vector<std::string> all = sets;
+        if (seed >= 0 && !names_knob(sets, "seed")) all.push_back(fmt::format("seed={}", seed));
+        Expected<Options> opt = method_options(m_scene, m_method, all);
+        if (!opt) return opt.error();
+        Expected<RenderResult> r = m_method.render(m_scene, *opt);
+        if (!r) return r.error();
+        SubjectRun run;
+        run.images.push_back(std::move(r->image));
+        run.wall_seconds = r->wall_seconds;
+        run.cpu_seconds = r->cpu_seconds;
+        return run;
+    }
+    std::string clock() const override { return "wall time of the method's render()"; }
+
+  private:
+    const Method& m_method;
+    const Scene& m_scene;
+};
+
+class OracleSubject final : public Subject {
+  public:
+    OracleSubject(std::unique_ptr<Registry> uncached, const Oracle& o, const Scene& scene, Quality q)
+        : m_registry(std::move(uncached)), m_oracle(o), m_scene(scene), m_quality(q) {}
+    std::string name() const override { return m_oracle.name(); }
+    bool takes_seeds() const override { return false; }
+    Status check(const std::vector<std::string>& sets) const override {
+        return m_oracle.check_settings(settings_with(sets));
+    }
+    Expected<SubjectRun> render(const std::vector<std::string>& sets, int) const override {
+        Scene scene = m_scene;
+        scene.check.settings[m_oracle.name()] = settings_with(sets);
+        const TempPath work(fs::temp_directory_path() /
+                            fmt::format("crosslight-study-{}-{}", ::getpid(), m_oracle.name()));
+        if (Status s = make_folders(work.path()); !s) return s.error();
+        Expected<Reference> ref = m_oracle.render(scene, m_quality, work.path());
+        if (!ref) return ref.error();
+        SubjectRun run;
+        run.images.push_back(std::move(ref->image));
+        if (ref->second_seed) run.images.push_back(std::move(*ref->second_seed));
+        const Provenance& p = ref->provenance;
+        run.wall_seconds = p.render_seconds > 0 ? p.render_seconds : p.wall_seconds;
+        if (p.render_seconds <= 0) m_whole_run = true;
+        return run;
+    }
+    std::string clock() const override {
+        return m_whole_run ? fmt::format("{}'s whole run, start-up included (it reports no render clock)",
+                                         m_oracle.name())
+                           : fmt::format("{}'s own render clock per image, without its start-up and scene "
+                                         "build",
+                                         m_oracle.name());
+    }
+
+  private:
+    std::map<std::string, SettingValue> settings_with(const std::vector<std::string>& sets) const {
+        std::map<std::string, SettingValue> out;
+        if (auto it = m_scene.check.settings.find(m_oracle.name()); it != m_scene.check.settings.end())
+            out = it->second;
+        for (const auto& kv : sets) out[knob_of(kv)] = SettingValue{value_of(kv), {"<study>", 0, 0}};
+        return out;
+    }
+    std::unique_ptr<Registry> m_registry; ///< owns m_oracle
+    const Oracle& m_oracle;
+    const Scene& m_scene;
+    Quality m_quality;
+    mutable bool m_whole_run = false;
+};
+
+Expected<std::unique_ptr<Subject>> make_subject(const Registry& registry, const Scene& scene,
+                                                const StudyRequest& o) {
+    const SourceLoc where{"<command line>", 0, 0};
+    if (o.is_oracle) {
+        OracleConfig config = registry.config;
+        config.cache_root.clear(); // every point is a fresh, timed render
+        auto uncached = std::make_unique<Registry>(make_registry(config));
+        const Oracle* oracle = uncached->oracle(o.method);
+        if (!oracle) return make_error(where, fmt::format("unknown oracle '{}'", o.method));
+        if (auto r = oracle->unsupported(scene); !r.empty())
+            return make_error(SourceLoc{scene.file.string(), 0, 0},
+                              fmt::format("oracle '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
+        const Oracle& ref = *oracle;
+        return std::unique_ptr<Subject>(std::make_unique<OracleSubject>(std::move(uncached), ref, scene, o.quality));
+    }
+    const Method* m = registry.method(o.method);
+    if (!m) return make_error(where, fmt::format("unknown method '{}'", o.method));
+    if (auto r = m->unsupported(scene); !r.empty())
+        return make_error(SourceLoc{scene.file.string(), 0, 0},
+                          fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
+    return std::unique_ptr<Subject>(std::make_unique<MethodSubject>(*m, scene));
+}
+
+/// The subject's own reference at the truth settings; two seeds when it has them (its seed
+/// knob, or the oracle's second seed).
+Expected<StudyTruth> subject_truth(const Subject& subject, const StudyRequest& o) {
     std::vector<std::string> all = o.sets;
     all.insert(all.end(), o.truth_sets.begin(), o.truth_sets.end());
-    const bool seeded = has_knob(m, "seed") && !names_knob(all, "seed");
-    Truth t;
-    t.name = fmt::format("{} at {} (the method's own reference)", m.name(), fmt::join(o.truth_sets, " "));
+    const bool seeded = subject.takes_seeds() && !names_knob(all, "seed");
+    StudyTruth t;
+    t.name = fmt::format("{} at {} (its own reference)", subject.name(), fmt::join(o.truth_sets, " "));
     std::vector<Image> images;
     for (int s = 0; s < (seeded ? 2 : 1); ++s) {
-        std::vector<std::string> with_seed = all;
-        if (seeded) with_seed.push_back(fmt::format("seed={}", k_truth_seed + s));
-        Expected<Options> opt = method_options(scene, m, with_seed);
-        if (!opt) return opt.error();
-        Expected<RenderResult> r = m.render(scene, *opt);
+        Expected<SubjectRun> r = subject.render(all, seeded ? k_truth_seed + s : -1);
         if (!r) return r.error();
-        images.push_back(std::move(r->image));
+        for (auto& im : r->images) images.push_back(std::move(im));
     }
-    if (seeded) {
+    if (images.size() >= 2) {
         set_two_seed_truth(t, images[0], images[1]);
     } else {
         t.image = std::move(images[0]);
-        t.how = "not estimated: a deterministic method at a finer setting; no point is marked "
-                "truth-limited";
+        t.how = "not estimated: one deterministic render at a finer setting; no point is marked truth-limited";
     }
     return t;
 }
 
 /// A truth oracle's reference: its own error from its second seed, 0 for a closed form.
-Truth oracle_truth(const Reference& ref, const std::string& name) {
-    Truth t;
+StudyTruth oracle_truth(const Reference& ref, const std::string& name) {
+    StudyTruth t;
     t.name = name;
     t.mask = ref.mask;
     if (ref.second_seed && ref.second_seed->same_shape(ref.image)) {
@@ -173,27 +284,28 @@ Truth oracle_truth(const Reference& ref, const std::string& name) {
 }
 
 /// The truth of a study, or nothing when none runs (the last point then stands in).
-Expected<std::optional<Truth>> study_truth(const Registry& registry, const Scene& scene, const Method& m,
-                                           const StudyRequest& o, const Sweep& sweep,
-                                           const Reference* plan_truth) {
+Expected<std::optional<StudyTruth>> study_truth(const Registry& registry, const Scene& scene, const Subject& subject,
+                                                const StudyRequest& o, const Sweep& sweep,
+                                                const Reference* plan_truth) {
     if (!o.truth_sets.empty()) {
-        auto t = method_truth(m, scene, o);
+        auto t = subject_truth(subject, o);
         if (!t) return t.error();
-        return std::optional<Truth>(std::move(*t));
+        return std::optional<StudyTruth>(std::move(*t));
     }
     Expected<Plan> plan = make_plan(scene, registry.method_list(), registry.candidates(scene));
     if (!plan) return plan.error();
     const Oracle* oracle = plan->truth.empty() ? nullptr : registry.oracle(plan->truth);
-    if (!oracle) return std::optional<Truth>();
-    // Sweeping pixel samples changes what a pixel means (centre value -> pixel integral), so the
-    // truth is the pixel integral then: the scene rendered with the largest swept count.
+    if (!oracle) return std::optional<StudyTruth>();
+    // Sweeping a method's pixel samples changes what a pixel means (centre value -> pixel
+    // integral), so the truth is the pixel integral then: the scene rendered with the largest
+    // swept count. (An oracle's samples are its own paths per pixel, not the image's.)
     Scene truth_scene = scene;
-    for (size_t a = 0; a < sweep.axes.size(); ++a)
+    for (size_t a = 0; a < sweep.axes.size() && !o.is_oracle; ++a)
         if (sweep.axes[a] == "samples")
             for (const auto& v : sweep.values[a])
                 if (auto n = parse_number(v)) truth_scene.image.samples = std::max(truth_scene.image.samples, int(*n));
     if (plan_truth && truth_scene.image.samples == scene.image.samples)
-        return std::optional<Truth>(oracle_truth(*plan_truth, oracle->name()));
+        return std::optional<StudyTruth>(oracle_truth(*plan_truth, oracle->name()));
     Expected<Reference> ref = [&]() -> Expected<Reference> {
         const TempPath work(fs::temp_directory_path() / fmt::format("crosslight-study-{}", ::getpid()));
         if (Status s = make_folders(work.path()); !s) return s.error();
@@ -203,48 +315,46 @@ Expected<std::optional<Truth>> study_truth(const Registry& registry, const Scene
     const std::string name = truth_scene.image.samples == scene.image.samples
                                  ? oracle->name()
                                  : fmt::format("{} (pixel integral: {} samples)", oracle->name(), truth_scene.image.samples);
-    return std::optional<Truth>(oracle_truth(*ref, name));
+    return std::optional<StudyTruth>(oracle_truth(*ref, name));
 }
 
-/// Renders one point: `seeds` seeds (when the method has them), each `repeat` times. Returns
-/// the first image of each seed; repeats must reproduce it bit for bit (noted if not).
-std::vector<Image> render_point(const Method& m, const Scene& scene, const std::vector<std::string>& sets,
-                                int seeds, int repeat, StudyPoint& p) {
+/// Renders one point: `seeds` seeds (when the subject takes them), each `repeat` times.
+/// Returns the first image of each seed (an oracle may render several seeds per call);
+/// repeats must reproduce it bit for bit (noted if not).
+std::vector<Image> render_point(const Subject& subject, const std::vector<std::string>& sets, int seeds, int repeat,
+                                StudyPoint& p) {
     std::vector<Image> images;
     std::vector<double> walls, cpus;
     for (int s = 0; s < seeds; ++s) {
-        std::vector<std::string> all = sets;
-        if (seeds > 1 || has_knob(m, "seed")) {
-            if (!names_knob(sets, "seed")) all.push_back(fmt::format("seed={}", s));
-        }
-        Options opt = *method_options(scene, m, all); // validated before anything ran
-        Image first;
+        std::vector<Image> first;
         for (int r = 0; r < repeat; ++r) {
-            Expected<RenderResult> res = m.render(scene, opt);
+            Expected<SubjectRun> res = subject.render(sets, subject.takes_seeds() ? s : -1);
             if (!res) {
                 p.error = res.error().format();
                 return {};
             }
-            p.runs.push_back({s, r, res->wall_seconds, res->cpu_seconds});
+            for (size_t k = 0; k < res->images.size(); ++k)
+                p.runs.push_back({s + int(k), r, res->wall_seconds, res->cpu_seconds});
             walls.push_back(res->wall_seconds);
-            cpus.push_back(res->cpu_seconds);
+            if (std::isfinite(res->cpu_seconds)) cpus.push_back(res->cpu_seconds);
             if (r == 0) {
-                first = std::move(res->image);
-            } else if (res->image.data() != first.data() && p.note.empty()) {
-                p.note = fmt::format("repeat {} of seed {} differs from its first run: the method is not "
+                first = std::move(res->images);
+            } else if ((res->images.empty() || first.empty() || res->images[0].data() != first[0].data()) &&
+                       p.note.empty()) {
+                p.note = fmt::format("repeat {} of seed {} differs from its first run: the renderer is not "
                                      "deterministic for a fixed seed",
                                      r, s);
             }
         }
-        images.push_back(std::move(first));
+        for (auto& im : first) images.push_back(std::move(im));
     }
     p.seconds = summarize_times(walls);
-    p.cpu_seconds = summarize_times(cpus).median;
+    p.cpu_seconds = cpus.empty() ? NAN : summarize_times(cpus).median;
     return images;
 }
 
 /// Errors of each seed's image against the truth; the point's error is their mean.
-void measure_point(StudyPoint& p, const std::vector<Image>& images, const Truth& truth) {
+void measure_point(StudyPoint& p, const std::vector<Image>& images, const StudyTruth& truth) {
     std::vector<double> rmse, mean_rel, max_rel;
     for (size_t s = 0; s < images.size(); ++s) {
         CompareOptions co;
@@ -273,6 +383,16 @@ void measure_point(StudyPoint& p, const std::vector<Image>& images, const Truth&
     // The truth's own error bounds what can be measured; a point equal to the truth (its own
     // settings) measures nothing.
     p.truth_limited = p.rmse == 0.0 || (std::isfinite(truth.rmse) && p.rmse <= k_truth_limited_factor * truth.rmse);
+}
+
+/// "knob=value" strings as a JSON object, numbers as numbers.
+json settings_json(const std::vector<std::string>& kvs) {
+    json settings = json::object();
+    for (const auto& kv : kvs) {
+        const auto v = parse_number(value_of(kv));
+        settings[knob_of(kv)] = v ? json(*v) : json(value_of(kv));
+    }
+    return settings;
 }
 
 std::string settings_text(const std::vector<std::string>& s) { return fmt::format("{}", fmt::join(s, " ")); }
@@ -341,33 +461,34 @@ const StudyFit* find_fit(const StudyOutcome& o, const std::string& axis, const s
 }
 
 Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene, const StudyRequest& o,
-                                     const Reference* plan_truth) {
-    const Method* m = registry.method(o.method);
-    if (!m)
-        return make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("unknown method '{}'", o.method));
-    if (auto r = m->unsupported(scene); !r.empty())
-        return make_error(SourceLoc{scene.file.string(), 0, 0},
-                          fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
+                                     const Reference* plan_truth, std::shared_ptr<const StudyTruth>* figure_truth) {
+    Expected<std::unique_ptr<Subject>> made = make_subject(registry, scene, o);
+    if (!made) return made.error();
+    const Subject& subject = **made;
     Expected<Sweep> sweep = expand_sweeps(o.sweeps);
     if (!sweep) return sweep.error();
     // Validate every point's knobs before rendering anything.
     for (const auto& c : sweep->combos) {
         std::vector<std::string> all = o.sets;
         all.insert(all.end(), c.begin(), c.end());
-        if (auto opt = method_options(scene, *m, all); !opt) return opt.error();
+        if (Status s = subject.check(all); !s) return s.error();
     }
     StudyOutcome out;
     out.axes = sweep->axes;
     for (const auto& values : sweep->values)
         out.numeric.push_back(std::all_of(values.begin(), values.end(),
                                           [](const std::string& v) { return parse_number(v).has_value(); }));
-    const bool seeded = has_knob(*m, "seed") && !names_knob(o.sets, "seed") &&
+    const bool seeded = subject.takes_seeds() && !names_knob(o.sets, "seed") &&
                         std::find(out.axes.begin(), out.axes.end(), "seed") == out.axes.end();
     out.repeat = o.repeat > 0 ? o.repeat : k_default_study_repeat;
     out.seeds = !seeded ? 1 : (o.seeds > 0 ? o.seeds : k_default_study_seeds);
 
-    auto truth = study_truth(registry, scene, *m, o, *sweep, plan_truth);
-    if (!truth) return truth.error();
+    std::shared_ptr<const StudyTruth> truth = figure_truth ? *figure_truth : nullptr;
+    if (!truth) {
+        auto t = study_truth(registry, scene, subject, o, *sweep, plan_truth);
+        if (!t) return t.error();
+        if (*t) truth = std::make_shared<const StudyTruth>(std::move(**t));
+    }
 
     std::vector<std::vector<Image>> images;
     for (const auto& c : sweep->combos) {
@@ -375,30 +496,32 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
         all.insert(all.end(), c.begin(), c.end());
         StudyPoint p;
         p.settings = c;
-        images.push_back(render_point(*m, scene, all, out.seeds, out.repeat, p));
+        images.push_back(render_point(subject, all, out.seeds, out.repeat, p));
         std::fprintf(stderr, "  %s: %.3f s median of %zu run(s)%s\n", settings_text(c).c_str(), p.seconds.median,
                      p.runs.size(), p.error.empty() ? "" : " (failed)");
         out.points.push_back(std::move(p));
     }
-    if (!*truth) {
+    out.clock = subject.clock();
+    if (!truth) {
         for (size_t i = images.size(); i-- > 0;)
             if (!images[i].empty()) {
-                Truth t;
+                StudyTruth t;
                 t.image = images[i].front();
                 t.name = fmt::format("{} at {} (no truth oracle runs on this scene; the last sweep point stands "
                                      "in, so its own error reads 0)",
                                      o.method, settings_text(out.points[i].settings));
                 t.how = "not known: the truth is the study's own last point";
-                *truth = std::move(t);
+                truth = std::make_shared<const StudyTruth>(std::move(t));
                 break;
             }
     }
-    if (*truth) {
-        out.truth = (*truth)->name;
-        out.truth_rmse = (*truth)->rmse;
-        out.truth_rmse_how = (*truth)->how;
+    if (truth) {
+        out.truth = truth->name;
+        out.truth_rmse = truth->rmse;
+        out.truth_rmse_how = truth->how;
         for (size_t i = 0; i < out.points.size(); ++i)
-            if (!images[i].empty()) measure_point(out.points[i], images[i], **truth);
+            if (!images[i].empty()) measure_point(out.points[i], images[i], *truth);
+        if (figure_truth && !*figure_truth) *figure_truth = truth;
     }
     out.fits = fit_study(out);
     return out;
@@ -411,6 +534,7 @@ json study_json(const StudyOutcome& o) {
     j["truth_rmse_how"] = o.truth_rmse_how;
     j["repeat"] = o.repeat;
     j["seeds"] = o.seeds;
+    j["clock"] = o.clock;
     j["axes"] = json::array();
     for (size_t a = 0; a < o.axes.size(); ++a)
         j["axes"].push_back({{"name", o.axes[a]}, {"type", o.numeric[a] ? "numeric" : "categorical"}});
@@ -418,11 +542,7 @@ json study_json(const StudyOutcome& o) {
     j["rows"] = json::array();
     for (size_t i = 0; i < o.points.size(); ++i) {
         const StudyPoint& p = o.points[i];
-        json settings = json::object();
-        for (const auto& kv : p.settings) {
-            const auto v = parse_number(value_of(kv));
-            settings[knob_of(kv)] = v ? json(*v) : json(value_of(kv));
-        }
+        const json settings = settings_json(p.settings);
         json runs = json::array();
         for (double t : p.seconds.runs) runs.push_back(number(t));
         j["points"].push_back({{"settings", settings},
@@ -474,6 +594,41 @@ std::string study_csv(const StudyOutcome& o) {
 
 namespace {
 
+/// Series colours of every study plot, in order.
+constexpr const char* colours[] = {"#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#4e342e"};
+
+/// A log-log SVG frame over [x0, x1] x [y0, y1] (log10 units), padded to whole decades so the
+/// axes read as powers of ten, with its grid and axis labels.
+struct LogFrame {
+    static constexpr double W = 560, H = 360, L = 60, B = 40;
+    double x0, x1, y0, y1;
+    LogFrame(double lx0, double lx1, double ly0, double ly1)
+        : x0(std::floor(lx0)), x1(std::max(std::ceil(lx1), std::floor(lx0) + 1)), y0(std::floor(ly0)),
+          y1(std::max(std::ceil(ly1), std::floor(ly0) + 1)) {}
+    double px(double lx) const { return L + (lx - x0) / (x1 - x0) * (W - L - 10); }
+    double py(double ly) const { return H - B - (ly - y0) / (y1 - y0) * (H - B - 10); }
+    /// The opening tag, the grid and the labels; the caller closes with "</svg>".
+    std::string open(const std::string& x_label) const {
+        std::string s = fmt::format("<svg width={} height={} xmlns='http://www.w3.org/2000/svg' "
+                                    "style='background:#fff;border:1px solid #ccc'>",
+                                    W, H);
+        for (double d = x0; d <= x1; d += 1)
+            s += fmt::format("<line x1={0} x2={0} y1=10 y2={1} stroke='#eee'/><text x={0} y={2} font-size=11 "
+                             "text-anchor=middle>1e{3}</text>",
+                             px(d), H - B, H - B + 15, int(d));
+        for (double d = y0; d <= y1; d += 1)
+            s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#eee'/><text x={3} y={2} font-size=11 "
+                             "text-anchor=end>1e{4}</text>",
+                             L, W - 10, py(d), L - 4, int(d));
+        s += fmt::format("<text x={} y={} font-size=12 text-anchor=middle>{}</text>", (L + W) / 2, H - 5,
+                         xml_escape(x_label));
+        s += fmt::format("<text x=12 y={0} font-size=12 transform='rotate(-90 12 {0})' "
+                         "text-anchor=middle>RMSE</text>",
+                         H / 2);
+        return s;
+    }
+};
+
 /// Log-log SVG of RMSE against `against` ("time" or a numeric axis): one series per group of
 /// the other axes' settings, hollow markers for truth-limited points, the fitted line of each
 /// group with its 95% interval as a fan about the data's centre, and the truth's own error as
@@ -507,30 +662,11 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
         }
     if (!std::isfinite(x0)) return "<p>No point has a positive value and error on this axis: nothing to plot.</p>";
     if (o.truth_rmse > 0) y0 = std::min(y0, std::log10(o.truth_rmse));
-    // Pad to whole decades so the axes read as powers of ten.
-    x0 = std::floor(x0);
-    x1 = std::max(std::ceil(x1), x0 + 1);
-    y0 = std::floor(y0);
-    y1 = std::max(std::ceil(y1), y0 + 1);
-    const double W = 560, H = 360, L = 60, B = 40;
-    auto px = [&](double lx) { return L + (lx - x0) / (x1 - x0) * (W - L - 10); };
-    auto py = [&](double ly) { return H - B - (ly - y0) / (y1 - y0) * (H - B - 10); };
-    static const char* colours[] = {"#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#4e342e"};
-    std::string s = fmt::format("<svg width={} height={} xmlns='http://www.w3.org/2000/svg' "
-                                "style='background:#fff;border:1px solid #ccc'>",
-                                W, H);
-    for (double d = x0; d <= x1; d += 1)
-        s += fmt::format("<line x1={0} x2={0} y1=10 y2={1} stroke='#eee'/><text x={0} y={2} font-size=11 "
-                         "text-anchor=middle>1e{3}</text>",
-                         px(d), H - B, H - B + 15, int(d));
-    for (double d = y0; d <= y1; d += 1)
-        s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#eee'/><text x={3} y={2} font-size=11 "
-                         "text-anchor=end>1e{4}</text>",
-                         L, W - 10, py(d), L - 4, int(d));
-    s += fmt::format("<text x={} y={} font-size=12 text-anchor=middle>{}</text>", (L + W) / 2, H - 5,
-                     xml_escape(against == "time" ? std::string("wall time (s), median") : against));
-    s += fmt::format("<text x=12 y={0} font-size=12 transform='rotate(-90 12 {0})' text-anchor=middle>RMSE</text>",
-                     H / 2);
+    const LogFrame frame(x0, x1, y0, y1);
+    auto px = [&](double lx) { return frame.px(lx); };
+    auto py = [&](double ly) { return frame.py(ly); };
+    const double W = LogFrame::W, L = LogFrame::L;
+    std::string s = frame.open(against == "time" ? std::string("wall time (s), median") : against);
     if (o.truth_rmse > 0)
         s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 3'><title>the truth's "
                          "own RMSE {3:.3g}</title></line>",
@@ -592,9 +728,9 @@ std::string fmt_or(double v, const char* none = "&ndash;") {
 
 std::string study_html(const StudyOutcome& o) {
     std::string h = fmt::format("<p>error against: {}; the truth's own RMSE: {} ({}). {} timed run(s) per point and "
-                                "seed, {} seed(s).</p>",
+                                "seed, {} seed(s); time is the {}.</p>",
                                 xml_escape(o.truth), fmt_or(o.truth_rmse, "unknown"), xml_escape(o.truth_rmse_how),
-                                o.repeat, o.seeds);
+                                o.repeat, o.seeds, xml_escape(o.clock));
     h += "<div style='display:flex;flex-wrap:wrap;gap:1em'>";
     h += "<figure>" + study_svg(o, "time") + "<figcaption>RMSE against time</figcaption></figure>";
     for (size_t a = 0; a < o.axes.size(); ++a)
@@ -651,13 +787,218 @@ std::string study_html(const StudyOutcome& o) {
     return h + "</table>";
 }
 
+namespace {
+
+bool on_front_candidate(const StudyPoint& p) {
+    return p.error.empty() && !p.truth_limited && std::isfinite(p.rmse) && p.rmse > 0 &&
+           std::isfinite(p.seconds.median) && p.seconds.median > 0;
+}
+
+/// The member's fit against time that reaches `target` soonest (over its groups), or null.
+const StudyFit* fastest_time_fit(const StudyOutcome& o, double target, double& seconds) {
+    const StudyFit* best = nullptr;
+    seconds = NAN;
+    for (const auto& f : o.fits) {
+        if (f.against != "time" || !f.fit.fitted()) continue;
+        const double t = time_to_error(f.fit, target);
+        if (std::isfinite(t) && (!best || t < seconds)) {
+            best = &f;
+            seconds = t;
+        }
+    }
+    return best;
+}
+
+/// The fastest measured point at or below `target` (truth-limited points excluded): NaN if none.
+double measured_time_to_error(const StudyOutcome& o, double target) {
+    double best = NAN;
+    for (const auto& p : o.points)
+        if (on_front_candidate(p) && p.rmse <= target && !(p.seconds.median >= best)) best = p.seconds.median;
+    return best;
+}
+
+} // namespace
+
+std::vector<ParetoPoint> pareto_front(const std::vector<FigureMember>& members) {
+    std::vector<ParetoPoint> all;
+    for (size_t m = 0; m < members.size(); ++m)
+        for (size_t i = 0; i < members[m].outcome->points.size(); ++i)
+            if (on_front_candidate(members[m].outcome->points[i])) all.push_back({m, i});
+    auto at = [&](const ParetoPoint& q) -> const StudyPoint& { return members[q.member].outcome->points[q.point]; };
+    std::sort(all.begin(), all.end(), [&](const ParetoPoint& a, const ParetoPoint& b) {
+        const StudyPoint &pa = at(a), &pb = at(b);
+        return pa.seconds.median != pb.seconds.median ? pa.seconds.median < pb.seconds.median : pa.rmse < pb.rmse;
+    });
+    // Sweeping by time, a point is on the front when it beats the best error of every faster one.
+    std::vector<ParetoPoint> front;
+    double best = INFINITY;
+    for (const auto& q : all)
+        if (at(q).rmse < best) {
+            front.push_back(q);
+            best = at(q).rmse;
+        }
+    return front;
+}
+
+std::string figure_html(const std::string& name, const std::vector<FigureMember>& members) {
+    if (members.empty()) return {};
+    const StudyOutcome& first = *members.front().outcome;
+    const std::vector<ParetoPoint> front = pareto_front(members);
+    auto is_front = [&](size_t m, size_t i) {
+        return std::any_of(front.begin(), front.end(), [&](const ParetoPoint& q) { return q.member == m && q.point == i; });
+    };
+    std::string h = fmt::format("<section class=figure><h3>figure: {}</h3><p>every study of this figure against one "
+                                "truth: {}; its own RMSE: {} ({}). Time per member: ",
+                                xml_escape(name), xml_escape(first.truth), fmt_or(first.truth_rmse, "unknown"),
+                                xml_escape(first.truth_rmse_how));
+    for (size_t m = 0; m < members.size(); ++m)
+        h += fmt::format("{}{}: the {}", m ? "; " : "", xml_escape(members[m].label),
+                         xml_escape(members[m].outcome->clock));
+    h += ".</p>";
+
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (const auto& mem : members)
+        for (const auto& p : mem.outcome->points)
+            if (p.seconds.median > 0 && p.rmse > 0) {
+                x0 = std::min(x0, std::log10(p.seconds.median));
+                x1 = std::max(x1, std::log10(p.seconds.median));
+                y0 = std::min(y0, std::log10(p.rmse));
+                y1 = std::max(y1, std::log10(p.rmse));
+            }
+    if (!std::isfinite(x0)) return h + "<p>No point was measured: nothing to plot.</p></section>";
+    if (first.truth_rmse > 0) y0 = std::min(y0, std::log10(first.truth_rmse));
+    const LogFrame frame(x0, x1, y0, y1);
+    std::string svg = frame.open("time (s), median");
+    if (first.truth_rmse > 0)
+        svg += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 3'><title>the truth's "
+                           "own RMSE {3:.3g}</title></line>",
+                           LogFrame::L, LogFrame::W - 10, frame.py(std::log10(first.truth_rmse)), first.truth_rmse);
+    std::string legend;
+    for (size_t m = 0; m < members.size(); ++m) {
+        const char* colour = colours[m % std::size(colours)];
+        std::string path;
+        for (const auto& p : members[m].outcome->points) {
+            if (!(p.seconds.median > 0) || !(p.rmse > 0)) continue;
+            const double X = frame.px(std::log10(p.seconds.median)), Y = frame.py(std::log10(p.rmse));
+            path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
+            svg += fmt::format("<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{} {}: {:.3g} s, RMSE "
+                               "{:.3g}{}</title></circle>",
+                               X, Y, p.truth_limited ? "#fff" : colour, colour, xml_escape(members[m].label),
+                               xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
+                               p.truth_limited ? " (truth-limited)" : "");
+        }
+        svg += fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.4/>", path, colour);
+        legend += fmt::format("<span style='color:{}'>&#9679; {}</span> ", colour, xml_escape(members[m].label));
+    }
+    std::string front_path;
+    for (const auto& q : front) {
+        const StudyPoint& p = members[q.member].outcome->points[q.point];
+        front_path += fmt::format("{}{:.1f},{:.1f} ", front_path.empty() ? "M" : "L",
+                                  frame.px(std::log10(p.seconds.median)), frame.py(std::log10(p.rmse)));
+    }
+    svg += fmt::format("<path d='{}' fill=none stroke='#000' stroke-width=1.5 stroke-dasharray='6 3'/></svg>",
+                       front_path);
+    h += "<figure>" + svg + "<figcaption style='font-size:12px'>RMSE against time. " + legend +
+         "&#9675; truth-limited; black dashes: the Pareto front (no point of any member is both faster and more "
+         "accurate)</figcaption></figure>";
+
+    h += "<table><caption>order of RMSE against time (95% interval)</caption><tr><th>member</th><th>axis</th>"
+         "<th>group</th><th>order</th><th>95% interval</th><th>why not fitted</th></tr>";
+    for (const auto& mem : members)
+        for (const auto& f : mem.outcome->fits)
+            if (f.against == "time")
+                h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
+                                 "<td>{}</td></tr>",
+                                 xml_escape(mem.label), xml_escape(f.axis), xml_escape(settings_text(f.group)),
+                                 fmt_or(f.fit.order),
+                                 f.fit.fitted() ? fmt::format("[{:.3g}, {:.3g}]", f.fit.lo, f.fit.hi)
+                                                : std::string("&ndash;"),
+                                 xml_escape(f.fit.reason));
+    h += "</table>";
+
+    // Time to reach an RMSE: on the fitted line (the fastest group) and the fastest point
+    // measured at or below it; the targets span the errors the figure measured.
+    double lo = INFINITY, hi = 0;
+    for (const auto& mem : members)
+        for (const auto& p : mem.outcome->points)
+            if (on_front_candidate(p)) {
+                lo = std::min(lo, p.rmse);
+                hi = std::max(hi, p.rmse);
+            }
+    std::vector<double> targets;
+    if (std::isfinite(lo))
+        for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
+            for (double mult : {1.0, 2.0, 5.0})
+                if (const double t = mult * std::pow(10.0, d); t >= lo && t <= hi) targets.push_back(t);
+    if (!targets.empty()) {
+        h += "<table><caption>seconds to reach an RMSE: fitted line / fastest measured point (&ndash;: not "
+             "reached)</caption><tr><th>member</th>";
+        for (double t : targets) h += fmt::format("<th>{:.3g}</th>", t);
+        h += "</tr>";
+        for (const auto& mem : members) {
+            h += fmt::format("<tr><td>{}</td>", xml_escape(mem.label));
+            for (double t : targets) {
+                double fitted = NAN;
+                fastest_time_fit(*mem.outcome, t, fitted);
+                h += fmt::format("<td class=num>{} / {}</td>", fmt_or(fitted), fmt_or(measured_time_to_error(*mem.outcome, t)));
+            }
+            h += "</tr>";
+        }
+        h += "</table>";
+    }
+
+    h += "<table><caption>every point</caption><tr><th>member</th><th>settings</th><th>RMSE</th><th>seconds median "
+         "[min, max]</th><th>Pareto</th><th>note</th></tr>";
+    for (size_t m = 0; m < members.size(); ++m)
+        for (size_t i = 0; i < members[m].outcome->points.size(); ++i) {
+            const StudyPoint& p = members[m].outcome->points[i];
+            h += fmt::format("<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{} [{}, {}]</td><td>{}</td>"
+                             "<td>{}</td></tr>",
+                             xml_escape(members[m].label), xml_escape(settings_text(p.settings)), fmt_or(p.rmse),
+                             fmt_or(p.seconds.median), fmt_or(p.seconds.min), fmt_or(p.seconds.max),
+                             is_front(m, i) ? "&#10003;" : "",
+                             p.truth_limited ? "truth-limited" : !p.error.empty() ? "failed" : "");
+        }
+    return h + "</table></section>";
+}
+
+std::vector<std::pair<std::string, std::vector<FigureMember>>> scene_figures(const SceneRecord& scene) {
+    std::vector<std::pair<std::string, std::vector<FigureMember>>> figures;
+    for (const auto& st : scene.studies) {
+        if (st.figure.empty() || !st.error.empty()) continue;
+        auto it = std::find_if(figures.begin(), figures.end(), [&](const auto& f) { return f.first == st.figure; });
+        if (it == figures.end()) it = figures.insert(figures.end(), {st.figure, {}});
+        const std::string label = st.set.empty() ? st.method : fmt::format("{} {}", st.method, fmt::join(st.set, " "));
+        it->second.push_back({label, &st.outcome});
+    }
+    return figures;
+}
+
+json figure_json(const std::string& name, const std::vector<FigureMember>& members) {
+    json j{{"name", name}, {"members", json::array()}, {"pareto", json::array()}};
+    for (const auto& m : members) j["members"].push_back(m.label);
+    if (!members.empty()) {
+        j["truth"] = members.front().outcome->truth;
+        j["truth_rmse"] = number(members.front().outcome->truth_rmse);
+    }
+    for (const auto& q : pareto_front(members)) {
+        const StudyPoint& p = members[q.member].outcome->points[q.point];
+        const json settings = settings_json(p.settings);
+        j["pareto"].push_back({{"member", q.member}, {"point", q.point}, {"label", members[q.member].label},
+                               {"settings", settings}, {"seconds", number(p.seconds.median)},
+                               {"rmse", number(p.rmse)}});
+    }
+    return j;
+}
+
 int run_study(const Registry& registry, const StudyOptions& o) {
     Expected<Scene> scene = load_scene(o.scene);
     if (!scene) return fail_with(scene.error());
     // The study folder is crosslight's, replaced whole: checked before anything is measured.
     if (Status s = check_output_folder(o.out, {o.scene}, "--out"); !s) return fail_with(s.error());
     Expected<StudyOutcome> outcome = measure_study(
-        registry, *scene, StudyRequest{o.method, o.sweeps, o.sets, o.truth_sets, o.repeat, o.seeds});
+        registry, *scene,
+        StudyRequest{o.method, o.is_oracle, o.quality, o.sweeps, o.sets, o.truth_sets, o.repeat, o.seeds});
     if (!outcome) return fail_with(outcome.error());
     json j = study_json(*outcome);
     j["scene"] = scene->name;

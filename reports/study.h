@@ -20,6 +20,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,7 +35,9 @@ inline constexpr int k_default_study_repeat = 3;
 inline constexpr int k_default_study_seeds = 3;
 
 struct StudyOptions {
-    std::string scene, method;
+    std::string scene, method; ///< method: or the oracle's name, with is_oracle
+    bool is_oracle = false;
+    Quality quality = Quality::ci;
     std::vector<std::string> sweeps; ///< "knob=v1,v2,..."; several sweeps form a product
     std::vector<std::string> sets;   ///< fixed knobs
     /// Non-empty: the truth is the method itself with these knobs on top of `sets` (e.g.
@@ -48,9 +52,22 @@ struct StudyOptions {
 
 int run_study(const Registry& registry, const StudyOptions& options);
 
+/// What a study's error is against: an image, its mask, and its own error.
+struct StudyTruth {
+    Image image, mask;
+    std::string name;   ///< in words: which renderer at which settings
+    double rmse = NAN;  ///< its own RMSE estimate; NaN: not known
+    std::string how;    ///< how that was estimated, or why it is not known
+};
+
 /// What a study asks for, as `crosslight study` flags or a scene's [[check.study]].
 struct StudyRequest {
+    /// A method's name, or with `is_oracle` an oracle's, whose [check.settings.ORACLE] keys are
+    /// then the knobs; each oracle point is a fresh render (never the cache) timed by the
+    /// tool's own render clock (Provenance::render_seconds), without its start-up.
     std::string method;
+    bool is_oracle = false;
+    Quality quality = Quality::full; ///< an oracle subject renders at this quality
     std::vector<std::string> sweeps;     ///< "knob=v1,v2,..."
     std::vector<std::string> sets;       ///< "knob=value"
     std::vector<std::string> truth_sets; ///< "knob=value"; non-empty: the method's own truth
@@ -62,9 +79,12 @@ struct StudyRequest {
 /// `truth_sets` when given, else the plan's truth oracle (`plan_truth` when the caller already
 /// rendered it for this scene and no samples sweep changes the pixel's meaning), else the last
 /// point. Bad knobs or an unsupported scene: the Diagnostic; a failed point: its `error`.
+/// `figure_truth`, when given: a set truth is used as it is (the figure's, from its first
+/// study); an empty one receives the truth this study measured against.
 Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene,
                                      const StudyRequest& request,
-                                     const Reference* plan_truth = nullptr);
+                                     const Reference* plan_truth = nullptr,
+                                     std::shared_ptr<const StudyTruth>* figure_truth = nullptr);
 
 /// The fits of every axis of a measured study (measure_study calls it; exposed for tests).
 std::vector<StudyFit> fit_study(const StudyOutcome& outcome);
@@ -80,5 +100,28 @@ std::string study_csv(const StudyOutcome& outcome);
 /// The HTML of a study: plots of error against time and against each numeric knob, the fits
 /// with their intervals, a time-to-error table, and the points.
 std::string study_html(const StudyOutcome& outcome);
+
+/// One study of a figure, as the figure draws it.
+struct FigureMember {
+    std::string label; ///< e.g. "pathtrace", "cycles", "radiosity form_factor=analytic"
+    const StudyOutcome* outcome = nullptr;
+};
+
+/// A point on a figure's Pareto front: no other point of any member is both faster (median
+/// seconds) and more accurate (RMSE). Truth-limited and failed points take no part.
+struct ParetoPoint {
+    size_t member = 0, point = 0;
+};
+std::vector<ParetoPoint> pareto_front(const std::vector<FigureMember>& members);
+
+/// The figure of several studies on one truth: RMSE against time for every member, the Pareto
+/// front, each member's order against time with its interval, the time each member needs to
+/// reach an RMSE (fitted, and the fastest measured point), and the table of every point.
+std::string figure_html(const std::string& name, const std::vector<FigureMember>& members);
+/// The figures of a scene's studies, in first-appearance order: each with its members (studies
+/// that ran without error), labelled by subject and fixed settings.
+std::vector<std::pair<std::string, std::vector<FigureMember>>> scene_figures(const SceneRecord& scene);
+/// results.json form of a figure: {name, members: [label], pareto: [{member, point}]}.
+nlohmann::json figure_json(const std::string& name, const std::vector<FigureMember>& members);
 
 } // namespace cl

@@ -262,12 +262,18 @@ void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, co
 
 /// One [[check.study]] of a scene, after its cells: the plan's truth reference is reused when
 /// the cells rendered it.
-StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const StudySpec& spec) {
+/// The studies of one figure share its first study's truth through `figure_truth`.
+StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const StudySpec& spec, Quality quality,
+                            std::shared_ptr<const StudyTruth>* figure_truth) {
     StudyRecord rec;
     rec.method = spec.method;
+    rec.is_oracle = spec.is_oracle;
+    rec.figure = spec.figure;
     rec.why = spec.why;
     StudyRequest req;
     req.method = spec.method;
+    req.is_oracle = spec.is_oracle;
+    req.quality = quality;
     for (const auto& v : spec.sweeps) req.sweeps.push_back(v.text);
     for (const auto& v : spec.sets) req.sets.push_back(v.text);
     for (const auto& v : spec.truth_sets) req.truth_sets.push_back(v.text);
@@ -281,7 +287,7 @@ StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const 
         if (w.record.references[i].oracle == w.plan.truth && w.record.references[i].ok && w.refs[i])
             plan_truth = &*w.refs[i];
     print_error(fmt::format("study {}: {}\n", w.scene.name, spec.method));
-    Expected<StudyOutcome> out = measure_study(registry, w.scene, req, plan_truth);
+    Expected<StudyOutcome> out = measure_study(registry, w.scene, req, plan_truth, figure_truth);
     if (!out) rec.error = out.error().format();
     else rec.outcome = std::move(*out);
     return rec;
@@ -628,7 +634,19 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
 
 /// Comparisons, probes, regression against goldens, calibration and studies of one scene
 /// (phase 4).
-void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, std::vector<std::string>& notes) {
+/// Whether a [[check.study]] runs: at its quality (or any), when its method or oracle runs in
+/// the plan.
+bool study_runs(const SceneWork& w, const StudySpec& spec, Quality quality) {
+    if (!spec.quality.empty() && spec.quality != quality_name(quality)) return false;
+    if (spec.is_oracle)
+        return std::any_of(w.plan.oracles.begin(), w.plan.oracles.end(),
+                           [&](const PlannedOracle& o) { return o.name == spec.method && o.runs; });
+    return std::any_of(w.plan.methods.begin(), w.plan.methods.end(),
+                       [&](const PlannedMethod& m) { return m.name == spec.method && m.runs; });
+}
+
+void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, std::vector<std::string>& notes,
+                   Quality quality) {
     for (size_t i = 0; i < w.record.renders.size(); ++i) {
         const RenderRecord& r = w.record.renders[i];
         if (!r.ok) continue;
@@ -637,12 +655,12 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, 
     }
     for (const PlannedComparison& pc : w.plan.comparisons) w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
     calibrate_oracles(w, images, notes);
-    // Error-vs-time studies the scene asks for, where their method runs in the plan.
+    // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
+    std::map<std::string, std::shared_ptr<const StudyTruth>> figure_truths;
     for (const StudySpec& spec : w.scene.check.studies) {
-        const bool runs = std::any_of(w.plan.methods.begin(), w.plan.methods.end(),
-                                      [&](const PlannedMethod& m) { return m.name == spec.method && m.runs; });
-        if (!runs) continue;
-        w.record.studies.push_back(run_scene_study(registry, w, spec));
+        if (!study_runs(w, spec, quality)) continue;
+        w.record.studies.push_back(
+            run_scene_study(registry, w, spec, quality, spec.figure.empty() ? nullptr : &figure_truths[spec.figure]));
         if (spec.expect_order) w.record.comparisons.push_back(study_verdict(spec, w.record.studies.back()));
     }
     // Failures first, within a scene too.
@@ -787,7 +805,7 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
     run_cells(registry, options, run, *work, images);
     std::vector<std::string> notes;
     for (SceneWork& w : *work) {
-        if (!images.failed()) compare_scene(registry, w, images, notes);
+        if (!images.failed()) compare_scene(registry, w, images, notes, options.quality);
         run.scenes.push_back(std::move(w.record));
     }
     if (images.failed()) {

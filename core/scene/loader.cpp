@@ -32,7 +32,7 @@
 //   [material.N] per type; keys with a default in the table are optional, the others required
 //   [[object]]   type, material required; name, transform optional; per-type keys
 //   [check]      methods, oracles, truth, [[check.probe]], [check.tolerance], [check.settings.M],
-//                [[check.study]] (method, sweep, set, truth_set, why)
+//                [[check.study]] (method | oracle, figure, quality, sweep, set, truth_set, why, ...)
 // and the limits of core/scene/limits.h: extent, scale, radiometric values and powers,
 // triangles, texture sizes (each reported at the value that crosses it).
 
@@ -1293,9 +1293,23 @@ class Loader {
             }
         if (const toml::node* st = t.get("study")) {
             const toml::array& studies = table_array(*st, "check.study");
-            for (size_t i = 0; i < studies.size(); ++i)
-                c.studies.push_back(read_study(*studies.get(i)->as_table(),
-                                               fmt::format("[[check.study]] #{}", i + 1)));
+            for (size_t i = 0; i < studies.size(); ++i) {
+                const toml::table& st_table = *studies.get(i)->as_table();
+                StudySpec spec = read_study(st_table, fmt::format("[[check.study]] #{}", i + 1));
+                // One figure, one truth: its points are only comparable against the same image
+                // (members of other qualities never run together, so they may have their own).
+                const bool later_member =
+                    !spec.figure.empty() && std::any_of(c.studies.begin(), c.studies.end(), [&](const StudySpec& o) {
+                        const bool run_together = o.quality.empty() || spec.quality.empty() || o.quality == spec.quality;
+                        return o.figure == spec.figure && run_together;
+                    });
+                if (later_member && !spec.truth_sets.empty())
+                    fail(*st_table.get("truth_set"),
+                         fmt::format("'truth_set' of figure '{}' is its first study's: the studies of one figure "
+                                     "are measured against one truth",
+                                     spec.figure));
+                c.studies.push_back(std::move(spec));
+            }
         }
         return c;
     }
@@ -1331,17 +1345,34 @@ class Loader {
     }
 
     StudySpec read_study(const toml::table& t, const std::string& context) const {
-        check_keys(t, {"method", "sweep", "set", "truth_set", "why", "repeat", "seeds", "expect_order",
-                       "expect_axis", "expect_against"},
+        check_keys(t, {"method", "oracle", "figure", "quality", "sweep", "set", "truth_set", "why", "repeat",
+                       "seeds", "expect_order", "expect_axis", "expect_against"},
                    context);
         StudySpec s;
         s.loc = loc(t.source());
-        const toml::node& m = required(t, "method", context);
-        s.method = string(m, "method");
+        const toml::node* method = t.get("method");
+        const toml::node* oracle = t.get("oracle");
+        if (method && oracle)
+            fail(*oracle, fmt::format("{} names both 'method' and 'oracle': a study measures one of them", context));
+        if (!method && !oracle)
+            fail(loc(t.source()), fmt::format("missing required key 'method' (or 'oracle') in {}", context));
+        const toml::node& m = method ? *method : *oracle;
+        const char* what = method ? "method" : "oracle";
+        s.is_oracle = oracle != nullptr;
+        s.method = string(m, what);
         if (!valid_name(s.method, true))
-            fail(m, fmt::format("'method' '{}' is not a valid name ({})", s.method,
-                                element_name_pattern));
+            fail(m, fmt::format("'{}' '{}' is not a valid name ({})", what, s.method, element_name_pattern));
         s.method_loc = loc(m);
+        if (const toml::node* n = t.get("figure")) {
+            s.figure = string(*n, "figure");
+            if (!valid_name(s.figure, true))
+                fail(*n, fmt::format("'figure' '{}' is not a valid name ({})", s.figure, element_name_pattern));
+        }
+        if (const toml::node* n = t.get("quality")) {
+            s.quality = string(*n, "quality");
+            if (s.quality != "ci" && s.quality != "full")
+                fail(*n, fmt::format("'quality' must be \"ci\" or \"full\", got \"{}\"", s.quality));
+        }
         const toml::node& sw = required(t, "sweep", context);
         s.sweeps = knob_strings(sw, "sweep", true);
         if (s.sweeps.empty()) fail(sw, "'sweep' must name at least one knob=v1,v2,...");

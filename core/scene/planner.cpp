@@ -125,8 +125,44 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
     }
 
     // [[check.study]]: the method must exist and every knob named must be one of its knobs
-    // (the values are the method's to check when the study runs).
+    // (the values are the method's to check when the study runs). An oracle study's settings
+    // are checked by the oracle, value by value, as if the scene had set them.
     for (const StudySpec& st : check.studies) {
+        if (st.is_oracle) {
+            const OracleCandidate* oc = nullptr;
+            for (const auto& c : oracles)
+                if (c.name == st.method) oc = &c;
+            if (!oc) {
+                std::vector<std::string> names;
+                for (const auto& c : oracles) names.push_back(c.name);
+                return make_error(st.method_loc, fmt::format("[[check.study]]: unknown oracle '{}' (oracles: {})",
+                                                             st.method, fmt::join(names, ", ")));
+            }
+            if (!oc->check_settings) {
+                const auto& lists = {&st.sweeps, &st.sets, &st.truth_sets};
+                for (const auto* list : lists)
+                    if (!list->empty())
+                        return make_error(list->front().loc,
+                                          fmt::format("[[check.study]]: oracle '{}' takes no settings, so '{}' cannot "
+                                                      "be swept or set",
+                                                      st.method, list->front().text));
+            }
+            // Every value the study will use, checked by the oracle as if the scene had set it.
+            for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
+                for (const SettingValue& kv : *list) {
+                    const size_t eq = kv.text.find('=');
+                    const std::string key = kv.text.substr(0, eq);
+                    const std::string values = eq == std::string::npos ? "" : kv.text.substr(eq + 1);
+                    for (size_t b = 0; b <= values.size();) {
+                        const size_t e = std::min(values.find(',', b), values.size());
+                        std::map<std::string, SettingValue> one;
+                        one.emplace(key, SettingValue{values.substr(b, e - b), kv.loc});
+                        if (Status s = oc->check_settings(one); !s) return s.error();
+                        b = e + 1;
+                    }
+                }
+            continue;
+        }
         const Method* m = nullptr;
         for (const Method* c : methods)
             if (c->name() == st.method) m = c;

@@ -235,8 +235,17 @@ struct SettingValue {
 /// One [[check.study]]: an error-vs-time sweep of one method that `crosslight validate` runs
 /// and reports (informational: no verdict). Each entry keeps the location of its string.
 struct StudySpec {
+    /// Whose error is measured: one of our methods, or (with `is_oracle`) a reference renderer
+    /// whose [check.settings.ORACLE] keys are the swept knobs, timed without its start-up.
     std::string method;
     SourceLoc method_loc;
+    bool is_oracle = false;
+    /// Studies of one scene with the same figure share one truth and one plot of error against
+    /// time, its Pareto front and a time-to-error table (the first study's truth is the figure's).
+    std::string figure;
+    /// "ci" or "full": the study runs only at that --quality (a small version for nightly CI and
+    /// the real one); empty: at every quality.
+    std::string quality;
     std::vector<SettingValue> sweeps;     ///< "knob=v1,v2,..."; several form a product
     std::vector<SettingValue> sets;       ///< "knob=value", fixed on every point
     std::vector<SettingValue> truth_sets; ///< "knob=value": the truth is the method at these

@@ -294,7 +294,8 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     const auto gi = blender_cycles_bounces(scene);
     const int diffuse = gi ? *gi : 0;
     const bool gi_given = scene.check.settings.count("cycles") && scene.check.settings.at("cycles").count("bounces");
-    d["cycles"] = {{"samples", ci ? 64 : 1024}, {"max_bounces", 16 + diffuse}, {"diffuse_bounces", diffuse},
+    const auto samples = blender_cycles_samples(scene, quality);
+    d["cycles"] = {{"samples", samples ? *samples : (ci ? 64 : 1024)}, {"max_bounces", 16 + diffuse}, {"diffuse_bounces", diffuse},
                    {"glossy_bounces", 16}, {"transmission_bounces", 16}, {"caustics", false}};
     if (gi_given) d["cycles"]["emitters_as_lights"] = false;
     d["eevee"] = {{"samples", area_lights ? (ci ? 16 : 64) : 1}, {"soft_shadows", area_lights},
@@ -303,17 +304,42 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     return d;
 }
 
+namespace {
+/// The mean of the loader's "rendered seed S in T s" lines (0 when there are none).
+double loader_render_seconds(const std::string& log) {
+    static const std::regex line(R"(crosslight-loader: rendered seed -?\d+ in ([0-9.eE+-]+) s)");
+    double sum = 0;
+    int n = 0;
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator(); ++it, ++n)
+        sum += std::stod((*it)[1].str());
+    return n > 0 ? sum / n : 0.0;
+}
+} // namespace
+
 Expected<int> blender_cycles_bounces(const Scene& scene) {
     const auto it = scene.check.settings.find("cycles");
     if (it == scene.check.settings.end()) return 0;
     Options o;
     o.values = it->second;
     for (const auto& [k, v] : o.values)
-        if (k != "bounces")
-            return make_error(v.loc, fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces)", k));
+        if (k != "bounces" && k != "samples")
+            return make_error(v.loc,
+                              fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces, samples)", k));
     auto b = o.get_int("bounces", 0, 0, 1000); // pathtrace's own range
     if (!b) return b.error();
     return int(*b);
+}
+
+Expected<int> blender_cycles_samples(const Scene& scene, Quality quality) {
+    const int by_quality = quality == Quality::ci ? 64 : 1024;
+    const auto it = scene.check.settings.find("cycles");
+    if (it == scene.check.settings.end()) return by_quality;
+    Options o;
+    o.values = it->second;
+    // The image format's own per-pixel range (scene.h [image] samples).
+    auto n = o.get_int("samples", by_quality, 1, 65536);
+    if (!n) return n.error();
+    return int(*n);
 }
 
 Status BlenderOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
@@ -321,6 +347,7 @@ Status BlenderOracle::check_settings(const std::map<std::string, SettingValue>& 
     Scene probe;
     probe.check.settings["cycles"] = settings;
     if (auto b = blender_cycles_bounces(probe); !b) return b.error();
+    if (auto n = blender_cycles_samples(probe, Quality::full); !n) return n.error();
     return Ok{};
 }
 
@@ -368,6 +395,7 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality, c
         if (i == 0) ref.image = std::move(rgb);
         else ref.second_seed = std::move(rgb);
     }
+    ref.provenance.render_seconds = loader_render_seconds(run->log);
     Provenance& p = ref.provenance;
     p.tool = "blender-" + name();
     p.version = version;

@@ -7,7 +7,7 @@
 /// Parameter block
 /// | setting            | ci            | full          | meaning                                       |
 /// |--------------------|---------------|---------------|-----------------------------------------------|
-/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for the noise floor |
+/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for the noise floor; [check.settings.cycles] samples = n overrides both |
 /// | cycles bounces     | diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k (blender_cycles_bounces) |
 /// | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within +-0.015 px of the pixel centre |
 /// | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA samples; 1 = the pixel centre      |
@@ -59,6 +59,9 @@ std::unique_ptr<Oracle> make_blender_oracle(BlenderEngine engine, const OracleCo
 /// surfaces are reached by BSDF rays only, as in pathtrace, and k counts the same for both.
 /// Unknown keys and bad values: bad_input at the value's location.
 Expected<int> blender_cycles_bounces(const Scene& scene);
+/// [check.settings.cycles] samples: Cycles' samples per pixel (1..65536), else 64 at ci and
+/// 1024 at full quality. Studies sweep it to put Cycles on the same error-against-time axes.
+Expected<int> blender_cycles_samples(const Scene& scene, Quality quality);
 
 /// The JSON the loader reads (without output_dir and save_blend), for `crosslight export --to blender`.
 nlohmann::json blender_description(const Scene& scene, BlenderEngine engine, Quality quality);

@@ -8,6 +8,7 @@ import json
 import math
 import os
 import sys
+import time
 
 import bpy
 
@@ -270,8 +271,11 @@ def main():
         if engine == "CYCLES":
             scene.cycles.seed = seed
         r.filepath = os.path.join(out_dir, "render_%d.exr" % seed)
+        # The render's own clock, without Blender's start-up and the scene build: what a study
+        # plots as this oracle's time.
+        started = time.perf_counter()
         bpy.ops.render.render(write_still=True)
-        print("crosslight-loader: rendered seed %d" % seed, flush=True)
+        print("crosslight-loader: rendered seed %d in %.6f s" % (seed, time.perf_counter() - started), flush=True)
 
 
 main()

@@ -179,6 +179,7 @@ Provenance provenance_of(const json& j) {
     p.samples = j.at("samples");
     p.input_hash = j.at("input_hash");
     p.wall_seconds = j.at("wall_seconds");
+    p.render_seconds = j.value("render_seconds", 0.0); // entries of earlier versions have none
     p.log = j.value("log", "");
     p.cache_hit = true;
     return p;
@@ -476,7 +477,8 @@ Status ReferenceCache::store(const std::string& oracle, const std::string& key, 
     if (!files) return fail(files.error());
     const Provenance& p = ref.provenance;
     json j{{"tool", p.tool}, {"version", p.version}, {"settings", p.settings}, {"seed", p.seed},
-           {"samples", p.samples}, {"input_hash", p.input_hash}, {"wall_seconds", p.wall_seconds}, {"log", p.log},
+           {"samples", p.samples}, {"input_hash", p.input_hash}, {"wall_seconds", p.wall_seconds},
+           {"render_seconds", p.render_seconds}, {"log", p.log},
            {"key", key}, {"files", *files}};
     {
         std::ofstream f(tmp / k_provenance);

@@ -30,7 +30,10 @@ struct Provenance {
     uint64_t seed = 0;
     int samples = 0;            ///< per pixel; 0 when not sampled
     std::string input_hash;     ///< hash of the exported input
-    double wall_seconds = 0.0;
+    double wall_seconds = 0.0;  ///< the whole run, start-up included
+    /// The tool's own render clock per image (the mean over its seeds), without start-up, parse
+    /// and scene build; 0 when the tool does not report one. What a study plots as its time.
+    double render_seconds = 0.0;
     std::string log;            ///< the tool's output, or the formulas used
     bool cache_hit = false;
 };

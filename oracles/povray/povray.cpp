@@ -50,6 +50,16 @@ std::vector<std::string> PovrayOracle::unsupported(const Scene& scene) const {
 
 namespace {
 
+/// POV-Ray's own render clock: its "Photon Time", "Radiosity Time" and "Trace Time" lines,
+/// each "... (X seconds)", summed; parse and bounding are scene set-up, as is start-up.
+double povray_render_seconds(const std::string& log) {
+    static const std::regex line(R"((Photon|Radiosity|Trace) Time:[^\n(]*\(([0-9.]+) seconds\))");
+    double sum = 0;
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator(); ++it)
+        sum += std::stod((*it)[2].str());
+    return sum;
+}
+
 /// POV's own error position, "File 'scene.pov' line 12:", mapped back to our scene file.
 Diagnostic parse_failure(const Scene& scene, const Sdl& sdl, const std::string& log) {
     std::smatch m;
@@ -147,6 +157,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     p.log = run->log;
     std::smatch m;
     if (std::regex_search(run->log, m, std::regex(R"(Trace Time:\s+(.*))"))) p.settings["trace_time"] = m[1];
+    p.render_seconds = povray_render_seconds(run->log);
     if (cache)
         if (Status s = cache->store(name(), key, ref); !s) p.log += "\n[crosslight] cache store failed: " + s.error().message;
     return ref;
