@@ -143,9 +143,10 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
                 for (const auto* list : lists)
                     if (!list->empty())
                         return make_error(list->front().loc,
-                                          fmt::format("[[check.study]]: oracle '{}' takes no settings, so '{}' cannot "
-                                                      "be swept or set",
-                                                      st.method, list->front().text));
+                                          fmt::format("[[check.study]]: unknown setting '{}' (oracle '{}' takes no "
+                                                      "settings, so none can be swept or set)",
+                                                      list->front().text.substr(0, list->front().text.find('=')),
+                                                      st.method));
             }
             // Every value the study will use, checked by the oracle as if the scene had set it.
             for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})

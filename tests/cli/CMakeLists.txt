@@ -7,3 +7,7 @@ add_dependencies(cl_cli_tests crosslight)
 cl_test(cl_cli_inputs_tests SOURCES cli_inputs_test.cpp LIBS cl_reports OpenImageIO::OpenImageIO LABELS cli)
 target_compile_definitions(cl_cli_inputs_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_inputs_tests crosslight)
+# The study atlas (scenes/studies) end to end: method and oracle studies on one figure.
+cl_test(cl_cli_study_tests SOURCES cli_study_test.cpp LIBS cl_reports nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(cl_cli_study_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
+add_dependencies(cl_cli_study_tests crosslight)

@@ -35,22 +35,12 @@ namespace {
 
 using cl::cli_test::Result;
 using cl::cli_test::Scratch;
+using cl::cli_test::copy_scenes;
 using cl::cli_test::slurp;
 
 const fs::path k_source = CL_SOURCE_DIR;
 
 /// Copies a scene folder into the scratch folder so goldens and edits stay out of the tree.
-fs::path copy_scenes(const Scratch& s, const std::string& topic) {
-    const fs::path dst = s / ("scenes/" + topic);
-    fs::create_directories(dst);
-    fs::copy(k_source / "scenes" / topic, dst, fs::copy_options::recursive);
-    std::vector<fs::path> goldens; // collected first: removing while iterating invalidates the iterator
-    for (auto& e : fs::recursive_directory_iterator(dst))
-        if (e.is_directory() && e.path().filename() == "golden") goldens.push_back(e.path());
-    for (const auto& g : goldens) fs::remove_all(g);
-    return dst;
-}
-
 struct Expectation {
     int line = 0, col = 0;
     std::string message;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -67,5 +68,19 @@ class Scratch {
   private:
     std::filesystem::path m_dir;
 };
+
+/// Copies scenes/TOPIC of the source tree into the scratch folder, without its goldens (a test
+/// must not depend on the images accepted last), and returns the copy's folder.
+inline std::filesystem::path copy_scenes(const Scratch& s, const std::string& topic) {
+    namespace fs = std::filesystem;
+    const fs::path dst = s / ("scenes/" + topic);
+    fs::create_directories(dst);
+    fs::copy(fs::path(CL_SOURCE_DIR) / "scenes" / topic, dst, fs::copy_options::recursive);
+    std::vector<fs::path> goldens; // collected first: removing while iterating invalidates the iterator
+    for (auto& e : fs::recursive_directory_iterator(dst))
+        if (e.is_directory() && e.path().filename() == "golden") goldens.push_back(e.path());
+    for (const auto& g : goldens) fs::remove_all(g);
+    return dst;
+}
 
 } // namespace cl::cli_test

@@ -1,0 +1,130 @@
+// The accuracy atlas end to end (scenes/studies/): studies of methods and oracles on one figure,
+// their Pareto front, and expected orders that fail when a sampler loses its stratification.
+// Each test runs the real binary, POV-Ray and Blender (no mocks).
+
+#include "tests/cli/scratch.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using cl::cli_test::copy_scenes;
+using cl::cli_test::Result;
+using cl::cli_test::Scratch;
+using cl::cli_test::slurp;
+
+void replace_once(std::string& text, const std::string& what, const std::string& with) {
+    const size_t at = text.find(what);
+    ASSERT_NE(at, std::string::npos) << what;
+    text.replace(at, what.size(), with);
+}
+
+const nlohmann::json* find_study(const nlohmann::json& scene, const std::string& method) {
+    for (const auto& st : scene["studies"])
+        if (st["method"] == method) return &st;
+    return nullptr;
+}
+
+// The Cornell figure at ci: pathtrace, radiosity, Cycles and POV-Ray against one truth, each
+// oracle timed by its own render clock, a Pareto front, the order verdict, the figure's HTML.
+TEST(StudyAtlas, CornellFigurePutsEveryRendererOnOneTruth) {
+    Scratch s;
+    copy_scenes(s, "studies");
+    const Result r = s.crosslight("validate scenes/studies/cornell-gi.toml --out rep --no-progress");
+    ASSERT_LE(r.code, 1) << r.err;
+    const auto j = nlohmann::json::parse(slurp(s / "rep/results.json"));
+    const auto& scene = j["scenes"][0];
+    ASSERT_EQ(scene["figures"].size(), 1u) << scene["figures"].dump(2);
+    const auto& fig = scene["figures"][0];
+    EXPECT_EQ(fig["name"], "cornell-gi");
+    EXPECT_EQ(fig["members"], nlohmann::json({"pathtrace", "radiosity", "cycles", "povray"}));
+    EXPECT_FALSE(fig["pareto"].empty());
+    // Only the ci members ran.
+    EXPECT_EQ(scene["studies"].size(), 4u);
+    for (const char* oracle : {"cycles", "povray"}) {
+        const nlohmann::json* st = find_study(scene, oracle);
+        ASSERT_NE(st, nullptr) << oracle;
+        EXPECT_EQ((*st)["subject"], "oracle");
+        EXPECT_NE((*st)["clock"].get<std::string>().find("own render clock"), std::string::npos) << (*st)["clock"];
+        for (const auto& p : (*st)["points"]) {
+            EXPECT_EQ(p["error"], "") << p.dump();
+            EXPECT_GT(p["rmse"].get<double>(), 0.0);
+        }
+        // Every member is measured against the first member's truth: pathtrace at 1024 spp.
+        EXPECT_EQ((*st)["truth"], find_study(scene, "pathtrace")->at("truth"));
+    }
+    bool verdict = false;
+    for (const auto& c : scene["comparisons"])
+        if (c["kind"] == "study") {
+            verdict = true;
+            EXPECT_EQ(c["verdict"], "pass") << c.dump(2);
+        }
+    EXPECT_TRUE(verdict);
+    const std::string html = slurp(s / "rep/index.html");
+    EXPECT_NE(html.find("figure: cornell-gi"), std::string::npos);
+    EXPECT_NE(html.find("Pareto front"), std::string::npos);
+    EXPECT_NE(html.find("seconds to reach an RMSE"), std::string::npos);
+}
+
+// The soft-shadow figure's orders pass as shipped and fail when pathtrace's points are forced
+// onto independent random samples (order -0.5 against an expected [-1.1, -0.7]). Cycles is left
+// out: the verdicts under test are our methods', and Blender would add half a minute.
+TEST(StudyAtlas, SoftShadowOrderFailsWhenTheSamplerLosesItsStratification) {
+    Scratch s;
+    const fs::path dir = copy_scenes(s, "studies");
+    const fs::path f = dir / "soft-shadow.toml";
+    std::string text = slurp(f);
+    replace_once(text, "oracles = [\"cycles\"]\ntruth = \"cycles\"", "oracles = []");
+    std::ofstream(f) << text;
+    const std::string only = " --no-progress scenes/studies/soft-shadow.toml";
+    {
+        const Result r = s.crosslight("validate --out good" + only);
+        ASSERT_LE(r.code, 1) << r.err;
+        const auto j = nlohmann::json::parse(slurp(s / "good/results.json"));
+        int verdicts = 0;
+        for (const auto& c : j["scenes"][0]["comparisons"])
+            if (c["kind"] == "study") {
+                ++verdicts;
+                EXPECT_EQ(c["verdict"], "pass") << c.dump(2);
+            }
+        EXPECT_EQ(verdicts, 2); // raytrace light_samples and pathtrace spp
+        EXPECT_EQ(j["scenes"][0]["figures"][0]["members"],
+                  nlohmann::json({"raytrace", "pathtrace", "raster"}));
+    }
+    text = slurp(f);
+    replace_once(text, "sweep = [\"spp=4,16,64\"]", "sweep = [\"spp=4,16,64\"]\nset = [\"sampler=random\"]");
+    std::ofstream(f) << text;
+    const Result r = s.crosslight("validate --out bad" + only);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("OUTSIDE"), std::string::npos) << r.err;
+}
+
+// `study --oracle` sweeps an oracle's settings with fresh renders (never the cache) and says
+// which clock it timed; --method and --oracle together are a usage error.
+TEST(StudyCli, OracleStudyTimesTheToolsOwnRenderClock) {
+    Scratch s;
+    copy_scenes(s, "studies");
+    // The truth is POV-Ray's own at a larger count: the plan's (Cycles at full) would cost a minute.
+    const Result r = s.crosslight("study scenes/studies/cornell-gi.toml --oracle povray --sweep count=20,40 "
+                                  "--truth-set count=100 --repeat 1 --out st --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_NE(j["clock"].get<std::string>().find("povray's own render clock"), std::string::npos) << j["clock"];
+    ASSERT_EQ(j["points"].size(), 2u);
+    for (const auto& p : j["points"]) EXPECT_GT(p["seconds"]["median"].get<double>(), 0.0) << p.dump();
+    EXPECT_FALSE(fs::exists(s / ".cache/povray")) << "a study's oracle renders must not come from or go to the cache";
+    const Result both = s.crosslight("study scenes/studies/cornell-gi.toml --method pathtrace --oracle povray "
+                                     "--sweep spp=4,16 --out st2");
+    EXPECT_EQ(both.code, 2) << both.err;
+    EXPECT_FALSE(fs::exists(s / "st2"));
+}
+
+} // namespace
