@@ -4,7 +4,7 @@ find_package(GTest REQUIRED)
 function(cl_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE cl_fp_strict cl_warnings ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     CL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CL_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   if(NOT T_LABELS)
@@ -17,9 +17,7 @@ function(cl_test name)
   set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
 endfunction()
 
-# One folder of tests per module; a module's folder is added once it exists.
+# One folder of tests per module.
 foreach(_dir base math image scene metrics shading raytrace raster shadows radiosity analytic oracles opengl reports cli bench fuzz)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_dir}/CMakeLists.txt)
-    add_subdirectory(${_dir})
-  endif()
+  add_subdirectory(${_dir})
 endforeach()

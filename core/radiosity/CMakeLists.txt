@@ -3,4 +3,5 @@
 # Jacobi / Gauss-Seidel / Southwell / direct (Eigen) solvers, Gouraud reconstruction and the
 # `radiosity` method.
 add_library(cl_radiosity form_factor.cpp hemicube.cpp solver.cpp radiosity.cpp)
+target_link_libraries(cl_radiosity PRIVATE cl_fp_strict cl_warnings)
 target_link_libraries(cl_radiosity PUBLIC cl_raytrace cl_raster cl_shading cl_scene cl_base PRIVATE Eigen3::Eigen)

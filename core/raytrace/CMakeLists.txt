@@ -3,4 +3,5 @@
 # links Embree.
 add_library(cl_raytrace intersect.cpp csg.cpp embree_scene.cpp whitted.cpp pathtrace.cpp
             texturing.cpp)
+target_link_libraries(cl_raytrace PRIVATE cl_fp_strict cl_warnings)
 target_link_libraries(cl_raytrace PUBLIC cl_shading cl_scene cl_base PRIVATE embree)

@@ -4,6 +4,7 @@
 find_package(benchmark REQUIRED)
 
 add_executable(cl_bench bench_main.cpp raster_bench.cpp)
+target_link_libraries(cl_bench PRIVATE cl_fp_strict cl_warnings)
 # embree directly: the bare-Embree bound builds its own device and scene (bench only).
 target_link_libraries(cl_bench PRIVATE cl_raytrace cl_oracle_povray cl_metrics embree
                       benchmark::benchmark fmt::fmt)

@@ -20,13 +20,14 @@ if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
 endif()
 
 add_library(cl_fuzz_util STATIC fuzz_util.cpp)
+target_link_libraries(cl_fuzz_util PRIVATE cl_fp_strict cl_warnings)
 target_include_directories(cl_fuzz_util PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cl_fuzz_util PRIVATE CL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # cl_fuzzer(NAME SOURCE LIBS...): one libFuzzer executable (libFuzzer's main links in here).
 function(cl_fuzzer name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE cl_fuzz_util ${ARGN})
+  target_link_libraries(${name} PRIVATE cl_fp_strict cl_warnings cl_fuzz_util ${ARGN})
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endfunction()
 

@@ -16,9 +16,7 @@
 #include "core/scene/loader.h"
 #include "core/scene/tessellate.h"
 
-#ifdef CL_HAVE_RASTER
 #include "raster_depth_pass.h"
-#endif
 
 #include <gtest/gtest.h>
 
@@ -65,15 +63,10 @@ MaskResult compare_masks(const std::string& file, const Options& options,
     if (!maps) return r;
     EXPECT_EQ(maps->size(), 1u);
     ShadowMap& map = maps->at(0).map;
-#ifdef CL_HAVE_RASTER
     if (rasterized)
         shadows::testing::rasterize_depth(map, meshes);
     else
         fill_by_ray_casting(map, meshes);
-#else
-    EXPECT_FALSE(rasterized);
-    fill_by_ray_casting(map, meshes);
-#endif
     const BiasSettings bias = bias_override ? *bias_override : bias_for(map, *settings);
     const FilterSettings filter = filter_for(*scene, maps->at(0), *settings);
 
@@ -134,13 +127,11 @@ TEST(ShadowScenes, BoxOnPlaneShadowMapsMatchTheRayTracedMaskOffTheEdges) {
             r.pixels, r.shadowed, r.mismatches, r.edge_mismatches);
         EXPECT_GT(r.shadowed, 200) << file;
         EXPECT_EQ(r.mismatches - r.edge_mismatches, 0) << file; // off the edges: none
-#ifdef CL_HAVE_RASTER
         // The same with the map rendered by the raster pipeline's stages.
         const MaskResult rr = compare_masks(file, options, nullptr, true);
         std::printf("[scenes] %s, rasterized map: %d mismatches (%d on edges)\n", file,
                     rr.mismatches, rr.edge_mismatches);
         EXPECT_EQ(rr.mismatches - rr.edge_mismatches, 0) << file;
-#endif
         // Can fail: without any bias the lit floor is covered in acne (SM-1: ~50%).
         if (std::string(file) == "box-on-plane-directional.toml") {
             BiasSettings none;
