@@ -34,14 +34,14 @@ std::optional<ToleranceSpec> default_tolerance(const std::string& against) {
     if (against == "cycles")
         return ToleranceSpec{"fraction_over", 0.01, false, 2e-3,
                              "cycles default: the Gaussian 0.01 pixel filter still jitters samples by +-0.015 px, "
-                             "about 1e-3 relative on a steep gradient (oracle-conventions.md 7), and it can put a "
+                             "about 1e-3 relative on a steep gradient (oracles/CONVENTIONS.md 'Known oracle defects'), and it can put a "
                              "pixel whose centre lies that close to an edge on the other side; up to 1% of pixels "
                              "may exceed 2e-3. Scenes dominated by Monte Carlo noise (glass, area lights) state "
                              "their own bound",
                              false};
     if (against == "eevee")
         return ToleranceSpec{"fraction_over", 0.01, false, 2e-3,
-                             "eevee default: EEVEE's empirical light fits are off by about 5e-4 (sheet 2.3: point "
+                             "eevee default: EEVEE's empirical light fits are off by about 5e-4 (oracles/CONVENTIONS.md 'EEVEE lights': point "
                              "+5.2e-4, sun -5e-4) and its shadows are shadow maps, so up to 1% of pixels (shadow "
                              "edges) may exceed 2e-3",
                              false};

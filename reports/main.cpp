@@ -1,4 +1,4 @@
-// The crosslight command line (DESIGN.md section 9). Exit codes: 0 success / all pass,
+// The crosslight command line (ARCHITECTURE.md "Command line"). Exit codes: 0 success / all pass,
 // 1 a comparison or probe failed, 2 bad input (file:line:col: error: ...), 3 an external tool
 // failed or timed out. --json prints one JSON object on stdout; human text goes to stderr.
 

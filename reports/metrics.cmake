@@ -1,4 +1,4 @@
-# Image comparison metrics (DESIGN.md section 6): pixelwise errors, PSNR, SSIM, FLIP, maps.
+# Image comparison metrics (ARCHITECTURE.md "Comparison and statistics"): pixelwise errors, PSNR, SSIM, FLIP, maps.
 # Included from reports/CMakeLists.txt; paths are relative to this file so it can be included
 # from anywhere.
 add_library(cl_metrics ${CMAKE_CURRENT_LIST_DIR}/metrics.cpp ${CMAKE_CURRENT_LIST_DIR}/flip.cpp)

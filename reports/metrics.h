@@ -1,5 +1,5 @@
 #pragma once
-/// Image comparison metrics (DESIGN.md section 6): pixelwise errors, PSNR, SSIM, FLIP (LDR and
+/// Image comparison metrics (ARCHITECTURE.md "Comparison and statistics"): pixelwise errors, PSNR, SSIM, FLIP (LDR and
 /// HDR) and the fraction of pixels over a threshold, each with a per-pixel map for the report;
 /// the global gain between the images and the error left after removing it, reported apart from
 /// the raw errors (alignment is reported, never applied silently).

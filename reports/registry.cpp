@@ -13,7 +13,7 @@ namespace cl {
 
 Registry make_registry(const OracleConfig& config) {
     Registry r;
-    // Methods, in the order of DESIGN.md section 3.
+    // Methods, in the order of ARCHITECTURE.md "Methods and knobs".
     r.methods.push_back(make_raster_method());
     r.methods.push_back(make_raytrace_method());
     r.methods.push_back(make_pathtrace_method());

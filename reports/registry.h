@@ -1,5 +1,5 @@
 #pragma once
-/// The two explicit tables (style.md: one registry table, never static self-registration):
+/// The two explicit tables (CONTRIBUTING.md: one registry table, never static self-registration):
 /// every method and every oracle crosslight knows, in the order plans and reports list them.
 
 #include "core/scene/method.h"

@@ -16,7 +16,7 @@
 
 namespace cl {
 
-/// pass / warn / fail / n.a. (DESIGN.md principle 3), plus error for a cell whose render or
+/// pass / warn / fail / n.a. (ARCHITECTURE.md principle 3), plus error for a cell whose render or
 /// reference could not be produced (a crashed or missing tool, a renderer error).
 enum class Verdict { pass, warn, fail, na, error };
 const char* verdict_name(Verdict v);

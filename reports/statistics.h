@@ -1,5 +1,5 @@
 #pragma once
-/// Statistics for Monte Carlo references (DESIGN.md section 6): is the difference between our
+/// Statistics for Monte Carlo references (ARCHITECTURE.md "Comparison and statistics"): is the difference between our
 /// image and a noisy reference explained by the reference's own noise, or is it bias?
 ///
 /// The reference's per-pixel noise is measured, not assumed: two renders with different seeds

@@ -19,7 +19,7 @@ struct SourceLoc {
     bool known() const { return line > 0; }
 };
 
-/// What kind of failure: decides the CLI exit code (DESIGN.md section 9).
+/// What kind of failure: decides the CLI exit code (ARCHITECTURE.md "Command line").
 enum class ErrorKind {
     bad_input, ///< scene, image or command line is wrong: exit 2
     tool,      ///< an external tool crashed, hung or is missing: exit 3

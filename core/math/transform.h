@@ -12,7 +12,7 @@ Mat4 rotate_x(double degrees);
 Mat4 rotate_y(double degrees);
 Mat4 rotate_z(double degrees);
 
-/// Model transform of scene-format.md: scale, then rotate about X, then Y, then Z, then
+/// Model transform of scenes/FORMAT.md: scale, then rotate about X, then Y, then Z, then
 /// translate: M = T * Rz * Ry * Rx * S.
 Mat4 model_matrix(const Vec3& translation, const Vec3& rotation_degrees, const Vec3& scaling);
 

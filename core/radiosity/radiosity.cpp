@@ -1,7 +1,7 @@
 /// The `radiosity` method (Goral, Torrance, Greenberg, Battaile, SIGGRAPH 1984; Cohen &
 /// Wallace, "Radiosity and Realistic Image Synthesis", 1993).
 ///
-/// Parameter block (knob names are CLI contract, DESIGN.md section 3; samples, subdivide,
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; samples, subdivide,
 /// subdivide_threshold, direct, light_samples and bounces are added here):
 /// - patch_size (metres, 0.25): largest patch edge; a face edge of length l gets
 ///   ceil(l / patch_size) cells along it.
@@ -141,7 +141,7 @@ constexpr double vertex_merge_quantum = 1e-7;
 // triangles of a planar quad agree to rounding (~1e-16); a crease of 1e-6 rad stays apart.
 constexpr double normal_merge_quantum = 1e-6;
 constexpr int max_light_samples = 1 << 16;
-// 1 GiB of matrix: 11585 patches in double, the DESIGN.md budget (2 GiB at 20k patches)
+// 1 GiB of matrix: 11585 patches in double, the ARCHITECTURE.md "Performance" budget (2 GiB at 20k patches)
 // with room for the LU copy of the direct solver at half that count.
 constexpr double max_matrix_bytes = double(1u << 30);
 constexpr int tile_size = 16;

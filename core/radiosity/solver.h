@@ -9,7 +9,7 @@
 ///
 /// Stopping test, the same for every iterative solver: the relative residual
 ///     r(B) = max_{i,c} |E + rho F B - B|_{i,c} / max_{i,c} |E|_{i,c}  <= tolerance.
-/// For a closed box with uniform rho and E (stiff-cases.md RAD-6) Jacobi from B^0 = E has
+/// For a closed box with uniform rho and E (scenes/stress/STIFF-CASES.md RAD-6) Jacobi from B^0 = E has
 /// r(B^k) = rho^(k+1), which is also its relative error, so it stops after
 /// k = ceil(ln tol / ln rho) - 1 updates: `iterations` counts updates (Jacobi), sweeps
 /// (Gauss-Seidel) or shots (Southwell), never the initial guess.

@@ -6,7 +6,7 @@
 /// (the surviving fragment is the same), and shades each visible sample exactly once.
 /// The exact definitions shared with the OpenGL twin are at the top of shading.h.
 ///
-/// Parameter block (knob names are CLI contract, DESIGN.md section 3)
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs")
 /// | knob       | values                                  | default | meaning |
 /// |------------|-----------------------------------------|---------|---------|
 /// | shading    | flat, gouraud, phong                    | phong   | shading.h |

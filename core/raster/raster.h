@@ -1,5 +1,5 @@
 #pragma once
-/// The `raster` method: a tiled, multi-threaded software rasterizer (DESIGN.md section 3). The
+/// The `raster` method: a tiled, multi-threaded software rasterizer (ARCHITECTURE.md "Methods and knobs"). The
 /// stages are in pipeline.h, the shading and the definitions shared with the OpenGL twin in
 /// shading.h; raster.cpp has the parameter block (knobs, counters, AOVs).
 

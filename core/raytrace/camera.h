@@ -1,6 +1,6 @@
 #pragma once
 /// What both ray tracers (raytrace, pathtrace) share: the double-precision camera ray of
-/// scene-format.md (vertical fov, pixel (i, j) spans [i, i+1) x [j, j+1), row 0 at the top,
+/// scenes/FORMAT.md (vertical fov, pixel (i, j) spans [i, i+1) x [j, j+1), row 0 at the top,
 /// rays clipped to near/far like a rasterizer), and material lookup. One copy, so the two
 /// methods cannot drift apart; the analytic oracle keeps its own on purpose.
 

@@ -2,14 +2,14 @@
 /// CACM 23(6), 1980; area lights by distribution ray tracing, Cook, Porter, Carpenter,
 /// SIGGRAPH 1984).
 ///
-/// Parameter block (knob names are CLI contract, DESIGN.md section 3)
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs")
 /// | knob          | type | default | meaning                                                     |
 /// |---------------|------|---------|-------------------------------------------------------------|
 /// | depth         | int  | 8       | max number of specular bounces (reflection/refraction) after the camera ray; a branch that would exceed it contributes 0 and counts in max_depth_reached |
 /// | samples       | int  | scene   | pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter |
 /// | light_samples | int  | 16      | points per area light per shading point: stratified nx x ny grid over the parallelogram, jittered |
 ///
-/// Camera (scene-format.md): perspective with full vertical field of view `fov`, pixel (i, j)
+/// Camera (scenes/FORMAT.md): perspective with full vertical field of view `fov`, pixel (i, j)
 /// (j = 0 top) at image-plane point x = (2(i+sx)/W - 1) tan(fov/2) W/H, y = (1 - 2(j+sy)/H)
 /// tan(fov/2) along the look-at frame; orthographic with full vertical extent `height`, rays
 /// parallel to the view axis from the eye plane. Camera rays are clipped to near <= z_eye <=
@@ -24,7 +24,7 @@
 /// - Lights are not geometry: camera and specular rays never see a light, only emissive
 ///   objects. Emissive objects light nothing directly (Whitted: no diffuse interreflection).
 /// - Shadow rays are binary: every object, glass included, blocks them (as Cycles does for
-///   delta lights through sharp glass, oracle-conventions.md 3.1; POV-Ray lets light through).
+///   delta lights through sharp glass, oracles/CONVENTIONS.md "POV-Ray finishes"; POV-Ray lets light through).
 /// - Glass: both Fresnel branches are traced (reflection weight F, refraction weight
 ///   (1 - F) tint); under TIR the reflection has weight 1. No 1/eta^2 radiance scaling (it
 ///   cancels on any path that enters and leaves, and POV-Ray does not apply it either).

@@ -16,7 +16,7 @@
 #include <numbers>
 #include <sstream>
 
-// Reads scene-format.md version 1. Every key, default and range below is that document's;
+// Reads scenes/FORMAT.md version 1. Every key, default and range below is that document's;
 // where it is silent, the choice made is written next to the code.
 //
 // Parameters of the format checked here:

@@ -1,5 +1,5 @@
 #pragma once
-/// The scene loader: one TOML file (scene-format.md, version 1) into a Scene, or the first
+/// The scene loader: one TOML file (scenes/FORMAT.md, version 1) into a Scene, or the first
 /// error as FILE:LINE:COL. Unknown keys, wrong types, NaN/Inf, out-of-range values, unknown
 /// or duplicate names, and missing or escaping files are errors. OBJ meshes are loaded here.
 

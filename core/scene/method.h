@@ -1,5 +1,5 @@
 #pragma once
-/// What a rendering method is: the small virtual interface of DESIGN.md section 2. Our
+/// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle interfaces". Our
 /// renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of methods lives
 /// in reports/registry.cpp, one explicit list, no static self-registration.
 
@@ -20,7 +20,7 @@ enum class KnobKind {
     pixel_samples, ///< samples per pixel: pixels x value is bounded by k_max_pixel_samples
 };
 
-/// A named knob with its default, as listed in DESIGN.md section 3 (names are CLI contract).
+/// A named knob with its default, as listed in ARCHITECTURE.md "Methods and knobs" (names are CLI contract).
 struct Knob {
     std::string name;
     std::string default_value; ///< "scene" style defaults are spelled as the value text

@@ -1,5 +1,5 @@
 #pragma once
-/// The planner (DESIGN.md principle 4): from a scene's content, what must run. Which methods
+/// The planner (ARCHITECTURE.md principle 4): from a scene's content, what must run. Which methods
 /// and oracles apply, which passes each method needs, which comparisons follow, and for
 /// everything left out, the reason. `crosslight plan SCENE` prints this; the report shows it.
 

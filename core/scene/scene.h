@@ -1,5 +1,5 @@
 #pragma once
-/// The scene model: exactly what scene-format.md (version 1) can say, in physical units.
+/// The scene model: exactly what scenes/FORMAT.md (version 1) can say, in physical units.
 /// Closed sets (shapes, lights, materials) are std::variant so a visitor that misses a case
 /// does not compile. Every element keeps the SourceLoc of its table for later diagnostics.
 
@@ -150,7 +150,7 @@ struct TriangleMesh {
     size_t triangle_count() const { return indices.size() / 3; }
 };
 
-/// Object-space transform of scene-format.md: scale, rotate X, Y, Z (degrees), translate.
+/// Object-space transform of scenes/FORMAT.md: scale, rotate X, Y, Z (degrees), translate.
 struct Transform {
     Vec3 translate{0, 0, 0};
     Vec3 rotate{0, 0, 0};

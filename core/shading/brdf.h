@@ -1,5 +1,5 @@
 #pragma once
-/// The local lighting models of scene-format.md, exactly as it defines them, shared by every
+/// The local lighting models of scenes/FORMAT.md, exactly as it defines them, shared by every
 /// method (ray tracer now; rasterizer and GLSL later must reproduce these formulas). All in
 /// double: a shading evaluation is cheap next to a ray cast, and RT-12 (Phong exponent
 /// extremes) needs the dot products in double.
@@ -17,7 +17,7 @@
 ///
 /// Sources: Phong, "Illumination for computer generated pictures", CACM 18(6), 1975; Blinn,
 /// "Models of light reflection for computer synthesized pictures", SIGGRAPH 1977, in the
-/// empirical form of scene-format.md (the 1/pi on the highlight puts it in the same units as
+/// empirical form of scenes/FORMAT.md (the 1/pi on the highlight puts it in the same units as
 /// the diffuse term). Cook and Torrance, ACM TOG 1(1), 1982, with the GGX distribution and
 /// the separable Smith shadowing of Walter, Marschner, Li, Torrance, "Microfacet Models for
 /// Refraction through Rough Surfaces", EGSR 2007, eqs. 33 (D) and 34 (G1):
@@ -28,7 +28,7 @@
 /// (the qualitative model): A = 1 - 0.5 sigma^2/(sigma^2 + 0.33), B = 0.45 sigma^2/(sigma^2 +
 /// 0.09), alpha = max(theta_i, theta_r), beta = min(theta_i, theta_r).
 ///
-/// Conventions this file adds where scene-format.md is silent (say so in reviews):
+/// Conventions this file adds where scenes/FORMAT.md is silent (say so in reviews):
 /// - A light below the shading horizon (n.l <= 0) contributes nothing to ANY term, including
 ///   the phong/blinn highlight (the formula's max(0,r.v) alone would let a light behind an
 ///   open surface paint a highlight on its front).
@@ -76,7 +76,7 @@ Rgb reflected_radiance(const MaterialModel& m, const Vec3& n, const Vec3& wo, co
                        const Rgb& e_perp);
 
 /// The ambient term rho (x) I_a of the empirical models, added once per shading point; zero
-/// for every other model (scene-format.md: world.ambient is used only by empirical models).
+/// for every other model (scenes/FORMAT.md: world.ambient is used only by empirical models).
 Rgb ambient_radiance(const MaterialModel& m, const Rgb& ambient);
 
 /// The albedo of a model that has one (mirror: reflectance, glass: tint), for AOVs and tests.

@@ -1,5 +1,5 @@
 #pragma once
-/// Light evaluation for a shading point, per scene-format.md "Lights": the direction to the
+/// Light evaluation for a shading point, per scenes/FORMAT.md "Lights": the direction to the
 /// light, the distance (for the shadow ray), and E_perp, the irradiance the light (or one
 /// sample of an area light) delivers at normal incidence. The receiver's cosine is NOT in
 /// E_perp: the lighting models (brdf.h) apply max(0, n.l) themselves.
@@ -7,9 +7,9 @@
 /// Parameter block
 /// | light        | E_perp at point p                                           | source |
 /// |--------------|-------------------------------------------------------------|--------|
-/// | point        | I / r^2                                                     | scene-format.md: irradiance I cos/r^2 |
-/// | spot         | I smoothstep(t) / r^2, t = (cos a - cos cone)/((1 - cos cone) blend), clamped to [0,1]; 0 outside the cone; no extra cos a | scene-format.md |
-/// | directional  | E (wi = -direction, distance = +inf)                         | scene-format.md |
+/// | point        | I / r^2                                                     | scenes/FORMAT.md: irradiance I cos/r^2 |
+/// | spot         | I smoothstep(t) / r^2, t = (cos a - cos cone)/((1 - cos cone) blend), clamped to [0,1]; 0 outside the cone; no extra cos a | scenes/FORMAT.md |
+/// | directional  | E (wi = -direction, distance = +inf)                         | scenes/FORMAT.md |
 /// | area         | per sample k of N: L cos(theta_l) (A / N) / r^2, theta_l at the light between its normal normalize(u x v) and the direction to p; 0 behind the one-sided emitter | solid-angle form of the area integral, dw = cos(theta_l) dA / r^2 (PBRT 4th ed., eq. 4.9) |
 /// smoothstep(t) = t^2 (3 - 2t) (the GLSL / Blender smoothstep on [0,1]).
 ///

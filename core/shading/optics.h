@@ -1,7 +1,7 @@
 #pragma once
 /// Specular optics: perfect mirror reflection, Snell refraction, the exact unpolarised
 /// dielectric Fresnel reflectance with total internal reflection, and Schlick's approximation
-/// (only for the Cook-Torrance lobe, where scene-format.md asks for it). All in double.
+/// (only for the Cook-Torrance lobe, where scenes/FORMAT.md asks for it). All in double.
 ///
 /// Parameter block
 /// | name      | type   | meaning                                                          |
@@ -29,7 +29,7 @@ inline Vec3 mirror_direction(const Vec3& d, const Vec3& n) {
 
 /// cos t from cos i: the cosine of the refraction angle, or a negative value for TIR.
 /// 1 - cos^2 i is formed as (1 - cos i)(1 + cos i) so it keeps its relative accuracy near
-/// normal incidence, and the TIR test is on sin^2 t >= 1 in double (stiff-cases.md RT-9:
+/// normal incidence, and the TIR test is on sin^2 t >= 1 in double (scenes/stress/STIFF-CASES.md RT-9:
 /// in float32 the cancellation near the critical angle costs 26% in cos t).
 double refracted_cosine(double cos_i, double eta);
 

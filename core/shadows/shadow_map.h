@@ -3,7 +3,7 @@
 /// (or, in tests, filled analytically), and the shadow lookup with four bias models and four
 /// filters. Every model is one small function below with its formula and source.
 ///
-/// Parameters (raster knobs, DESIGN.md section 3; names are the CLI contract):
+/// Parameters (raster knobs, ARCHITECTURE.md "Methods and knobs"; names are the CLI contract):
 ///   map_size  int     2048   texels per face side (size x size per face, 6 faces for points)
 ///   bias      enum    slope  constant | slope | normal | receiver        (BiasModel)
 ///   pcf       int     1      filter width in texels; 1 = no filtering    (FilterSettings.width)

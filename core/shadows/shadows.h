@@ -7,7 +7,7 @@
 /// techniques.
 ///
 /// Use from the raster method:
-///   1. knobs():   append shadow_knobs() (shadows, map_size, bias, pcf, soft: DESIGN.md §3).
+///   1. knobs():   append shadow_knobs() (shadows, map_size, bias, pcf, soft: ARCHITECTURE.md "Methods and knobs").
 ///   2. render():  ShadowSettings s = parse_shadow_settings(options)  (bad_input on bad values)
 ///                 maps = prepare_shadow_maps(scene, world_meshes, s)  (bad_input, light's loc)
 ///                 for each map: raster::fill_shadow_map(map, meshes) (render_depth per face,

@@ -1,5 +1,5 @@
 /// The `analytic` oracle: exact images of calibration scenes, computed per pixel in double
-/// from scene-format.md alone (its own camera, intersection and light code; see
+/// from scenes/FORMAT.md alone (its own camera, intersection and light code; see
 /// CMakeLists.txt for why it shares none with the renderers).
 ///
 /// Parameter block
@@ -19,11 +19,11 @@
 ///    method (direct light = all light):
 ///      L = emission (front face seen) + sum_lights (rho/pi) E_perp max(0, n.l),
 ///    E_perp = I/r^2 (point), I smoothstep(t)/r^2 (spot), E (directional); n turned toward the
-///    viewer (two-sided). Sources: scene-format.md "Lights", Lambert's cosine law;
+///    viewer (two-sided). Sources: scenes/FORMAT.md "Lights", Lambert's cosine law;
 ///    RT-11 for E = I h/(h^2+x^2)^1.5. Area light of radiance L_e: rho L_e F with F the
 ///    point-to-parallel-rectangle view factor (Howell B-3 summed over four signed
 ///    sub-rectangles, closed_forms.h); 0 behind the emitter's plane.
-///    Empirical models (scene-format.md "Materials"; Phong, CACM 18(6) 1975; Blinn, SIGGRAPH
+///    Empirical models (scenes/FORMAT.md "Materials"; Phong, CACM 18(6) 1975; Blinn, SIGGRAPH
 ///    1977) add rho (x) I_a once and, per delta light with n.l > 0, k_s (E_perp/pi)
 ///    max(0, r.v)^h (phong, r = 2(n.l)n - l) or k_s (E_perp/pi) max(0, n.h)^h (blinn-phong,
 ///    h = normalize(l + v)); v toward the eye. A highlight under an area light has no closed
@@ -50,8 +50,8 @@
 ///      L = E / (1 - rho)  per channel, every pixel (infinitely many bounces).
 ///    A method that stops after b bounces gives E (1 - rho^(b+1)) / (1 - rho) (closed_forms.h
 ///    furnace_radiance_truncated): relative deficit rho^(b+1). Source: the furnace test,
-///    stiff-cases.md RAD-6; DESIGN.md section 5. Whitted ray tracing gives E (no GI).
-/// 5. emitter-quads (camera-projection grid, DESIGN.md section 5): any number of quads, all
+///    scenes/stress/STIFF-CASES.md RAD-6; ARCHITECTURE.md "Calibration". Whitted ray tracing gives E (no GI).
+/// 5. emitter-quads (camera-projection grid, ARCHITECTURE.md "Calibration"): any number of quads, all
 ///    lambert with albedo 0 (each may emit), no lights. Per ray: the nearest quad's emission on
 ///    its front face, 0 on its back, background on a miss; albedo 0 makes it exact for GI
 ///    methods too. With samples = 1 this is the point-sampled image, each pixel centre decided
@@ -105,7 +105,7 @@ struct Eval {
     int region = 0;
 };
 
-/// Camera of scene-format.md, written again here on purpose (see CMakeLists.txt).
+/// Camera of scenes/FORMAT.md, written again here on purpose (see CMakeLists.txt).
 struct Cam {
     Vec3 eye, right, up, fwd;
     bool ortho = false;

@@ -15,13 +15,13 @@ double fresnel_unpolarised(double cos_i, double n1, double n2);
 
 /// Irradiance from a point light of intensity I at height h above a plane, at horizontal
 /// distance x from the foot point: E = I cos(theta)/r^2 = I h / (h^2 + x^2)^(3/2)
-/// (inverse-square law with Lambert's cosine; stiff-cases.md RT-11).
+/// (inverse-square law with Lambert's cosine; scenes/stress/STIFF-CASES.md RT-11).
 double point_irradiance_on_plane(double intensity, double h, double x);
 
 /// GLSL smoothstep on [0, 1]: t^2 (3 - 2t) with t clamped.
 double smoothstep01(double t);
 
-/// Spot profile of scene-format.md: 0 for cos_alpha < cos(cone); otherwise smoothstep(t)
+/// Spot profile of scenes/FORMAT.md: 0 for cos_alpha < cos(cone); otherwise smoothstep(t)
 /// with t = (cos_alpha - cos cone)/((1 - cos cone) blend). cone in degrees.
 double spot_factor(double cos_alpha, double cone_degrees, double blend);
 
@@ -32,7 +32,7 @@ double spot_factor(double cos_alpha, double cone_degrees, double blend);
 ///     = tint^2 (1-F)^2 F (1 + F^2 + ...) = tint^2 F (1-F)/(1+F)
 ///   R_front (the first, external reflection) = F.
 /// For tint = 1: T + F + R_back = (1-F)/(1+F) + 2F/(1+F) - F + F = 1 (energy conserved).
-/// oracle-conventions.md 3.1 measures POV-Ray against (1-F)/(1+F). This per-interface
+/// oracles/CONVENTIONS.md "POV-Ray finishes" measures POV-Ray against (1-F)/(1+F). This per-interface
 /// unpolarised sum is what every Whitted tracer computes; for real (polarised) light the
 /// series is summed per polarisation, which differs off normal incidence.
 double slab_transmittance(double f, double tint);
@@ -40,7 +40,7 @@ double slab_back_reflectance(double f, double tint);
 
 /// Closed box of uniform albedo rho and uniform emitted radiance E on every inner face:
 /// L = E + rho L (every direction sees the same radiance) => L = E / (1 - rho).
-/// (Furnace test; stiff-cases.md RAD-6. Exact for path tracing and radiosity, not Whitted.)
+/// (Furnace test; scenes/stress/STIFF-CASES.md RAD-6. Exact for path tracing and radiosity, not Whitted.)
 double furnace_radiance(double emission, double rho);
 
 /// The same furnace seen by a method that stops after b bounces (b reflections after the first

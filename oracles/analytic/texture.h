@@ -5,7 +5,7 @@
 /// CMakeLists.txt). Only level 0 is defined: nearest (GL_NEAREST) and bilinear (GL_LINEAR);
 /// trilinear needs a mip chain and a footprint and is not a closed form here (a reason).
 ///
-/// uv of a quad (scene-format.md): (0,0) at position - u/2 - v/2, (1,1) at + u/2 + v/2;
+/// uv of a quad (scenes/FORMAT.md): (0,0) at position - u/2 - v/2, (1,1) at + u/2 + v/2;
 /// uv (0,0) is the bottom-left of the image file, so texel row j counts from the file's last
 /// row. Texel (i, j) has its centre at ((i + 1/2)/w, (j + 1/2)/h). 8-bit files are
 /// sRGB-decoded (core/image/image_io.h read_image), EXR is linear; grey is replicated.

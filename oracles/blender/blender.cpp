@@ -168,7 +168,7 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
                        },
                        [&](const auto&) {
                            why.push_back(who + ": only Lambert, mirror and glass have exact Blender equivalents "
-                                               "(oracle-conventions.md 3.2: Phong-like and microfacet lobes differ)");
+                                               "(oracles/CONVENTIONS.md 'Blender materials': Phong-like and microfacet lobes differ)");
                        },
                    },
                    m.model);
@@ -179,7 +179,7 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
             if (auto near = eevee_light_too_near(scene, l, i)) why.push_back(*near);
         if (std::holds_alternative<SpotLight>(l.shape) && m_engine == BlenderEngine::cycles)
             why.push_back("spot light: Cycles 3.4 multiplies spot intensity by cos(angle to the axis), our spot has "
-                          "no such factor (sheet 2.2)");
+                          "no such factor (oracles/CONVENTIONS.md 'Cycles lights')");
         if (const auto* a = std::get_if<AreaLight>(&l.shape)) {
             const double c = std::abs(dot(normalize(a->u), normalize(a->v)));
             if (c > 1e-9) // a rectangle: u and v perpendicular to float-parse accuracy
@@ -223,7 +223,7 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
         json jl;
         jl["shadows"] = l.shadows;
         std::visit(Overloaded{
-                       // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (sheet 2.2).
+                       // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (oracles/CONVENTIONS.md "Cycles lights").
                        [&](const PointLight& p) {
                            jl["type"] = "POINT";
                            colour_energy(jl, p.intensity, 4.0 * k_pi);

@@ -52,9 +52,9 @@ std::unique_ptr<Oracle> make_blender_oracle(BlenderEngine engine, const OracleCo
 /// [check.settings.cycles] bounces = k (0..1000, default 0): Cycles diffuse_bounces = k and
 /// max_bounces = k + 16 (room for the 16 glossy/transmission bounces), so that k means what
 /// pathtrace `bounces` means: direct light plus k diffuse inter-reflections from light sources
-/// (sheet 6: Cycles max = diffuse = k equals POV recursion_limit k). Cycles also samples
+/// (oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles max = diffuse = k equals POV recursion_limit k). Cycles also samples
 /// emissive meshes as lights (NEE), which adds one more reflection at a path's last vertex
-/// than pathtrace sees (sheet 6, the furnace: Cycles k-1 = POV k); with bounces given, the
+/// than pathtrace sees (oracles/CONVENTIONS.md "Diffuse GI and bounce counting", the furnace: Cycles k-1 = POV k); with bounces given, the
 /// materials' "multiple importance" (sample_as_light) is therefore switched off, so emissive
 /// surfaces are reached by BSDF rays only, as in pathtrace, and k counts the same for both.
 /// Unknown keys and bad values: bad_input at the value's location.

@@ -1,4 +1,4 @@
-# crosslight's one fixed Blender loader (DESIGN.md principle 7: data, not code, crosses into
+# crosslight's one fixed Blender loader (ARCHITECTURE.md principle 7: data, not code, crosses into
 # oracles). It reads a JSON description written by oracles/blender/blender.cpp, builds the
 # scene with bpy, and renders it. Nothing from a scene file is ever executed: every value is
 # read from JSON and checked for its type before use; object names are generated here.
@@ -241,7 +241,7 @@ def main():
         e.use_ssr = False
         e.use_bloom = False
         e.use_soft_shadows = bool(es.get("soft_shadows"))
-        e.light_threshold = 1e-7  # else a distance window dims every light (sheet 2.3)
+        e.light_threshold = 1e-7  # else a distance window dims every light (oracles/CONVENTIONS.md "EEVEE lights")
         e.shadow_cube_size = str(int(number(es.get("shadow_map"), "shadow map")))
         e.shadow_cascade_size = str(int(number(es.get("shadow_map"), "shadow map")))
         e.use_shadow_high_bitdepth = True

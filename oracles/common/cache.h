@@ -1,5 +1,5 @@
 #pragma once
-/// The reference cache (DESIGN.md section 4): references stored by content. The key is the
+/// The reference cache (ARCHITECTURE.md "Oracles"): references stored by content. The key is the
 /// SHA-256 of (exported input, tool version, settings), so a change to any of them renders
 /// anew and nothing stale is ever served.
 ///

@@ -1,5 +1,5 @@
 #pragma once
-/// What an oracle is (DESIGN.md section 4): an independent reference renderer or a closed
+/// What an oracle is (ARCHITECTURE.md "Oracles"): an independent reference renderer or a closed
 /// form. supports() says why it cannot express a scene; render() returns an image plus the
 /// provenance needed to trust and reproduce it. The table of oracles is reports/registry.cpp.
 

@@ -1,6 +1,6 @@
 #pragma once
 /// The scene as JSON: the data (never code) that crosses into an oracle's loader
-/// (DESIGN.md principle 7), and what `crosslight export --to json` writes. Paths are written
+/// (ARCHITECTURE.md principle 7), and what `crosslight export --to json` writes. Paths are written
 /// relative to the scene's folder, as the scene file has them.
 
 #include "core/scene/scene.h"

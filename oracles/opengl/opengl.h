@@ -1,7 +1,7 @@
 #pragma once
 /// The `opengl` oracle: the scene drawn with OpenGL 4.5 core on Mesa's llvmpipe through OSMesa
 /// (headless), the pixel-exact reference for coverage, depth and interpolation of the
-/// rasterizer (DESIGN.md section 4) and its speed peer (section 11).
+/// rasterizer (ARCHITECTURE.md "Oracles") and its speed peer ("Performance").
 ///
 /// The drawing runs in its own executable, crosslight-gl (gl_main.cpp; protocol in
 /// gl_protocol.h), through run_process with a timeout, so a crashing or hanging driver becomes

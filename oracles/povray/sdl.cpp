@@ -159,7 +159,7 @@ double far_distance(const Scene& scene) {
 }
 
 /// POV's `shadowless` lights are fill lights: they add no phong or specular highlight
-/// (oracle-conventions.md 3.1; measured: a phong 0.5 sphere under a shadowless light has no
+/// (oracles/CONVENTIONS.md "POV-Ray finishes"; measured: a phong 0.5 sphere under a shadowless light has no
 /// highlight at all). So when no light casts shadows, the lights stay normal and every object
 /// gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
 /// povray_unsupported() refuses that mix where a material has a highlight.
@@ -201,7 +201,7 @@ void light(Writer& w, const Scene& scene, const Light& l) {
                    },
                    // N x N point lights at the midpoints of an N x N grid of cells, each with its
                    // own shadow ray. Not POV's area_light: with area_illumination it multiplies
-                   // the grid's AVERAGE visibility by the average of cos * atten (sheet 2.1), so
+                   // the grid's AVERAGE visibility by the average of cos * atten (oracles/CONVENTIONS.md "POV-Ray lights"), so
                    // where visibility and cos are correlated (a face that sees part of the light
                    // past its own plane, a penumbra) it is biased; measured on the Cornell box's
                    // tall block: -38% direct light. Separate lights make it the plain midpoint rule
@@ -354,7 +354,7 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
         } else if (std::holds_alternative<Glass>(m.model)) {
             // Our Whitted glass is opaque to shadow rays (delta lights cannot be seen through a
             // refracting surface); POV's shadow rays pass through it. The glass casts none, an
-            // invisible opaque twin casts the shadow (oracle-conventions.md 3.1).
+            // invisible opaque twin casts the shadow (oracles/CONVENTIONS.md "POV-Ray finishes").
             w.line(fmt::format("{} {} no_shadow {} }}", body, tex, mat));
             w.line(fmt::format("{} texture {{ pigment {{ rgb 0 }} }} no_image no_reflection no_radiosity {} }}", body, mat));
         } else {

@@ -1,5 +1,5 @@
 #pragma once
-/// Our scene as POV-Ray 3.7 SDL, following the oracle conventions sheet (measured recipes):
+/// Our scene as POV-Ray 3.7 SDL, following oracles/CONVENTIONS.md (measured recipes):
 ///
 /// | our scene                         | POV-Ray                                                       |
 /// |-----------------------------------|---------------------------------------------------------------|
@@ -18,7 +18,7 @@
 /// | emission E                         | `finish { emission E/rho }` (POV emits pigment x emission)    |
 /// | transform                          | `matrix` with our model matrix (exact; no rotation conventions involved) |
 /// | scene extent outside [0.5, 1024] m | every length x 2^n, point/spot intensity x 2^2n, bringing the extent to [2, 4) m (oracles/common/scene_scale.h: POV's tolerances are fixed in scene units); the image is unchanged |
-/// | [check.settings.povray] bounces N  | `radiosity { count nearest_count error_bound recursion_limit N pretrace_end low_error_factor adc_bailout always_sample off }` (sheet 6), run with +WT1 (radiosity is reproducible only single-threaded) |
+/// | [check.settings.povray] bounces N  | `radiosity { count nearest_count error_bound recursion_limit N pretrace_end low_error_factor adc_bailout always_sample off }` (oracles/CONVENTIONS.md "Diffuse GI and bounce counting"), run with +WT1 (radiosity is reproducible only single-threaded) |
 ///
 /// No name, path or string from the scene is written into the SDL: objects become anonymous
 /// geometry with numbers only, so nothing in a scene can inject SDL (or #system directives).
@@ -32,11 +32,11 @@
 
 namespace cl {
 
-/// POV radiosity (Ward irradiance caching, oracle-conventions.md section 6) for diffuse GI
+/// POV radiosity (Ward irradiance caching, oracles/CONVENTIONS.md "Diffuse GI and bounce counting") for diffuse GI
 /// scenes; off (recursion_limit 0) unless the scene asks for it with
 /// [check.settings.povray] bounces = N. N is POV's recursion_limit: with light sources it
 /// gives direct light plus N diffuse inter-reflections, the meaning of pathtrace `bounces`
-/// (sheet 6, "Bounce counting", measured in a furnace).
+/// (oracles/CONVENTIONS.md "Diffuse GI and bounce counting", measured in a furnace).
 struct SdlRadiosity {
     int recursion_limit = 0;    ///< 0: no radiosity block at all
     int count = 200;            ///< gather rays per cache sample
@@ -45,7 +45,7 @@ struct SdlRadiosity {
     int area_light_grid = 0;    ///< > 0: the scene's own N for area lights (SdlOptions)
     double pretrace_end = 0.005; ///< finest pretrace pass, fraction of the image
     double low_error_factor = 0.5;
-    double adc_bailout = 1e-4;  ///< per-gather-ray cut-off (sheet 6: 1e-4)
+    double adc_bailout = 1e-4;  ///< per-gather-ray cut-off (oracles/CONVENTIONS.md "Diffuse GI and bounce counting": 1e-4)
 };
 
 /// The settings POV-Ray reads from [check.settings.povray], for the quality:
@@ -55,11 +55,11 @@ struct SdlRadiosity {
 /// | count           | int   | ci 200, full 1600 | gather rays per cache sample, 1..4096        |
 /// | error_bound     | float | ci 0.5, full 0.05 | POV error_bound, [1e-6, 10]                  |
 /// | area_light_grid | int   | ci 8, full 16     | N x N point lights per area light, 1..64     |
-/// ci: count 200, nearest_count 10, error_bound 0.5, pretrace_end 0.005, between the sheet's
+/// ci: count 200, nearest_count 10, error_bound 0.5, pretrace_end 0.005, between oracles/CONVENTIONS.md's
 /// two cheap presets (its count 100 / error_bound 1 gave indirect -5.4%, count 400 / 0.2
 /// -1.2%): on the Cornell box with 4 bounces, total -1.1% and 6.6 CPU seconds (count 400 /
 /// nearest 20 took > 100 s of a shared machine's wall time, past the ci timeout). full: the
-/// sheet's count 1600, error_bound 0.05, nearest_count 20, low_error_factor 1 (indirect -0.19%).
+/// preset with count 1600, error_bound 0.05, nearest_count 20, low_error_factor 1 (indirect -0.19%).
 /// Unknown keys and bad values: bad_input at the value's location. `ci` selects the preset.
 Expected<SdlRadiosity> povray_radiosity_settings(const Scene& scene, bool ci);
 

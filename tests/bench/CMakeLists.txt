@@ -1,4 +1,4 @@
-# Benchmarks (DESIGN.md section 11): measured, not asserted, so cl_bench is NOT a ctest test.
+# Benchmarks (ARCHITECTURE.md "Performance"): measured, not asserted, so cl_bench is NOT a ctest test.
 # Only cl_bench_smoke is: it runs fast cases so the binary is known to run (one Embree case and
 # the 64 x 64 variant of the raster-vs-llvmpipe fill case, which runs crosslight-gl: label oracle).
 find_package(benchmark REQUIRED)

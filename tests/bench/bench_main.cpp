@@ -1,5 +1,5 @@
 /// cl_bench: the ray tracer's throughput as ratios against peers measured in the same run
-/// (DESIGN.md section 11). Google Benchmark prints each case with a rays/s counter; the custom
+/// (ARCHITECTURE.md "Performance"). Google Benchmark prints each case with a rays/s counter; the custom
 /// main() then prints the ratios, which are the figures that matter (absolute times depend on
 /// the machine). Every case runs on 2 threads (cl::set_thread_count(2), which also caps the TBB
 /// workers Embree builds and traces with), split into the renderer's 16 x 16 pixel tiles.
@@ -631,7 +631,7 @@ void BM_Ours_ShadowRays16(benchmark::State& state) {
 
 // ---- POV-Ray peer ---------------------------------------------------------------------------
 
-/// DESIGN.md section 11's peer scene: 3 spheres + a plane, one point light, 512^2, no AA.
+/// The peer scene of ARCHITECTURE.md "Performance": 3 spheres + a plane, one point light, 512^2, no AA.
 Scene whitted_scene() {
     Scene s;
     s.name = "bench-whitted";
@@ -752,7 +752,7 @@ void BM_Povray_Whitted(benchmark::State& state) {
         "{:.0f} shadow rays = {:.2f} Mrays/s\n"
         "  POV : Trace Time {:.4f} s (min of 3; POV process wall {:.2f} s incl. start-up), {:.0f} rays = "
         "{:.2f} Mrays/s{}\n"
-        "  speed ratio ours/POV (POV trace time / our render time): {:.2f}x   [DESIGN target >= 4x]\n",
+        "  speed ratio ours/POV (POV trace time / our render time): {:.2f}x   [ARCHITECTURE.md target >= 4x]\n",
         version, ours_best, state.iterations(), ours.counters["rays_camera"],
         ours.counters["rays_shadow"], our_rays / ours_best * 1e-6, pov_best,
         pov_wall, pov_ray_count, pov_ray_count / pov_best * 1e-6,

@@ -1,6 +1,6 @@
 /// cl_bench's rasterizer cases: our raster method (core/raster/raster.h) against the opengl
 /// oracle's drawing program crosslight-gl (OpenGL 4.5 on Mesa llvmpipe, oracles/opengl) on the
-/// same scene text, in the same run (DESIGN.md section 11: "rasterizer against llvmpipe on the
+/// same scene text, in the same run (ARCHITECTURE.md "Performance": "rasterizer against llvmpipe on the
 /// same frames").
 ///
 /// Scenes (the repo's files, the [image] width/height rewritten in memory; every other line as
@@ -386,7 +386,7 @@ void print_raster_summary() {
             const double gl_wall_tess = b.wall + a.tess_wall, gl_cpu_tess = b.cpu + a.tess_cpu;
             std::printf("    ratio ours/llvmpipe: fps wall %.3f, fps CPU %.3f | frag/s wall %.3f, "
                         "frag/s CPU %.3f | tessellation included in both: fps wall %.3f, fps CPU "
-                        "%.3f   [DESIGN target >= 1.0]\n",
+                        "%.3f   [ARCHITECTURE.md target >= 1.0]\n",
                         b.wall / a.wall, b.cpu / a.cpu,
                         (a.fragments / a.wall) / (b.fragments / b.wall),
                         (a.fragments / a.cpu) / (b.fragments / b.cpu), gl_wall_tess / a.whole_wall,

@@ -55,7 +55,7 @@ struct EnvVar {
     }
 };
 
-/// The camera ray of scene-format.md through image point (px, py) in pixel units (pixel (i, j)
+/// The camera ray of scenes/FORMAT.md through image point (px, py) in pixel units (pixel (i, j)
 /// spans [i, i+1) x [j, j+1), j = 0 the top row), derived here from the format's words: a
 /// look-at frame, full vertical fov (perspective) or full vertical extent (orthographic).
 struct CameraRay {

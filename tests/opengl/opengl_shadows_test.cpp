@@ -4,7 +4,7 @@
 // there, the 8-bit wrap limit) and planar projection shadows, each against a ray-cast shadow
 // mask computed here in double, and against the raster method (the twin, core/raster).
 //
-// The ray-cast expectation: the camera ray of each pixel centre (scene-format.md's camera) hits
+// The ray-cast expectation: the camera ray of each pixel centre (scenes/FORMAT.md's camera) hits
 // the tessellated scene (Moller-Trumbore in double); the point is shadowed iff the segment to
 // the light hits a triangle. A pixel counts as a mismatch when the GL shadow AOV says otherwise,
 // except in a band where the expected value is itself ambiguous at the technique's resolution:

@@ -1,5 +1,5 @@
 // Every external oracle against the closed form on the calibration scenes, with the real
-// binaries. Each bound is the precision the oracle conventions sheet measured, written beside
+// binaries. Each bound is the precision oracles/CONVENTIONS.md records, written beside
 // it; one test shows that a 1% brighter light fails the POV-Ray bound.
 
 #include "core/scene/loader.h"
@@ -109,7 +109,7 @@ TEST(PovrayCalibrationCanFail, OnePercentBrighterLight) {
 }
 
 // Cycles with delta lights on Lambert is noise-free but for the Gaussian 0.01 filter's
-// +-0.015 px jitter (sheet 7: ~1e-3 on steep gradients). Measured 2.7e-4 (point), 9e-7 (sun).
+// +-0.015 px jitter (oracles/CONVENTIONS.md "Known oracle defects": ~1e-3 on steep gradients). Measured 2.7e-4 (point), 9e-7 (sun).
 TEST(CyclesCalibration, LambertUnderPointAndSun) {
     for (const char* name : {"lambert-point", "lambert-directional"}) {
         auto p = render_pair(registry(), load(name), "cycles");
@@ -127,7 +127,7 @@ TEST(CyclesCalibration, MirrorWithinFilterJitter) {
     EXPECT_LE(against_analytic(*p).metrics.at("fraction_over"), 0.01);
 }
 
-// EEVEE's light fits are off by ~5e-4 (sheet 2.3: point +5.2e-4, sun -5e-4): a global gain,
+// EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun -5e-4): a global gain,
 // so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
 TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
     for (const char* name : {"lambert-point", "lambert-directional", "spot-light"}) {

@@ -1,4 +1,4 @@
-// Form factors against Howell's catalogue (stiff-cases.md RAD-1 .. RAD-5): Lambert's contour
+// Form factors against Howell's catalogue (scenes/stress/STIFF-CASES.md RAD-1 .. RAD-5): Lambert's contour
 // formula at a point, the analytic and ray-cast patch-to-patch factors, reciprocity and the
 // row sums of a closed cube. Every expected value is computed here from the closed form.
 

@@ -82,7 +82,7 @@ TEST(Window, ViewportMatchesTheSceneFormatPixelConvention) {
 }
 
 TEST(Depth, ReversedIsTheClosedFormOfRZ4) {
-    // d_rev = n (f - z) / ((f - n) z) for eye distance z (stiff-cases RZ-4).
+    // d_rev = n (f - z) / ((f - n) z) for eye distance z (scenes/stress/STIFF-CASES.md RZ-4).
     const double n = 0.1, f = 1000;
     for (double z : {0.1, 1.0, 10.0, 900.0, 1000.0}) {
         const double d = project({0, 0, -z}, n, f, DepthMode::reversed).depth;

@@ -1,4 +1,4 @@
-// Raytrace against the analytic oracle on the calibration scenes (DESIGN.md section 5), each
+// Raytrace against the analytic oracle on the calibration scenes (ARCHITECTURE.md "Calibration"), each
 // within the tolerance written in its scene file, and the proof that the tolerance can fail:
 // the same scene with every light and emitter 1% brighter must exceed it.
 

@@ -1,5 +1,5 @@
 // CSG by interval classification (core/raytrace/csg.h) on the coincident and thin-shell
-// cases of stiff-cases.md RT-13.
+// cases of scenes/stress/STIFF-CASES.md RT-13.
 
 #include "core/raytrace/csg.h"
 #include "core/raytrace/whitted.h"

@@ -1,4 +1,4 @@
-// Analytic intersection stress cases of stiff-cases.md section 2: ray/sphere RT-1..RT-5 (in
+// Analytic intersection stress cases of scenes/stress/STIFF-CASES.md "Ray tracer": ray/sphere RT-1..RT-5 (in
 // float, where the doc states its bounds, and in double, which the renderer uses), the ray
 // parallel to a plane RT-14, and self-intersection at large coordinates RT-8 through the
 // whole Embree scene and offset_ray_origin.

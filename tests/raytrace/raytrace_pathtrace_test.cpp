@@ -122,8 +122,9 @@ TEST(PathtraceFurnace, BouncesKGiveEmissionAfterZeroToKReflections) {
             const RenderResult r =
                 render(s, opts({{"bounces", bs.c_str()}, {"sampler", sampler}, {"spp", "8"}}));
             ASSERT_FALSE(r.image.empty());
-            // b = 0: E; 1: E (1 + rho); 2: E (1 + rho + rho^2); the sheet's point-light
-            // convention (direct + b indirect) read for emitters.
+            // b = 0: E; 1: E (1 + rho); 2: E (1 + rho + rho^2); the point-light
+            // convention of oracles/CONVENTIONS.md "Diffuse GI and bounce counting" (direct + b
+            // indirect) read for emitters.
             double worst = 0;
             for (int y = 0; y < 32; ++y)
                 for (int x = 0; x < 32; ++x)

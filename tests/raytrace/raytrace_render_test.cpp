@@ -1,5 +1,5 @@
 // The raytrace method end to end: determinism across thread counts, counters, NaN
-// accounting, recursion depth semantics (stiff-cases.md RT-10), camera conventions, AOVs,
+// accounting, recursion depth semantics (scenes/stress/STIFF-CASES.md RT-10), camera conventions, AOVs,
 // knobs, passes and unsupported scenes.
 
 #include "core/base/parallel.h"

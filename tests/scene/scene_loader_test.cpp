@@ -1,4 +1,4 @@
-// The scene loader against scene-format.md: valid scenes load with the right values and
+// The scene loader against scenes/FORMAT.md: valid scenes load with the right values and
 // defaults, OBJ meshes flatten correctly, and every file of the malformed corpus
 // (tests/malformed/*.toml, one defect each) fails with the expected message at the expected
 // FILE:LINE:COL.

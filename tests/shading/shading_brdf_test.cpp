@@ -1,6 +1,6 @@
 // Properties of the lighting models (core/shading/brdf.h): exact formulas at chosen
 // configurations, Helmholtz reciprocity, energy by numeric hemisphere integration, and the
-// Phong exponent extremes of stiff-cases.md RT-12.
+// Phong exponent extremes of scenes/stress/STIFF-CASES.md RT-12.
 
 #include "core/shading/brdf.h"
 

@@ -1,4 +1,4 @@
-// Light evaluation (core/shading/lights.h): E_perp per light type as scene-format.md defines
+// Light evaluation (core/shading/lights.h): E_perp per light type as scenes/FORMAT.md defines
 // it, and the stratified area-light estimate against the closed-form irradiance of a
 // rectangle.
 

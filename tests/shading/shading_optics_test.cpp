@@ -1,4 +1,4 @@
-// Dielectric optics (core/shading/optics.h) against stiff-cases.md RT-9 and values derived
+// Dielectric optics (core/shading/optics.h) against scenes/stress/STIFF-CASES.md RT-9 and values derived
 // here in double.
 
 #include "core/shading/optics.h"

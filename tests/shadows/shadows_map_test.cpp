@@ -1,4 +1,4 @@
-// Shadow-map bias and filter cases SM-1 ... SM-6 of the stiff-case list, on maps filled with
+// Shadow-map bias and filter cases SM-1 ... SM-6 of scenes/stress/STIFF-CASES.md, on maps filled with
 // the exact depths of analytic planes, half-planes and boxes (analytic_fill.h). Each expected
 // value is derived below from the geometry; each tolerance says where it comes from.
 
@@ -99,7 +99,7 @@ BiasSettings constant_bias(double b) {
 // fraction above the bias b is f = max(0, 1/2 - b / (s tan theta)).
 TEST(ShadowMap, SM1_AcneFractionMatchesTheClosedForm) {
     const double s = 2.0 * k_sm1_half / k_sm1_size;
-    // The stiff-case table's required constant bias (1/2) s tan(theta): checks our s.
+    // The required constant bias (1/2) s tan(theta) of scenes/stress/STIFF-CASES.md SM-1: checks our s.
     EXPECT_NEAR(0.5 * s * std::tan(radians(30)), 0.00282, 5e-6);
     EXPECT_NEAR(0.5 * s * std::tan(radians(80)), 0.02769, 5e-6);
     for (double theta : {30.0, 60.0, 85.0}) {
@@ -399,7 +399,7 @@ ShadowMap make_pcss_map(double d_b) {
 } // namespace
 
 TEST(ShadowMap, SM5_PenumbraWidthFormula) {
-    // w = (d_r - d_b) w_light / d_b, the stiff-case table (w_light = 1, d_r = 10).
+    // w = (d_r - d_b) w_light / d_b, scenes/stress/STIFF-CASES.md SM-5 (w_light = 1, d_r = 10).
     EXPECT_DOUBLE_EQ(pcss_penumbra_width(10, 5, 1), 1.0);
     EXPECT_NEAR(pcss_penumbra_width(10, 9.9, 1), 0.1 / 9.9, 1e-15); // the table's 0.0101, unrounded
     EXPECT_DOUBLE_EQ(pcss_penumbra_width(10, 1, 1), 9.0);
