@@ -1,9 +1,10 @@
-# Benchmarks (DESIGN.md section 11): measured, not asserted, so cl_bench is NOT a ctest test.
+# Benchmarks (ARCHITECTURE.md "Performance"): measured, not asserted, so cl_bench is NOT a ctest test.
 # Only cl_bench_smoke is: it runs fast cases so the binary is known to run (one Embree case and
 # the 64 x 64 variant of the raster-vs-llvmpipe fill case, which runs crosslight-gl: label oracle).
 find_package(benchmark REQUIRED)
 
 add_executable(cl_bench bench_main.cpp raster_bench.cpp)
+target_link_libraries(cl_bench PRIVATE cl_fp_strict cl_warnings)
 # embree directly: the bare-Embree bound builds its own device and scene (bench only).
 target_link_libraries(cl_bench PRIVATE cl_raytrace cl_oracle_povray cl_metrics embree
                       benchmark::benchmark fmt::fmt)
