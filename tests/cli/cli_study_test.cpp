@@ -107,6 +107,25 @@ TEST(StudyAtlas, SoftShadowOrderFailsWhenTheSamplerLosesItsStratification) {
     EXPECT_NE(r.err.find("OUTSIDE"), std::string::npos) << r.err;
 }
 
+// The shadow-map figure's order passes with the slope and normal bias models and fails with
+// the constant one (acne at every map size: a flat curve); the anti-aliasing figure passes.
+TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
+    Scratch s;
+    const fs::path dir = copy_scenes(s, "studies");
+    {
+        const Result r =
+            s.crosslight("validate --out good --no-progress scenes/studies/shadow-map.toml scenes/studies/aa-edges.toml");
+        ASSERT_EQ(r.code, 0) << r.err;
+    }
+    const fs::path f = dir / "shadow-map.toml";
+    std::string text = slurp(f);
+    replace_once(text, "\"bias=slope,normal\"", "\"bias=constant\"");
+    std::ofstream(f) << text;
+    const Result r = s.crosslight("validate --out bad --no-progress scenes/studies/shadow-map.toml");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("flat"), std::string::npos) << r.err;
+}
+
 // `study --oracle` sweeps an oracle's settings with fresh renders (never the cache) and says
 // which clock it timed; --method and --oracle together are a usage error.
 TEST(StudyCli, OracleStudyTimesTheToolsOwnRenderClock) {
