@@ -24,7 +24,6 @@
 #include <map>
 #include <mutex>
 #include <optional>
-#include <thread>
 #include <unistd.h>
 
 namespace cl {
@@ -151,6 +150,18 @@ class ImageWriter {
     std::atomic<bool> m_failed{false};
 };
 
+/// Judges c again on the noise-test metrics now in c.metrics, where the scene's tolerance for
+/// the pair is on one of them; a tolerance on any other metric was judged already.
+void rejudge_on_noise(ComparisonRecord& c, const Scene& scene) {
+    const auto tol = tolerance_for(scene, c.method, c.against);
+    if (!tol || (tol->metric != "bias_z" && tol->metric != "fdr_fraction")) return;
+    Comparison cc;
+    cc.metrics = c.metrics;
+    cc.after_gain = c.after_gain;
+    cc.gain = c.gain;
+    apply_tolerance(c, cc, tol);
+}
+
 /// Method against method where one side is Monte Carlo with a `variance` AOV (pathtrace): is
 /// the difference explained by that side's noise? The noisy side plays the test (its variance
 /// AOV), the other the reference with zero noise (given twice), and the signed bias is turned
@@ -180,14 +191,7 @@ void cross_noise_test(ComparisonRecord& c, const Scene& scene, const RenderResul
     c.metrics["bias_z"] = nt->bias_z;
     c.metrics["fdr_fraction"] = nt->fdr_fraction;
     c.metrics["mean_difference"] = sign * nt->mean_difference;
-    if (const auto tol = tolerance_for(scene, c.method, c.against);
-        tol && (tol->metric == "bias_z" || tol->metric == "fdr_fraction")) {
-        Comparison cc;
-        cc.metrics = c.metrics;
-        cc.after_gain = c.after_gain;
-        cc.gain = c.gain;
-        apply_tolerance(c, cc, tol);
-    }
+    rejudge_on_noise(c, scene);
 }
 
 /// Where both sides report which pixels their triangles cover (raster and its OpenGL twin),
@@ -478,7 +482,8 @@ bool run_reference_cell(const Registry& registry, SceneWork& w, size_t index, co
     return true;
 }
 
-/// Every render and every reference (phase 3), independent, on `jobs` threads. After a failed
+/// Every render and every reference (phase 3), independent, `jobs` at once on the one pool
+/// (core/base/parallel.h), which --threads bounds. After a failed
 /// write no new cell starts: the run cannot be published anyway.
 void run_cells(const Registry& registry, const SuiteOptions& options, const RunRecord& run,
                std::vector<SceneWork>& work, ImageWriter& images) {
@@ -488,23 +493,17 @@ void run_cells(const Registry& registry, const SuiteOptions& options, const RunR
         for (size_t i = 0; i < work[s].record.references.size(); ++i) cells.push_back({s, false, i});
     }
     Progress progress(cells.size(), options.progress);
-    std::atomic<size_t> next{0};
-    auto worker = [&] {
-        for (size_t k; !images.failed() && (k = next.fetch_add(1)) < cells.size();) {
-            const Cell& cell = cells[k];
-            SceneWork& w = work[cell.scene];
-            Stopwatch sw;
-            std::string label;
-            const bool ok = cell.is_render
-                                ? run_render_cell(registry, w, cell.index, images, label)
-                                : run_reference_cell(registry, w, cell.index, run, options.quality, images, label);
-            progress.done(label, sw.wall_seconds(), ok);
-        }
-    };
-    const int jobs = options.jobs > 0 ? options.jobs : thread_count();
-    std::vector<std::thread> pool;
-    for (int i = 0; i < std::max(1, jobs); ++i) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
+    parallel_jobs(int64_t(cells.size()), options.jobs, [&](int64_t k) {
+        if (images.failed()) return;
+        const Cell& cell = cells[size_t(k)];
+        SceneWork& w = work[cell.scene];
+        Stopwatch sw;
+        std::string label;
+        const bool ok = cell.is_render
+                            ? run_render_cell(registry, w, cell.index, images, label)
+                            : run_reference_cell(registry, w, cell.index, run, options.quality, images, label);
+        progress.done(label, sw.wall_seconds(), ok);
+    });
     std::error_code ec;
     fs::remove_all(images.root() / "work", ec);
 }
@@ -610,15 +609,7 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
                     c.metrics["fdr_fraction"] = nt->fdr_fraction;
                     c.metrics["noise_rmse"] = nt->noise_rmse;
                     c.metrics["mean_difference"] = -nt->mean_difference;
-                    // Re-judge when the tolerance is on a statistical metric.
-                    if (const auto tol = tolerance_for(w.scene, c.method, c.against);
-                        tol && (tol->metric == "bias_z" || tol->metric == "fdr_fraction")) {
-                        Comparison cc;
-                        cc.metrics = c.metrics;
-                        cc.after_gain = c.after_gain;
-                        cc.gain = c.gain;
-                        apply_tolerance(c, cc, tol);
-                    }
+                    rejudge_on_noise(c, w.scene);
                 }
             }
         }

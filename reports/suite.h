@@ -20,7 +20,7 @@ struct SuiteOptions {
     std::optional<std::filesystem::path> junit; ///< default: OUT/junit.xml
     std::filesystem::path history = "history.sqlite";
     Quality quality = Quality::ci;
-    int jobs = 0; ///< cells run at once; 0 = number of cores
+    int jobs = 0; ///< cells run at once, at most --threads of them; 0 = as many as --threads
     bool progress = true;
     std::string command_line;
 };

@@ -5,8 +5,11 @@
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
+#include <atomic>
 #include <memory>
 
 namespace cl {
@@ -40,6 +43,25 @@ void parallel_for(int64_t count, int64_t grain,
     tbb::parallel_for(tbb::blocked_range<int64_t>(0, count, static_cast<size_t>(grain)),
                       [&](const tbb::blocked_range<int64_t>& r) { body(r.begin(), r.end()); },
                       tbb::simple_partitioner());
+}
+
+void parallel_jobs(int64_t count, int jobs, const std::function<void(int64_t)>& body) {
+    if (count <= 0) return;
+    std::atomic<int64_t> next{0};
+    // Isolated: a thread that waits inside a job's own parallel_for must not start another job
+    // on top of it (that job could wait for a lock the first one holds).
+    auto worker = [&] {
+        for (int64_t i; (i = next.fetch_add(1)) < count;)
+            tbb::this_task_arena::isolate([&] { body(i); });
+    };
+    const int64_t workers = std::min<int64_t>(count, jobs > 0 ? jobs : thread_count());
+    if (thread_count() == 1 || workers <= 1) {
+        worker();
+        return;
+    }
+    tbb::task_group group;
+    for (int64_t k = 0; k < workers; ++k) group.run(worker);
+    group.wait();
 }
 
 void parallel_tiles(int width, int height, int tile,

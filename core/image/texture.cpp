@@ -64,8 +64,8 @@ Image reduce(const Image& fine, int cw, int ch) {
 
 /// Wraps a (possibly huge) texel coordinate already floored, in double so that no value of
 /// u * size can overflow an int before the wrap.
-int wrap_index(double i, int size, TexWrap w) {
-    if (w == TexWrap::clamp) return int(std::clamp(i, 0.0, double(size - 1)));
+int wrap_index(double i, int size, TextureWrap w) {
+    if (w == TextureWrap::clamp) return int(std::clamp(i, 0.0, double(size - 1)));
     double m = std::fmod(i, double(size)); // exact
     if (m < 0) m += double(size);
     return int(m);
@@ -165,13 +165,13 @@ const Image& Texture::level(int l) const {
     return m_levels[size_t(l)];
 }
 
-Vec3f Texture::fetch(int l, int i, int j, TexWrap w) const {
+Vec3f Texture::fetch(int l, int i, int j, TextureWrap w) const {
     const Image& img = level(l);
     return img.rgb(wrap_index(double(i), img.width(), w), wrap_index(double(j), img.height(), w));
 }
 
 // GL 4.5 section 8.14.2: i = wrap(floor(u)), j = wrap(floor(v)), u = s * w_l, v = t * h_l.
-Vec3f Texture::sample_nearest(Vec2 uv, int l, TexWrap w) const {
+Vec3f Texture::sample_nearest(Vec2 uv, int l, TextureWrap w) const {
     if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return nan3();
     const Image& img = level(l);
     const int i = wrap_index(std::floor(uv.x * img.width()), img.width(), w);
@@ -182,7 +182,7 @@ Vec3f Texture::sample_nearest(Vec2 uv, int l, TexWrap w) const {
 // GL 4.5 section 8.14.2 (LINEAR): i0 = wrap(floor(u - 1/2)), i1 = wrap(floor(u - 1/2) + 1),
 // alpha = frac(u - 1/2), likewise j and beta; tau = sum of the four texels with weights
 // (1 - alpha)(1 - beta), alpha (1 - beta), (1 - alpha) beta, alpha beta.
-Vec3f Texture::sample_bilinear(Vec2 uv, int l, TexWrap w) const {
+Vec3f Texture::sample_bilinear(Vec2 uv, int l, TextureWrap w) const {
     if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) return nan3();
     const Image& img = level(l);
     const double x = uv.x * img.width() - 0.5, y = uv.y * img.height() - 0.5;
@@ -212,9 +212,9 @@ double Texture::lod(Vec2 duv_dx, Vec2 duv_dy) const {
 // GL 4.5 sections 8.14.3 (mipmapping, LINEAR_MIPMAP_LINEAR: d1 = floor(lambda), d2 = d1 + 1,
 // or d1 = d2 = q when lambda >= q; tau = (1 - frac(lambda)) tau1 + frac(lambda) tau2) and 8.15
 // (magnification when lambda <= c, c = 0 for mag LINEAR with a LINEAR_MIPMAP_LINEAR min filter).
-Vec3f Texture::sample(Vec2 uv, Vec2 duv_dx, Vec2 duv_dy, TexFilter f, TexWrap w) const {
-    if (f == TexFilter::nearest) return sample_nearest(uv, 0, w);
-    if (f == TexFilter::bilinear) return sample_bilinear(uv, 0, w);
+Vec3f Texture::sample(Vec2 uv, Vec2 duv_dx, Vec2 duv_dy, TextureFilter f, TextureWrap w) const {
+    if (f == TextureFilter::nearest) return sample_nearest(uv, 0, w);
+    if (f == TextureFilter::bilinear) return sample_bilinear(uv, 0, w);
     const double lambda = lod(duv_dx, duv_dy);
     if (std::isnan(lambda)) return nan3(); // never let NaN reach the level select
     if (lambda <= 0) return sample_bilinear(uv, 0, w);

@@ -23,6 +23,7 @@
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
+#include "core/image/texture_modes.h"
 #include "core/math/vec.h"
 
 #include <cstdint>
@@ -40,9 +41,6 @@ constexpr int k_max_texture_side = 16384;
 /// 256); the loader, each of our renderers and the OpenGL oracle (a process of its own, plus its
 /// GL copy) may hold it at once, about 1 GiB, which a 2-core CI runner (7 GiB) can afford.
 constexpr int64_t k_max_texture_bytes = int64_t(256) << 20;
-
-enum class TexFilter { nearest, bilinear, trilinear };
-enum class TexWrap { repeat, clamp };
 
 class Texture {
   public:
@@ -72,12 +70,12 @@ class Texture {
     const Image& level(int l) const;
 
     /// Texel (i, j) of level l after wrapping the indices (GL_REPEAT / GL_CLAMP_TO_EDGE).
-    Vec3f fetch(int l, int i, int j, TexWrap w) const;
+    Vec3f fetch(int l, int i, int j, TextureWrap w) const;
     /// GL_NEAREST on level l: texel wrap(floor(u * w_l)), wrap(floor(v * h_l)).
-    Vec3f sample_nearest(Vec2 uv, int l, TexWrap w) const;
+    Vec3f sample_nearest(Vec2 uv, int l, TextureWrap w) const;
     /// GL_LINEAR on level l: the 2x2 texels around (u w_l - 1/2, v h_l - 1/2), weights from its
     /// fractional part, indices wrapped.
-    Vec3f sample_bilinear(Vec2 uv, int l, TexWrap w) const;
+    Vec3f sample_bilinear(Vec2 uv, int l, TextureWrap w) const;
     /// lambda = log2(rho), GL eq. 8.7-8.9 without bias or clamping:
     /// rho = max(|(du/dx w, dv/dx h)|, |(du/dy w, dv/dy h)|) in level-0 texels per pixel.
     /// -inf for zero derivatives, +inf for infinite ones, NaN if a derivative is NaN.
@@ -86,7 +84,7 @@ class Texture {
     /// trilinear = min filter GL_LINEAR_MIPMAP_LINEAR with mag filter GL_LINEAR: lambda <= 0 is
     /// magnification (GL_LINEAR on level 0), otherwise lambda is clamped to [0, levels - 1] and
     /// the two neighbouring levels floor(lambda), floor(lambda) + 1 are blended by frac(lambda).
-    Vec3f sample(Vec2 uv, Vec2 duv_dx, Vec2 duv_dy, TexFilter f, TexWrap w) const;
+    Vec3f sample(Vec2 uv, Vec2 duv_dx, Vec2 duv_dy, TextureFilter f, TextureWrap w) const;
 
     /// Number of mip levels for a w x h level 0 (GL: floor(log2(max(w, h))) + 1).
     static int level_count(int w, int h);

@@ -455,24 +455,6 @@ struct Visibility {
     }
 };
 
-/// The shadow ray of raytrace (whitted.cpp Tracer::shadow_ray): from p, moved off the side of
-/// n that wi points to by offset_ray_origin, to the light sample, strictly before it.
-RtRay shadow_ray(const Vec3& p, const Vec3& n, const LightSample& ls) {
-    RtRay r;
-    r.o = offset_ray_origin(Vec3f(p), Vec3f(n), Vec3f(ls.wi));
-    r.t_near = 0.0f;
-    if (std::isinf(ls.distance)) {
-        r.d = Vec3f(ls.wi);
-        r.t_far = std::numeric_limits<float>::infinity();
-    } else {
-        const Vec3 to = ls.position - Vec3(r.o);
-        const double dist = length(to);
-        r.d = Vec3f(to / dist);
-        r.t_far = next_float_down(float(dist)); // an occluder at the light's point is not one
-    }
-    return r;
-}
-
 /// Direct radiance toward wo at a displayed front-face hit s, every light, as raytrace's
 /// Tracer::lights() computes it for a lambert model: delta lights one sample, area lights the
 /// stratified grid with one jitter pair per stratum from the sample's stream, one shadow ray
@@ -494,7 +476,7 @@ Rgb direct_radiance(const Scene& scene, const EmbreeScene& rt, const MaterialMod
             if (ls.e_perp == Rgb(0.0) || !(dot(s.ns, ls.wi) > 0.0)) continue;
             if (light.shadows) {
                 ++rays;
-                if (rt.occluded(shadow_ray(s.p, s.ng, ls), true)) continue;
+                if (rt.occluded(shadow_ray_to(s.p, s.ng, ls), true)) continue;
             }
             L += reflected_radiance(model, s.ns, wo, ls.wi, ls.e_perp);
         }
@@ -515,7 +497,7 @@ Rgb direct_irradiance(const Scene& scene, const EmbreeScene& rt, const Polygon& 
             if (c <= 0.0 || ls.e_perp == Rgb(0.0)) continue;
             if (light.shadows) {
                 ++rays;
-                if (rt.occluded(shadow_ray(p, poly.normal, ls), false)) continue;
+                if (rt.occluded(shadow_ray_to(p, poly.normal, ls), false)) continue;
             }
             sum += ls.e_perp * c;
         }
@@ -773,7 +755,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     std::vector<int> face_object;
     for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
         const Object& obj = scene.objects[oi];
-        const Material& mat = scene.materials[size_t(rt::resolve_material(scene, obj))];
+        const Material& mat = scene.materials[size_t(scene.material_index_of(obj))];
         const Rgb rho = std::get<Lambert>(mat.model).albedo;
         for (Face f : object_faces(obj)) {
             f.object = int(oi);
@@ -1149,7 +1131,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     std::vector<const MaterialModel*> object_model(scene.objects.size());
     for (size_t oi = 0; oi < scene.objects.size(); ++oi)
         object_model[oi] =
-            &scene.materials[size_t(rt::resolve_material(scene, scene.objects[oi]))].model;
+            &scene.materials[size_t(scene.material_index_of(scene.objects[oi]))].model;
     auto radiance_at = [&](const RtHit& h, const SurfaceHit& s, const Vec3& d, Rng& rng,
                            int64_t& shadow) -> Rgb {
         const auto& obj_faces = model.object_faces[size_t(h.object)];

@@ -105,35 +105,12 @@ struct Counts {
     int64_t n[counter_count] = {};
 };
 
-std::string light_label(const Scene& scene, size_t i) {
-    const Light& l = scene.lights[i];
-    return l.name.empty() ? fmt::format("{}", i) : l.name;
-}
-
-int material_of(const Scene& scene, const Object& o) {
-    if (o.material_index >= 0 && size_t(o.material_index) < scene.materials.size())
-        return o.material_index;
-    return scene.find_material(o.material);
-}
-
 bool textured(const Scene& scene) {
     for (const auto& o : scene.objects) {
-        const int mi = material_of(scene, o);
+        const int mi = scene.material_index_of(o);
         if (mi >= 0 && scene.materials[size_t(mi)].texture) return true;
     }
     return false;
-}
-
-TexFilter to_tex(TextureFilter f) {
-    switch (f) {
-    case TextureFilter::nearest:
-        return TexFilter::nearest;
-    case TextureFilter::bilinear:
-        return TexFilter::bilinear;
-    case TextureFilter::trilinear:
-        return TexFilter::trilinear;
-    }
-    return TexFilter::bilinear;
 }
 
 /// One triangle after clipping and setup, in positive (clockwise on screen) vertex order.
@@ -173,7 +150,7 @@ struct Frame {
     ShadingMode shading = ShadingMode::phong;
     bool painter = false;
     DepthMode depth = DepthMode::reversed;
-    std::optional<TexFilter> filter_override;
+    std::optional<TextureFilter> filter_override;
     int nx = 1, ny = 1, sw = 1, sh = 1; ///< samples per pixel per axis, sample raster size
     bool ortho = false;
     Vec3 eye, forward;
@@ -285,9 +262,8 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, dou
             dx = Vec2(inf, inf);
             dy = Vec2(inf, inf);
         }
-        const TexFilter filter = f.filter_override ? *f.filter_override : to_tex(mat.filter);
-        const TexWrap wrap = mat.wrap == TextureWrap::repeat ? TexWrap::repeat : TexWrap::clamp;
-        tex = Rgb(texture->sample(uv, dx, dy, filter, wrap));
+        const TextureFilter filter = f.filter_override ? *f.filter_override : mat.filter;
+        tex = Rgb(texture->sample(uv, dx, dy, filter, mat.wrap));
     }
 
     // The source triangle (flat shading, the shadow lookups' receiver normal, Gouraud's
@@ -504,7 +480,7 @@ std::vector<std::string> RasterMethod::unsupported(const Scene& scene) const {
     std::vector<bool> reported(scene.materials.size(), false);
     for (size_t i = 0; i < scene.objects.size(); ++i) {
         const Object& o = scene.objects[i];
-        const int mi = material_of(scene, o);
+        const int mi = scene.material_index_of(o);
         if (mi < 0) {
             why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
             continue;
@@ -606,9 +582,9 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                                         : ShadingMode::phong;
     f.painter = *visibility == "painter";
     f.depth = *depth == "standard" ? DepthMode::standard : DepthMode::reversed;
-    if (*filter == "nearest") f.filter_override = TexFilter::nearest;
-    if (*filter == "bilinear") f.filter_override = TexFilter::bilinear;
-    if (*filter == "trilinear") f.filter_override = TexFilter::trilinear;
+    if (*filter == "nearest") f.filter_override = TextureFilter::nearest;
+    if (*filter == "bilinear") f.filter_override = TextureFilter::bilinear;
+    if (*filter == "trilinear") f.filter_override = TextureFilter::trilinear;
     const StrataGrid grid = strata_grid(int(*spp));
     f.nx = grid.nx;
     f.ny = grid.ny;
@@ -649,7 +625,7 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
             return d;
         }
         f.meshes.push_back(std::move(*mesh));
-        f.material.push_back(material_of(scene, scene.objects[i]));
+        f.material.push_back(scene.material_index_of(scene.objects[i]));
         f.cull.push_back(culls_back_faces(scene, scene.objects[i], f.meshes.back()) ? 1 : 0);
         vertex_base.push_back(uint32_t(vertex_count));
         vertex_count += f.meshes.back().positions.size();

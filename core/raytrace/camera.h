@@ -37,12 +37,6 @@ struct Ray {
     RtRay embree() const { return {Vec3f(o), Vec3f(d), t_near, t_far}; }
 };
 
-inline int resolve_material(const Scene& scene, const Object& o) {
-    if (o.material_index >= 0 && size_t(o.material_index) < scene.materials.size())
-        return o.material_index;
-    return scene.find_material(o.material);
-}
-
 struct CameraSetup {
     CameraFrame frame;
     Vec3 eye;
@@ -112,7 +106,7 @@ struct CameraSetup {
 
 inline bool uses_material(const Scene& scene, bool (*pred)(const Material&)) {
     for (const auto& o : scene.objects) {
-        const int mi = resolve_material(scene, o);
+        const int mi = scene.material_index_of(o);
         if (mi >= 0 && pred(scene.materials[size_t(mi)])) return true;
     }
     return false;
@@ -129,7 +123,7 @@ inline std::vector<std::string> unsupported_common(
     std::vector<bool> reported(scene.materials.size(), false);
     for (size_t i = 0; i < scene.objects.size(); ++i) {
         const Object& o = scene.objects[i];
-        const int mi = resolve_material(scene, o);
+        const int mi = scene.material_index_of(o);
         if (mi < 0) {
             why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
             continue;

@@ -318,6 +318,22 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
 
 } // namespace
 
+RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls) {
+    RtRay r;
+    r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi));
+    r.t_near = 0.0f;
+    if (std::isinf(ls.distance)) {
+        r.d = Vec3f(ls.wi);
+        r.t_far = std::numeric_limits<float>::infinity();
+        return r;
+    }
+    const Vec3 to = ls.position - Vec3(r.o);
+    const double dist = length(to);
+    r.d = Vec3f(to / dist);
+    r.t_far = next_float_down(float(dist));
+    return r;
+}
+
 struct EmbreeScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;

@@ -30,6 +30,7 @@
 #include "core/base/diagnostics.h"
 #include "core/math/vec.h"
 #include "core/scene/scene.h"
+#include "core/shading/lights.h"
 
 #include <cstdint>
 #include <memory>
@@ -44,6 +45,12 @@ struct RtRay {
     float t_near = 0.0f;
     float t_far = 0.0f;
 };
+
+/// THE shadow ray (raytrace, pathtrace and radiosity all trace this one): from p, moved off
+/// the side of ng that ls.wi points to by offset_ray_origin, to the light sample and stopped
+/// one float before it (an occluder exactly at the light's point is not one); unbounded along
+/// ls.wi for a light at infinity.
+RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls);
 
 /// What Embree reports.
 struct RtHit {

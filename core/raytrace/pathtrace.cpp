@@ -210,7 +210,6 @@ struct Counts {
 
 using rt::CameraSetup;
 using rt::Ray;
-using rt::resolve_material;
 using rt::uses_material;
 
 
@@ -268,7 +267,7 @@ class Tracer {
            int bounces, int depth)
         : m_scene(scene), m_rt(rt), m_textures(textures), m_bounces(bounces), m_depth(depth) {
         for (const auto& o : scene.objects)
-            m_material.push_back(resolve_material(scene, o));
+            m_material.push_back(scene.material_index_of(o));
     }
 
     /// Radiance along `ray`; `bounce` continuation rays and `spec` specular bounces so far.
@@ -350,20 +349,7 @@ class Tracer {
     /// same construction as raytrace's.
     bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
         ++c.n[shadow];
-        RtRay r;
-        r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi));
-        r.t_near = 0.0f;
-        if (std::isinf(ls.distance)) {
-            r.d = Vec3f(ls.wi);
-            r.t_far = std::numeric_limits<float>::infinity();
-        } else {
-            const Vec3 to = ls.position - Vec3(r.o);
-            const double dist = length(to);
-            r.d = Vec3f(to / dist);
-            // Strictly before the light: an occluder exactly at the light's point is not one.
-            r.t_far = next_float_down(float(dist));
-        }
-        return !m_rt.occluded(r, false);
+        return !m_rt.occluded(shadow_ray_to(p, ng, ls), false);
     }
 
     /// Next-event estimation to every light: one sample each (area: uniform by area).

@@ -8,28 +8,12 @@
 
 namespace cl::rt {
 
-TexFilter to_tex_filter(TextureFilter f) {
-    switch (f) {
-    case TextureFilter::nearest:
-        return TexFilter::nearest;
-    case TextureFilter::bilinear:
-        return TexFilter::bilinear;
-    case TextureFilter::trilinear:
-        return TexFilter::trilinear;
-    }
-    return TexFilter::bilinear;
-}
-
-TexWrap to_tex_wrap(TextureWrap w) {
-    return w == TextureWrap::clamp ? TexWrap::clamp : TexWrap::repeat;
-}
-
 Expected<SceneTextures> SceneTextures::load(const Scene& scene) {
     SceneTextures out;
     out.m_per_material.resize(scene.materials.size());
     std::vector<bool> used(scene.materials.size(), false);
     for (const Object& o : scene.objects) {
-        const int mi = resolve_material(scene, o);
+        const int mi = scene.material_index_of(o);
         if (mi >= 0) used[size_t(mi)] = true;
     }
     std::map<std::filesystem::path, std::shared_ptr<const Texture>> by_file;
@@ -139,7 +123,7 @@ const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene&
     CL_CHECK(rt.surface_uv(h, s, su)); // unsupported() rejects shapes without uv
     Vec2 dx, dy;
     uv_derivatives(ray.diff, ray.d, s.t, s.ng, su, dx, dy);
-    const Vec3f texel = tex->sample(su.uv, dx, dy, to_tex_filter(mat.filter), to_tex_wrap(mat.wrap));
+    const Vec3f texel = tex->sample(su.uv, dx, dy, mat.filter, mat.wrap);
     storage = textured_model(mat.model, Rgb(texel));
     return storage;
 }

@@ -30,9 +30,6 @@
 
 namespace cl::rt {
 
-TexFilter to_tex_filter(TextureFilter f);
-TexWrap to_tex_wrap(TextureWrap w);
-
 /// Every texture of the scene, each file loaded once; indexed by material.
 class SceneTextures {
   public:

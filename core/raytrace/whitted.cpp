@@ -108,14 +108,7 @@ struct FirstHit {
 /// A ray in double; Embree traces its float rounding (embree_scene.h's precision model).
 using rt::CameraSetup;
 using rt::Ray;
-using rt::resolve_material;
 using rt::uses_material;
-
-std::string light_label(const Scene& scene, size_t i) {
-    const Light& l = scene.lights[i];
-    return l.name.empty() ? fmt::format("{}", i) : l.name;
-}
-
 
 class Tracer {
   public:
@@ -124,7 +117,7 @@ class Tracer {
         : m_scene(scene), m_rt(rt), m_textures(textures), m_max_depth(max_depth),
           m_area_grid(strata_grid(light_samples)) {
         for (const auto& o : scene.objects)
-            m_material.push_back(resolve_material(scene, o));
+            m_material.push_back(scene.material_index_of(o));
         for (size_t i = 0; i < scene.lights.size(); ++i)
             if (scene.lights[i].shadows) m_shadow_slot.push_back(int(i));
     }
@@ -139,25 +132,6 @@ class Tracer {
         SurfaceHit s;
         std::vector<uint8_t> delta_visible;
     };
-
-    /// The shadow ray visible() casts: from p (offset off the side of ng that wi points to)
-    /// to the light sample, strictly before it.
-    static RtRay shadow_ray(const Vec3& p, const Vec3& ng, const LightSample& ls) {
-        RtRay r;
-        r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi));
-        r.t_near = 0.0f;
-        if (std::isinf(ls.distance)) {
-            r.d = Vec3f(ls.wi);
-            r.t_far = std::numeric_limits<float>::infinity();
-        } else {
-            const Vec3 to = ls.position - Vec3(r.o);
-            const double dist = length(to);
-            r.d = Vec3f(to / dist);
-            // Strictly before the light: an occluder exactly at the light's point is not one.
-            r.t_far = next_float_down(float(dist));
-        }
-        return r;
-    }
 
     /// Camera rays of one packet (<= 16): their hits by rtcIntersect16, the surfaces, then one
     /// rtcOccluded16 per shadow-casting delta light over the lanes that hit. The rays and the
@@ -190,7 +164,7 @@ class Tracer {
                 const bool front = dot(rays[lane[k]].d, pr.s.ng) < 0.0;
                 const Vec3 ng = front ? pr.s.ng : -pr.s.ng;
                 const LightSample ls = sample_light(light.shape, pr.s.p, StrataGrid{}, 0, 0.5, 0.5);
-                sr[k] = shadow_ray(pr.s.p, ng, ls);
+                sr[k] = shadow_ray_to(pr.s.p, ng, ls);
             }
             m_rt.occluded16(sr, m, blocked, true);
             for (int k = 0; k < m; ++k)
@@ -264,7 +238,7 @@ class Tracer {
     /// Shadow ray from p (leaving the side of ng that wi points to) to the light sample.
     bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
         ++c.n[shadow];
-        return !m_rt.occluded(shadow_ray(p, ng, ls), true);
+        return !m_rt.occluded(shadow_ray_to(p, ng, ls), true);
     }
 
     /// Direct light at p for a local model (null: only the shadow mask of a first hit).

@@ -39,7 +39,6 @@ struct Pass {
 class Options {
   public:
     std::map<std::string, SettingValue> values;
-    int threads = 0; ///< 0: all cores
 
     bool has(const std::string& k) const { return values.count(k) != 0; }
     /// Typed access; a malformed value is a bad_input Diagnostic at the value's location.

@@ -1,4 +1,5 @@
 #include "core/scene/planner.h"
+#include "core/base/overloaded.h"
 
 #include <fmt/format.h>
 
@@ -7,12 +8,6 @@
 namespace cl {
 
 namespace {
-
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
-// clang before 17 has no deduction for aggregates (P1816); the fuzz preset builds with clang 14.
-template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
 
 bool contains(const std::vector<std::string>& v, const std::string& s) {
     return std::find(v.begin(), v.end(), s) != v.end();

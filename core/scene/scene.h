@@ -4,6 +4,7 @@
 /// does not compile. Every element keeps the SourceLoc of its table for later diagnostics.
 
 #include "core/base/diagnostics.h"
+#include "core/image/texture_modes.h"
 #include "core/math/mat.h"
 #include "core/math/vec.h"
 
@@ -108,9 +109,6 @@ struct Glass {
     Rgb tint{1, 1, 1};
 };
 using MaterialModel = std::variant<Lambert, Phong, BlinnPhong, CookTorrance, OrenNayar, Mirror, Glass>;
-
-enum class TextureFilter { nearest, bilinear, trilinear };
-enum class TextureWrap { repeat, clamp };
 
 class Texture;
 
@@ -286,7 +284,14 @@ struct Scene {
 
     /// Index into materials, or -1.
     int find_material(const std::string& material_name) const;
+    /// The material of o: its material_index where the loader set it, else the one its name
+    /// names (scenes built in code), or -1.
+    int material_index_of(const Object& o) const;
     const Material& material_of(const Object& o) const { return materials.at(size_t(o.material_index)); }
 };
+
+/// The label of light i in AOV names ("shadow:LABEL") and messages: its name, or its index when
+/// it has none. The same in every renderer and oracle, so their AOVs pair up.
+std::string light_label(const Scene& scene, size_t i);
 
 } // namespace cl

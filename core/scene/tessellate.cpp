@@ -1,4 +1,5 @@
 #include "core/scene/tessellate.h"
+#include "core/math/position_key.h"
 
 #include "core/math/transform.h"
 
@@ -71,22 +72,6 @@ TriangleMesh faceted(const TriangleMesh& m) {
         }
     }
     return out;
-}
-
-struct PositionKey {
-    uint32_t x, y, z;
-    bool operator==(const PositionKey&) const = default;
-};
-struct PositionHash {
-    size_t operator()(const PositionKey& k) const {
-        return size_t(k.x) * 0x9E3779B97F4A7C15ull ^ size_t(k.y) * 0xC2B2AE3D27D4EB4Full ^
-               size_t(k.z) * 0x165667B19E3779F9ull;
-    }
-};
-PositionKey key_of(const Vec3f& p) {
-    // + 0.0f turns -0 into +0, so the two zeros weld.
-    return {std::bit_cast<uint32_t>(p.x + 0.0f), std::bit_cast<uint32_t>(p.y + 0.0f),
-            std::bit_cast<uint32_t>(p.z + 0.0f)};
 }
 
 /// Area-weighted vertex normals, summed over all vertices that share a position.

@@ -1,4 +1,5 @@
 #include "core/shading/brdf.h"
+#include "core/base/overloaded.h"
 
 #include "core/shading/optics.h"
 
@@ -21,9 +22,6 @@ constexpr double on_b_scale = 0.45, on_b_denominator = 0.09;
 double sin2_from_cos(double c) {
     return std::max(0.0, (1.0 - c) * (1.0 + c));
 }
-
-template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
-template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
 
 } // namespace
 

@@ -172,8 +172,7 @@ struct WQuad {
 };
 
 const Material* material_of(const Scene& s, const Object& o) {
-    int i = o.material_index;
-    if (i < 0 || size_t(i) >= s.materials.size()) i = s.find_material(o.material);
+    const int i = s.material_index_of(o);
     return i < 0 ? nullptr : &s.materials[size_t(i)];
 }
 

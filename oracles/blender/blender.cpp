@@ -1,4 +1,5 @@
 #include "blender.h"
+#include "core/base/overloaded.h"
 
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
@@ -30,10 +31,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
 
 constexpr double k_pi = std::numbers::pi;
 

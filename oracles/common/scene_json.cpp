@@ -1,4 +1,5 @@
 #include "oracles/common/scene_json.h"
+#include "core/base/overloaded.h"
 
 #include <nlohmann/json.hpp>
 
@@ -7,10 +8,6 @@ namespace cl {
 using nlohmann::json;
 
 namespace {
-
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
 
 json vec(const Vec3& v) { return json::array({v.x, v.y, v.z}); }
 

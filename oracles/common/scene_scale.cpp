@@ -1,4 +1,5 @@
 #include "oracles/common/scene_scale.h"
+#include "core/base/overloaded.h"
 
 #include <cmath>
 #include <memory>
@@ -6,10 +7,6 @@
 namespace cl {
 
 namespace {
-
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
 
 struct Extent {
     Vec3 lo{INFINITY, INFINITY, INFINITY};

@@ -40,6 +40,7 @@
 /// render_maps, render_volumes and render_planar below, run once before the frames).
 
 #include "core/base/timing.h"
+#include "core/base/overloaded.h"
 #include "core/image/image_io.h"
 #include "core/image/texture.h"
 #include "core/math/transform.h"
@@ -343,9 +344,6 @@ struct Uniforms {
     void dv3(const std::string& n, const Vec3& v) const { gl.Uniform3d(loc(n), v.x, v.y, v.z); }
 };
 
-template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
-template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
-
 /// Material parameters; derived constants (alpha, F0, Oren-Nayar A and B) in double first.
 void set_material(const Uniforms& u, const Material& m) {
     u.v3("u_emission", m.emission);
@@ -454,11 +452,6 @@ struct ShadowPlan {
     std::vector<ShadowSlot> slots;
     std::vector<int> slot_of_light; ///< per scene light, -1 without a slot
 };
-
-/// The light label of the ray tracer's and raster's AOVs: the name, or the index when unnamed.
-std::string light_label(const Scene& scene, size_t i) {
-    return scene.lights[i].name.empty() ? fmt::format("{}", i) : scene.lights[i].name;
-}
 
 /// Parses the raster knobs and decides each shadow-casting light's technique as raster does.
 ShadowPlan plan_shadows(const Scene& scene, const gl::Settings& st) {
@@ -1146,7 +1139,7 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
             gl.EnableVertexAttribArray(a);
         item.index_count = GLsizei(mesh->indices.size());
         item.cull = raster::culls_back_faces(scene, o, *mesh);
-        item.material = o.material_index >= 0 ? o.material_index : scene.find_material(o.material);
+        item.material = scene.material_index_of(o);
         if (item.material < 0) fail(gl::exit_bad_input, "unknown material '" + o.material + "'");
         const Material& m = scene.materials[size_t(item.material)];
         if (m.texture) {

@@ -1,4 +1,5 @@
 #include "oracles/opengl/opengl.h"
+#include "core/base/overloaded.h"
 
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
@@ -35,9 +36,6 @@ constexpr int lp_num_threads = 2;               // llvmpipe threads: the 2-core 
 constexpr double ci_timeout_seconds = 60.0;     // a ci scene draws in well under a second
 constexpr double full_timeout_seconds = 600.0;
 constexpr int max_samples = 256; // per pixel: beyond it a frame is GL_MAX_TEXTURE_SIZE-bound
-
-template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
-template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
 
 const SettingValue* raster_knob(const Scene& scene, const std::string& knob) {
     const auto m = scene.check.settings.find(raster_method);
@@ -119,10 +117,6 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
 std::string shadow_technique(const Scene& scene) {
     const SettingValue* v = raster_knob(scene, "shadows");
     return v ? v->text : "map";
-}
-
-std::string light_label(const Scene& scene, size_t i) {
-    return scene.lights[i].name.empty() ? fmt::format("{}", i) : "'" + scene.lights[i].name + "'";
 }
 
 std::mutex version_mutex;
@@ -207,7 +201,7 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
             why.push_back(fmt::format("object {}: CSG has no triangle mesh to draw", i));
         if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
             why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
-        const int mi = o.material_index >= 0 ? o.material_index : scene.find_material(o.material);
+        const int mi = scene.material_index_of(o);
         if (mi < 0) {
             why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
             continue;
@@ -225,7 +219,7 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     for (size_t i = 0; i < scene.lights.size(); ++i) {
         if (std::holds_alternative<AreaLight>(scene.lights[i].shape))
             why.push_back(
-                fmt::format("light {} is an area light: the GL shaders know only delta lights",
+                fmt::format("light '{}' is an area light: the GL shaders know only delta lights",
                             light_label(scene, i)));
     }
     // Shadows: map (2D and cube depth textures), volume (stencil, z-pass / z-fail) and planar
@@ -239,7 +233,7 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     for (size_t i = 0; i < scene.lights.size(); ++i)
         if (technique != "none" && soft && soft->text == "pcss" && scene.lights[i].shadows &&
             std::holds_alternative<AreaLight>(scene.lights[i].shape))
-            why.push_back(fmt::format("light {}: soft = pcss (percentage-closer soft shadows of an "
+            why.push_back(fmt::format("light '{}': soft = pcss (percentage-closer soft shadows of an "
                                       "area light) has no GL transcription",
                                       light_label(scene, i)));
     if (technique != "none" && casters > size_t(gl::max_shadow_lights))

@@ -1,4 +1,5 @@
 #include "oracles/povray/sdl.h"
+#include "core/base/overloaded.h"
 
 #include "core/math/transform.h"
 #include "core/scene/method.h"
@@ -13,10 +14,6 @@
 namespace cl {
 
 namespace {
-
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
 
 constexpr double k_pi = std::numbers::pi;
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <thread>
 #include <vector>
 
 using namespace cl;
@@ -29,4 +30,39 @@ TEST(Parallel, ForCoversRangeInChunks) {
     });
     for (const auto& v : hits) EXPECT_EQ(v.load(), 1);
     parallel_for(0, 1, [&](int64_t, int64_t) { FAIL() << "empty range must not call the body"; });
+}
+
+/// The suite's cells run on this one pool (they had a std::thread pool of their own that
+/// --threads never reached): every job once, never more than `jobs` at once, and with one
+/// thread all on the calling thread.
+TEST(Parallel, JobsRunEachOnceAtMostJobsAtOnce) {
+    set_thread_count(4);
+    constexpr int64_t n = 64;
+    std::vector<std::atomic<int>> hits(n);
+    std::atomic<int> running{0}, most{0};
+    parallel_jobs(n, 2, [&](int64_t i) {
+        const int now = ++running;
+        for (int m = most.load(); now > m && !most.compare_exchange_weak(m, now);) {
+        }
+        // Each job does some parallel work of its own, as a render inside a cell does.
+        parallel_for(100, 10, [](int64_t, int64_t) {});
+        hits[size_t(i)]++;
+        --running;
+    });
+    for (const auto& v : hits) EXPECT_EQ(v.load(), 1);
+    EXPECT_LE(most.load(), 2);
+    set_thread_count(0);
+}
+
+TEST(Parallel, JobsWithOneThreadRunOnTheCallingThread) {
+    set_thread_count(1);
+    const auto caller = std::this_thread::get_id();
+    int64_t order = 0;
+    parallel_jobs(10, 4, [&](int64_t i) {
+        EXPECT_EQ(std::this_thread::get_id(), caller);
+        EXPECT_EQ(i, order++); // in index order, one by one
+    });
+    EXPECT_EQ(order, 10);
+    parallel_jobs(0, 4, [](int64_t) { FAIL() << "no jobs, no call"; });
+    set_thread_count(0);
 }

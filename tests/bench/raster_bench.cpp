@@ -172,7 +172,6 @@ void BM_Raster(benchmark::State& state, Case c) {
     }
     const auto method = make_raster_method();
     Options options;
-    options.threads = thread_count();
     auto warm = method->render(*scene, options); // first touch of the buffers, not timed
     if (!warm) {
         state.SkipWithError(("raster failed: " + warm.error().format()).c_str());

@@ -108,28 +108,28 @@ TEST(TextureMip, OddWidthUsesExactFootprint) {
 TEST(TextureSample, NearestOnTwoByTwo) {
     const Texture t = two_by_two();
     // Texel centres (i + 0.5) / 2.
-    EXPECT_EQ(t.sample_nearest({0.25, 0.25}, 0, TexWrap::repeat).x, kA);
-    EXPECT_EQ(t.sample_nearest({0.75, 0.25}, 0, TexWrap::repeat).x, kB);
-    EXPECT_EQ(t.sample_nearest({0.25, 0.75}, 0, TexWrap::clamp).x, kC);
-    EXPECT_EQ(t.sample_nearest({0.75, 0.75}, 0, TexWrap::clamp).x, kD);
-    EXPECT_EQ(t.sample_nearest({0.75, 0.75}, 0, TexWrap::clamp), Vec3f(8, 16, -8));
+    EXPECT_EQ(t.sample_nearest({0.25, 0.25}, 0, TextureWrap::repeat).x, kA);
+    EXPECT_EQ(t.sample_nearest({0.75, 0.25}, 0, TextureWrap::repeat).x, kB);
+    EXPECT_EQ(t.sample_nearest({0.25, 0.75}, 0, TextureWrap::clamp).x, kC);
+    EXPECT_EQ(t.sample_nearest({0.75, 0.75}, 0, TextureWrap::clamp).x, kD);
+    EXPECT_EQ(t.sample_nearest({0.75, 0.75}, 0, TextureWrap::clamp), Vec3f(8, 16, -8));
     // u = 0.5: floor(1.0) = 1 -> the right texel (GL floors, the boundary belongs to the right).
-    EXPECT_EQ(t.sample_nearest({0.5, 0.25}, 0, TexWrap::repeat).x, kB);
+    EXPECT_EQ(t.sample_nearest({0.5, 0.25}, 0, TextureWrap::repeat).x, kB);
     // u = 1: floor(2) = 2 -> repeat 2 mod 2 = 0 (A), clamp -> 1 (B).
-    EXPECT_EQ(t.sample_nearest({1.0, 0.25}, 0, TexWrap::repeat).x, kA);
-    EXPECT_EQ(t.sample_nearest({1.0, 0.25}, 0, TexWrap::clamp).x, kB);
+    EXPECT_EQ(t.sample_nearest({1.0, 0.25}, 0, TextureWrap::repeat).x, kA);
+    EXPECT_EQ(t.sample_nearest({1.0, 0.25}, 0, TextureWrap::clamp).x, kB);
     // u = -0.25: floor(-0.5) = -1 -> repeat 1 (B), clamp 0 (A).
-    EXPECT_EQ(t.sample_nearest({-0.25, 0.25}, 0, TexWrap::repeat).x, kB);
-    EXPECT_EQ(t.sample_nearest({-0.25, 0.25}, 0, TexWrap::clamp).x, kA);
+    EXPECT_EQ(t.sample_nearest({-0.25, 0.25}, 0, TextureWrap::repeat).x, kB);
+    EXPECT_EQ(t.sample_nearest({-0.25, 0.25}, 0, TextureWrap::clamp).x, kA);
     // Far from the origin: u = 1000.75 -> floor(2001.5) = 2001, odd -> B; v = -999.25 ->
     // floor(-1998.5) = -1999 -> mod 2 = 1 -> top row: D.
-    EXPECT_EQ(t.sample_nearest({1000.75, -999.25}, 0, TexWrap::repeat).x, kD);
-    EXPECT_EQ(t.sample_nearest({1e300, 0.25}, 0, TexWrap::clamp).x, kB); // no int overflow
+    EXPECT_EQ(t.sample_nearest({1000.75, -999.25}, 0, TextureWrap::repeat).x, kD);
+    EXPECT_EQ(t.sample_nearest({1e300, 0.25}, 0, TextureWrap::clamp).x, kB); // no int overflow
 }
 
 TEST(TextureSample, BilinearOnTwoByTwo) {
     const Texture t = two_by_two();
-    for (TexWrap w : {TexWrap::repeat, TexWrap::clamp}) {
+    for (TextureWrap w : {TextureWrap::repeat, TextureWrap::clamp}) {
         // At texel centres u - 1/2 is an integer: alpha = beta = 0, the texel itself.
         EXPECT_EQ(t.sample_bilinear({0.25, 0.25}, 0, w).x, kA);
         EXPECT_EQ(t.sample_bilinear({0.75, 0.75}, 0, w).x, kD);
@@ -140,14 +140,14 @@ TEST(TextureSample, BilinearOnTwoByTwo) {
     }
     // Corner (0, 0): x = y = -1/2 -> floor -1, alpha = beta = 1/2. Repeat wraps -1 -> 1 and mixes
     // all four; clamp pins both taps to texel 0.
-    EXPECT_EQ(t.sample_bilinear({0, 0}, 0, TexWrap::repeat).x, (kA + kB + kC + kD) / 4);
-    EXPECT_EQ(t.sample_bilinear({0, 0}, 0, TexWrap::clamp).x, kA);
+    EXPECT_EQ(t.sample_bilinear({0, 0}, 0, TextureWrap::repeat).x, (kA + kB + kC + kD) / 4);
+    EXPECT_EQ(t.sample_bilinear({0, 0}, 0, TextureWrap::clamp).x, kA);
     // (0.125, 0.25): x = -0.25 -> i0 = -1, alpha = 0.75: repeat 0.25 B + 0.75 A; clamp A.
-    EXPECT_EQ(t.sample_bilinear({0.125, 0.25}, 0, TexWrap::repeat).x, 0.25 * kB + 0.75 * kA);
-    EXPECT_EQ(t.sample_bilinear({0.125, 0.25}, 0, TexWrap::clamp).x, kA);
+    EXPECT_EQ(t.sample_bilinear({0.125, 0.25}, 0, TextureWrap::repeat).x, 0.25 * kB + 0.75 * kA);
+    EXPECT_EQ(t.sample_bilinear({0.125, 0.25}, 0, TextureWrap::clamp).x, kA);
     // Top-right corner (1, 1), clamp: D; repeat: x = 1.5 -> taps 1 and 2 mod 2 = 0: all four.
-    EXPECT_EQ(t.sample_bilinear({1, 1}, 0, TexWrap::clamp).x, kD);
-    EXPECT_EQ(t.sample_bilinear({1, 1}, 0, TexWrap::repeat).x, (kA + kB + kC + kD) / 4);
+    EXPECT_EQ(t.sample_bilinear({1, 1}, 0, TextureWrap::clamp).x, kD);
+    EXPECT_EQ(t.sample_bilinear({1, 1}, 0, TextureWrap::repeat).x, (kA + kB + kC + kD) / 4);
 }
 
 TEST(TextureSample, BilinearReproducesAPlaneInside) {
@@ -159,12 +159,12 @@ TEST(TextureSample, BilinearReproducesAPlaneInside) {
             const double expect = (4 * u - 0.5) + 4 * (4 * v - 0.5);
             // Tolerance: u * 4 - 0.5 and the weights are rounded in double (a few 1e-16 on
             // values below 16) plus the final float rounding.
-            const Vec3f s = t.sample_bilinear({u, v}, 0, TexWrap::clamp);
+            const Vec3f s = t.sample_bilinear({u, v}, 0, TextureWrap::clamp);
             EXPECT_NEAR(s.x, expect, float_rounding(expect) + 1e-14);
             EXPECT_NEAR(s.y, 2 * expect, float_rounding(2 * expect) + 1e-14);
         }
     // Outside [1/8, 7/8] clamp flattens: u = 0 gives the column-0 value, not -1/2.
-    EXPECT_EQ(t.sample_bilinear({0.0, 0.125}, 0, TexWrap::clamp).x, 0.0f);
+    EXPECT_EQ(t.sample_bilinear({0.0, 0.125}, 0, TextureWrap::clamp).x, 0.0f);
 }
 
 TEST(TextureSample, FarFromOriginKeepsSubTexelPrecision) {
@@ -175,20 +175,20 @@ TEST(TextureSample, FarFromOriginKeepsSubTexelPrecision) {
     const double tol = float_rounding(4.8) + std::ldexp(1.0, -28); // two double roundings of x
     for (double base : {0.0, 64.0, 1024.0, 8192.0}) {
         const double u = base + 5.3 / 1024;
-        EXPECT_NEAR(t.sample_bilinear({u, 0.5}, 0, TexWrap::repeat).x, 4.8, tol) << base;
+        EXPECT_NEAR(t.sample_bilinear({u, 0.5}, 0, TextureWrap::repeat).x, 4.8, tol) << base;
     }
     // Float32 u, as a GPU would hold it, collapses to texel x = 4.5 at base 8192 (RZ-8 table):
     // the tolerance above would catch that loss.
     const float uf = float(8192.0 + 5.3 / 1024);
-    const float lost = t.sample_bilinear({double(uf), 0.5}, 0, TexWrap::repeat).x;
+    const float lost = t.sample_bilinear({double(uf), 0.5}, 0, TextureWrap::repeat).x;
     EXPECT_NEAR(lost, 4.5, float_rounding(4.5));
     EXPECT_GT(std::abs(lost - 4.8), tol);
 }
 
 TEST(TextureSample, NonFiniteUvGivesNan) {
     const Texture t = two_by_two();
-    EXPECT_TRUE(std::isnan(t.sample_nearest({NAN, 0.5}, 0, TexWrap::repeat).x));
-    EXPECT_TRUE(std::isnan(t.sample_bilinear({0.5, INFINITY}, 0, TexWrap::clamp).x));
+    EXPECT_TRUE(std::isnan(t.sample_nearest({NAN, 0.5}, 0, TextureWrap::repeat).x));
+    EXPECT_TRUE(std::isnan(t.sample_bilinear({0.5, INFINITY}, 0, TextureWrap::clamp).x));
 }
 
 TEST(TextureLod, MatchesHandDerivedValues) {
@@ -220,7 +220,7 @@ TEST(TextureLod, ExtremesClampAndMagnify) {
     // level 8 is the global mean 127.5; levels 0..6 all give 63.5 (affine, interior).
     const Vec2 uv{0.25, 0.5};
     auto at_rho = [&](double rho) {
-        return ramp.sample(uv, {rho / 256, 0}, {0, 0}, TexFilter::trilinear, TexWrap::clamp).x;
+        return ramp.sample(uv, {rho / 256, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp).x;
     };
     EXPECT_EQ(at_rho(1e6), 127.5f);                 // lambda 19.93 -> clamped to 8
     EXPECT_EQ(at_rho(INFINITY), 127.5f);            // lambda inf -> 8
@@ -228,7 +228,7 @@ TEST(TextureLod, ExtremesClampAndMagnify) {
     EXPECT_EQ(at_rho(128 * std::sqrt(2.0)), 95.5f); // lambda 7.5: (63.5 + 127.5) / 2
     EXPECT_EQ(at_rho(0), 63.5f);
     EXPECT_TRUE(
-        std::isnan(ramp.sample(uv, {NAN, 0}, {0, 0}, TexFilter::trilinear, TexWrap::clamp).x));
+        std::isnan(ramp.sample(uv, {NAN, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp).x));
 
     // 1-texel checker: level 0 alternates 0/1, every coarser level is 0.5. At the centre of
     // texel (0, 0) (value 1): lambda <= 0 is magnification (level 0 bilinear = 1), lambda 0.5
@@ -236,17 +236,17 @@ TEST(TextureLod, ExtremesClampAndMagnify) {
     const Texture checker =
         make_texture(256, 256, [](int i, int j) { return (i + j) % 2 ? 0.0 : 1.0; });
     const Vec2 centre{0.5 / 256, 0.5 / 256};
-    auto chk = [&](double rho, TexFilter f) {
-        return checker.sample(centre, {rho / 256, 0}, {0, 0}, f, TexWrap::repeat).x;
+    auto chk = [&](double rho, TextureFilter f) {
+        return checker.sample(centre, {rho / 256, 0}, {0, 0}, f, TextureWrap::repeat).x;
     };
-    EXPECT_EQ(chk(0, TexFilter::trilinear), 1.0f);
-    EXPECT_EQ(chk(0.25, TexFilter::trilinear), 1.0f); // lambda -2 -> magnification
-    EXPECT_EQ(chk(1, TexFilter::trilinear), 1.0f);    // lambda 0 -> magnification (c = 0)
-    EXPECT_EQ(chk(std::sqrt(2.0), TexFilter::trilinear), 0.75f);
-    EXPECT_EQ(chk(4, TexFilter::trilinear), 0.5f);
+    EXPECT_EQ(chk(0, TextureFilter::trilinear), 1.0f);
+    EXPECT_EQ(chk(0.25, TextureFilter::trilinear), 1.0f); // lambda -2 -> magnification
+    EXPECT_EQ(chk(1, TextureFilter::trilinear), 1.0f);    // lambda 0 -> magnification (c = 0)
+    EXPECT_EQ(chk(std::sqrt(2.0), TextureFilter::trilinear), 0.75f);
+    EXPECT_EQ(chk(4, TextureFilter::trilinear), 0.5f);
     // nearest and bilinear never use the mip chain, whatever the footprint.
-    EXPECT_EQ(chk(64, TexFilter::nearest), 1.0f);
-    EXPECT_EQ(chk(64, TexFilter::bilinear), 1.0f);
+    EXPECT_EQ(chk(64, TextureFilter::nearest), 1.0f);
+    EXPECT_EQ(chk(64, TextureFilter::bilinear), 1.0f);
 }
 
 TEST(TextureLoad, PngIsSrgbDecodedAndFlippedBottomUp) {
@@ -274,7 +274,7 @@ TEST(TextureLoad, PngIsSrgbDecodedAndFlippedBottomUp) {
             EXPECT_NEAR(t->level(0).at(x, 1 - y, 2), expect, tol);
         }
     // uv (0.25, 0.25) is the bottom-left texel: file row 1, column 0 (code 128).
-    EXPECT_NEAR(t->sample_nearest({0.25, 0.25}, 0, TexWrap::clamp).x, srgb_to_linear(128 / 255.0),
+    EXPECT_NEAR(t->sample_nearest({0.25, 0.25}, 0, TextureWrap::clamp).x, srgb_to_linear(128 / 255.0),
                 tol);
     // The code-64 neighbour of code 65 is caught by the tolerance.
     EXPECT_GT(srgb_to_linear(65 / 255.0) - srgb_to_linear(64 / 255.0), 100 * tol);

@@ -1055,17 +1055,17 @@ TEST(OpenglTexture, BilinearAndTrilinearMatchCoreTexture) {
                 const Vec2 uv = texture_uv(i, j, px);
                 // level(l) rows are bottom-up (row 0 = v near 0); image row j = 0 is the top.
                 const Vec3f t = tri ? tex->level(2).rgb(i, px - 1 - j)
-                                    : tex->sample_bilinear(uv, 0, TexWrap::repeat);
+                                    : tex->sample_bilinear(uv, 0, TextureWrap::repeat);
                 const double du = k_interp_ulps * k_float_eps;
                 double slack = 0.0;
                 if (tri) {
-                    const Vec3f t3 = tex->sample_bilinear(uv, 3, TexWrap::repeat);
+                    const Vec3f t3 = tex->sample_bilinear(uv, 3, TextureWrap::repeat);
                     slack = k_mip_weight_resolution *
                             max_component(Vec3(std::abs(t3.x - t.x), std::abs(t3.y - t.y),
                                                std::abs(t3.z - t.z)));
                 } else {
                     for (const Vec2 d : {Vec2(du, 0), Vec2(-du, 0), Vec2(0, du), Vec2(0, -du)}) {
-                        const Vec3f td = tex->sample_bilinear(uv + d, 0, TexWrap::repeat);
+                        const Vec3f td = tex->sample_bilinear(uv + d, 0, TextureWrap::repeat);
                         slack = std::max(
                             slack, max_component(Vec3(std::abs(td.x - t.x), std::abs(td.y - t.y),
                                                       std::abs(td.z - t.z))));

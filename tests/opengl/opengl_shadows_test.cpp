@@ -258,7 +258,6 @@ MaskCheck check_mask(const Scene& s, const Reference& ref, Band band, bool recei
 Expected<RenderResult> raster_render(const Scene& s) {
     Options o;
     if (auto m = s.check.settings.find("raster"); m != s.check.settings.end()) o.values = m->second;
-    o.threads = 2;
     return make_raster_method()->render(s, o);
 }
 

@@ -132,12 +132,12 @@ TEST(RasterTexture, RZ8UvFarFromTheOriginSamplesLikeNearIt) {
     ASSERT_TRUE(t.has_value());
     // Direct: "5.3 texels into" a tile (texel-space x = 4.8, weight 0.8) at base 0 and 8192.
     const double u = 5.3 / n;
-    const Vec3f near_origin = t->sample_bilinear(Vec2(u, 0.5), 0, TexWrap::repeat);
-    const Vec3f far_double = t->sample_bilinear(Vec2(8192.0 + u, 0.5), 0, TexWrap::repeat);
+    const Vec3f near_origin = t->sample_bilinear(Vec2(u, 0.5), 0, TextureWrap::repeat);
+    const Vec3f far_double = t->sample_bilinear(Vec2(8192.0 + u, 0.5), 0, TextureWrap::repeat);
     EXPECT_NEAR(far_double.x, near_origin.x, rz8_tolerance);
     // The check can fail: u rounded to float at base 8192 loses the fraction (ulp = 1 texel).
     const Vec3f far_float =
-        t->sample_bilinear(Vec2(double(float(8192.0 + u)), 0.5), 0, TexWrap::repeat);
+        t->sample_bilinear(Vec2(double(float(8192.0 + u)), 0.5), 0, TextureWrap::repeat);
     EXPECT_GT(std::abs(far_float.x - near_origin.x), rz8_tolerance);
 
     // Through the method: the same quad with uvs offset by 8192 (exact in float at the
