@@ -7,12 +7,21 @@
 
 namespace cl {
 
+/// SplitMix64 finaliser (Steele, Lea, Flood 2014; constants from Vigna's splitmix64.c): spreads
+/// nearby inputs (pixel indices, dimension numbers) over the whole 64-bit range.
+constexpr uint64_t splitmix64(uint64_t z) {
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
 class Rng {
   public:
     /// The stream for one pixel sample: same (x, y, sample, seed), same numbers, always.
     static Rng for_sample(uint32_t x, uint32_t y, uint32_t sample, uint32_t seed = 0) {
         const uint64_t pixel = (uint64_t(y) << 32) | x;
-        return Rng(mix(pixel ^ mix(seed)), (uint64_t(sample) << 1) | 1u);
+        return Rng(splitmix64(pixel ^ splitmix64(seed)), (uint64_t(sample) << 1) | 1u);
     }
 
     Rng(uint64_t state, uint64_t stream) : m_inc((stream << 1u) | 1u) {
@@ -38,14 +47,6 @@ class Rng {
     }
 
   private:
-    /// SplitMix64 finaliser: spreads nearby pixel indices over the whole state space.
-    static uint64_t mix(uint64_t z) {
-        z += 0x9e3779b97f4a7c15ULL;
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-        return z ^ (z >> 31);
-    }
-
     uint64_t m_state = 0x853c49e6748fea9bULL;
     uint64_t m_inc;
 };

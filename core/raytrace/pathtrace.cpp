@@ -128,16 +128,9 @@ constexpr std::array<uint32_t, 32> identity_directions() {
 }
 constexpr std::array<uint32_t, 32> dirs[2] = {identity_directions(), direction_numbers(1, 0, {1})};
 
-/// SplitMix64 finaliser (Steele, Lea, Flood, OOPSLA 2014) for the scramble seeds.
-constexpr uint64_t mix64(uint64_t z) {
-    z += 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
-
+/// A scramble seed from two values (SplitMix64, core/base/rng.h).
 uint32_t hash_seed(uint64_t a, uint64_t b) {
-    return uint32_t(mix64(a ^ mix64(b)) >> 32);
+    return uint32_t(splitmix64(a ^ splitmix64(b)) >> 32);
 }
 
 } // namespace
@@ -226,7 +219,7 @@ class PathSampler {
         if (m_sobol) {
             // One scramble seed per (pixel, seed, dimension pair): each pair is an independent
             // randomisation of the same (0,2)-sequence (Burley 2020's "padding" by shuffling).
-            const uint32_t s = uint32_t(mix(m_pixel_seed ^ mix(g)) >> 32);
+            const uint32_t s = uint32_t(splitmix64(m_pixel_seed ^ splitmix64(g)) >> 32);
             sobol::scrambled_2d(m_sample, s, u, v);
         } else {
             u = m_rng.next_double();
@@ -235,12 +228,6 @@ class PathSampler {
     }
 
   private:
-    static uint64_t mix(uint64_t z) {
-        z += 0x9e3779b97f4a7c15ULL;
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-        return z ^ (z >> 31);
-    }
     bool m_sobol;
     uint32_t m_sample;
     uint32_t m_group = 0;

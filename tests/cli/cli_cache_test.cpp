@@ -10,13 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -26,36 +22,16 @@ using cl::cli_test::slurp;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
-struct Result {
-    int code = -1;
-    std::string out, err;
-};
+using cl::cli_test::Result;
 
-/// A scratch folder per test, removed afterwards, holding a cache at ./cache.
-class Scratch {
+/// The test's scratch folder: runs get exactly the flags the test gives (these tests are about
+/// --cache), and the cache is at ./cache.
+class Scratch : public cl::cli_test::Scratch {
   public:
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_dir = fs::temp_directory_path() /
-                (std::string("cl-cli-") + info->test_suite_name() + "-" + info->name() + "-" + std::to_string(::getpid()));
-        fs::remove_all(m_dir);
-        fs::create_directories(m_dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(m_dir, ec);
-    }
-    fs::path operator/(const std::string& s) const { return m_dir / s; }
-    fs::path cache() const { return m_dir / "cache"; }
+    Scratch() : cl::cli_test::Scratch(Flags::given_flags) {}
+    fs::path cache() const { return dir() / "cache"; }
 
-    /// Runs crosslight with `args` (global flags included) in the scratch folder.
-    Result run(const std::string& args) const {
-        const std::string cmd = "cd '" + m_dir.string() + "' && '" CL_CROSSLIGHT_BIN "' " + args + " >'" +
-                                (m_dir / ".stdout").string() + "' 2>'" + (m_dir / ".stderr").string() + "'";
-        const int status = std::system(cmd.c_str());
-        return Result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(m_dir / ".stdout"), slurp(m_dir / ".stderr")};
-    }
-    Result cache_verb(const std::string& args) const { return run("--cache cache cache " + args); }
+    Result cache_verb(const std::string& args) const { return crosslight("--cache cache cache " + args); }
 
     /// Stores a small synthetic reference; returns its entry folder.
     fs::path store(const std::string& oracle, const std::string& seed) const {
@@ -69,9 +45,6 @@ class Scratch {
         EXPECT_TRUE(c.store(oracle, key, r));
         return c.entry(oracle, key);
     }
-
-  private:
-    fs::path m_dir;
 };
 
 /// Ages a file or folder by `hours`.
@@ -221,7 +194,7 @@ TEST(CacheVerb, RefusesAFolderThatIsNotACache) {
     spit(s / "home/.bashrc", "mine");
     spit(s / "home/Documents/letter.txt", "mine");
     for (const char* verb : {"verify", "prune --all"}) {
-        const Result r = s.run(std::string("--cache home cache ") + verb);
+        const Result r = s.crosslight(std::string("--cache home cache ") + verb);
         EXPECT_EQ(r.code, 2) << verb << ": " << r.err;
         EXPECT_NE(r.err.find("does not look like a crosslight cache"), std::string::npos) << r.err;
     }
@@ -229,14 +202,14 @@ TEST(CacheVerb, RefusesAFolderThatIsNotACache) {
     EXPECT_TRUE(fs::exists(s / "home/Documents/letter.txt"));
     // An empty folder, or none, is an empty cache.
     fs::create_directories(s / "empty");
-    EXPECT_EQ(s.run("--cache empty cache prune").code, 0);
-    EXPECT_EQ(s.run("--cache absent cache verify").code, 0);
+    EXPECT_EQ(s.crosslight("--cache empty cache prune").code, 0);
+    EXPECT_EQ(s.crosslight("--cache absent cache verify").code, 0);
     EXPECT_FALSE(fs::exists(s / "absent"));
 }
 
 TEST(CacheVerb, BadCommandLinesAreExitTwo) {
     Scratch s;
-    EXPECT_EQ(s.run("--no-cache cache verify").code, 2);
+    EXPECT_EQ(s.crosslight("--no-cache cache verify").code, 2);
     EXPECT_EQ(s.cache_verb("prune --all --bad").code, 2);
     EXPECT_EQ(s.cache_verb("prune --older-than -1").code, 2);
     EXPECT_EQ(s.cache_verb("").code, 2);

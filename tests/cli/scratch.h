@@ -2,6 +2,8 @@
 // A scratch folder per test that runs the real crosslight binary inside it (for the CLI test
 // executables; CL_CROSSLIGHT_BIN is the binary's path).
 
+#include "tests/scratch_dir.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -26,46 +28,34 @@ inline std::string slurp(const std::filesystem::path& p) {
     return s.str();
 }
 
-/// A folder under the system temp dir named by test and process, removed afterwards.
-class Scratch {
+/// A scratch folder (tests/scratch_dir.h) that runs crosslight inside it.
+class Scratch : public cl::testing::ScratchDir {
   public:
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        std::string name = std::string("cl-cli-") + info->test_suite_name() + "-" + info->name() +
-                           "-" + std::to_string(::getpid());
-        for (char& c : name)
-            if (c == '/') c = '_';
-        m_dir = std::filesystem::temp_directory_path() / name;
-        std::filesystem::remove_all(m_dir);
-        std::filesystem::create_directories(m_dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        std::filesystem::remove_all(m_dir, ec);
-    }
-    Scratch(const Scratch&) = delete;
-    Scratch& operator=(const Scratch&) = delete;
+    /// own_cache: every run gets `--cache .cache`, a cache of the folder's own (the default);
+    /// given_flags: runs get exactly the flags the test gives (tests of --cache itself).
+    enum class Flags { own_cache, given_flags };
 
-    const std::filesystem::path& dir() const { return m_dir; }
-    std::filesystem::path operator/(const std::string& s) const { return m_dir / s; }
+    explicit Scratch(Flags flags = Flags::own_cache) : ScratchDir("cl-cli"), m_flags(flags) {}
 
     /// Runs crosslight with `args` (already shell-quoted where needed) in the folder, with a
-    /// cache of its own (.cache); `env` ("NAME=VALUE ...") is set for that run only.
+    /// cache of its own (.cache) unless the flags are given; `env` ("NAME=VALUE ...") is set for
+    /// that run only.
     Result crosslight(const std::string& args, const std::string& env = "") const {
-        const std::string cmd = "cd '" + m_dir.string() + "' && " +
+        const std::string flags = m_flags == Flags::own_cache ? "--cache .cache " : "";
+        const std::string cmd = "cd '" + dir().string() + "' && " +
                                 (env.empty() ? "" : "/usr/bin/env " + env + " ") + "'" CL_CROSSLIGHT_BIN
-                                "' --cache .cache " + args + " >'" + (m_dir / ".stdout").string() +
-                                "' 2>'" + (m_dir / ".stderr").string() + "'";
+                                "' " + flags + args + " >'" + (dir() / ".stdout").string() +
+                                "' 2>'" + (dir() / ".stderr").string() + "'";
         const int status = std::system(cmd.c_str());
         Result r;
         r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        r.out = slurp(m_dir / ".stdout");
-        r.err = slurp(m_dir / ".stderr");
+        r.out = slurp(dir() / ".stdout");
+        r.err = slurp(dir() / ".stderr");
         return r;
     }
 
   private:
-    std::filesystem::path m_dir;
+    Flags m_flags;
 };
 
 } // namespace cl::cli_test

@@ -5,6 +5,7 @@
 
 #include "core/scene/loader.h"
 #include "oracles/opengl/opengl.h"
+#include "tests/scratch_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -15,24 +16,12 @@
 
 namespace cl::gltest {
 
-/// A scratch folder per test, removed afterwards.
-struct Scratch {
-    std::filesystem::path dir;
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = std::filesystem::temp_directory_path() /
-              (std::string("cl-gl-") + info->test_suite_name() + "-" + info->name() + "-" +
-               std::to_string(::getpid()));
-        std::filesystem::remove_all(dir);
-        std::filesystem::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        std::filesystem::remove_all(dir, ec);
-    }
+/// A scratch folder per test (tests/scratch_dir.h) that writes scenes and draws them.
+struct Scratch : cl::testing::ScratchDir {
+    Scratch() : ScratchDir("cl-gl") {}
     /// Writes `toml` as a scene file and loads it (the oracle draws from the file).
     Scene scene(const std::string& toml, const std::string& name = "scene") const {
-        const std::filesystem::path p = dir / (name + ".toml");
+        const std::filesystem::path p = dir() / (name + ".toml");
         std::ofstream(p) << toml;
         Expected<Scene> s = load_scene(p);
         EXPECT_TRUE(s.has_value()) << (s ? "" : s.error().format());
@@ -40,7 +29,7 @@ struct Scratch {
     }
     /// Draws at ci quality in the work folder `work` (created).
     Expected<Reference> draw(const Scene& s, const OracleConfig& config, const std::string& work = "work") const {
-        const std::filesystem::path w = dir / work;
+        const std::filesystem::path w = dir() / work;
         std::filesystem::create_directories(w);
         return make_opengl_oracle(config)->render(s, Quality::ci, w);
     }

@@ -868,7 +868,7 @@ TEST(OpenglCache, SecondDrawIsAHitWithItsAovs) {
         with(with(k_plane_scene, "intensity = [@I@, @I@, @I@]", "intensity = [1.0, 1.0, 1.0]"),
              "@EXTRA@", ""));
     OracleConfig config;
-    config.cache_root = s.dir / "cache";
+    config.cache_root = s.dir() / "cache";
     Expected<Reference> a = s.draw(scene, config, "a");
     ASSERT_TRUE(a.has_value()) << a.error().format();
     EXPECT_FALSE(a->provenance.cache_hit);
@@ -903,7 +903,7 @@ TEST(OpenglFailure, TimeoutIsAToolDiagnostic) {
 TEST(OpenglFailure, MissingHelperIsAClearToolDiagnostic) {
     Scratch s;
     const Scene scene = s.scene(with(with(k_plane_scene, "@I@", "1.0"), "@EXTRA@", ""));
-    EnvVar env("CROSSLIGHT_GL", (s.dir / "no-such-crosslight-gl").string());
+    EnvVar env("CROSSLIGHT_GL", (s.dir() / "no-such-crosslight-gl").string());
     Expected<Reference> r = s.draw(scene);
     ASSERT_FALSE(r.has_value());
     EXPECT_EQ(r.error().kind, ErrorKind::tool);
@@ -916,7 +916,7 @@ TEST(OpenglFailure, CrashingDriverIsAToolDiagnostic) {
     // process dying by a real signal; nothing of the oracle is replaced).
     Scratch s;
     const Scene scene = s.scene(with(with(k_plane_scene, "@I@", "1.0"), "@EXTRA@", ""));
-    const fs::path crash = s.dir / "crashing-gl";
+    const fs::path crash = s.dir() / "crashing-gl";
     std::ofstream(crash) << "#!/bin/sh\nkill -SEGV $$\n";
     fs::permissions(crash, fs::perms::owner_all);
     EnvVar env("CROSSLIGHT_GL", crash.string());
@@ -1000,7 +1000,7 @@ TEST(OpenglTexture, NearestMagnificationPicksTheFileTexel) {
     // row (core/image/texture.h), so the file pixel is (floor(32 u), 31 - floor(32 v)).
     Scratch s;
     const Image file = test_texture();
-    ASSERT_TRUE(write_image((s.dir / "tex.exr").string(), file).has_value());
+    ASSERT_TRUE(write_image((s.dir() / "tex.exr").string(), file).has_value());
     const Scene scene = s.scene(texture_scene(64, "nearest"));
     Expected<Reference> ref = s.draw(scene);
     ASSERT_TRUE(ref.has_value()) << ref.error().format();
@@ -1040,8 +1040,8 @@ TEST(OpenglTexture, BilinearAndTrilinearMatchCoreTexture) {
     // 32 eps (interpolation, as k_interp_ulps for positions) and, for trilinear, a LOD off by
     // at most 2^-8 (llvmpipe may keep the mip weight in 8 bits): 2^-8 |T(level 2) - T(level 3)|.
     Scratch s;
-    ASSERT_TRUE(write_image((s.dir / "tex.exr").string(), test_texture()).has_value());
-    Expected<Texture> tex = Texture::load(s.dir / "tex.exr");
+    ASSERT_TRUE(write_image((s.dir() / "tex.exr").string(), test_texture()).has_value());
+    Expected<Texture> tex = Texture::load(s.dir() / "tex.exr");
     ASSERT_TRUE(tex.has_value());
     constexpr double k_mip_weight_resolution = 1.0 / 256.0;
     for (const auto& [px, filter] : {std::pair{64, "bilinear"}, std::pair{8, "trilinear"}}) {

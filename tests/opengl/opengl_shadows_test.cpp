@@ -345,16 +345,15 @@ void expect_mask_matches(const Scratch& s, const char* light, const std::string&
                 c.pixels, c.band, c.shadowed, c.mismatches);
     EXPECT_GT(c.shadowed, 20) << what << ": the scene must actually show a shadow";
     EXPECT_EQ(c.mismatches, 0) << what << ":" << c.where;
-    if (Expected<RenderResult> rr = raster_render(scene); rr) {
-        const int n = twin_mismatches(scene, *r, *rr);
-        std::printf("[%s] %d pixels differ from raster's shadow AOV\n", what, n);
-        // The twin: raster interpolates p in double, GL in float (~1e-7 relative), so a pixel
-        // whose lookup sits within that of a texel edge or of the biased compare can flip;
-        // measured 0 on these scenes, and 1% of the pixels bounds the edge pixels it could be.
-        EXPECT_LE(n, scene.image.width * scene.image.height / 100) << what;
-    } else {
-        std::printf("[%s] raster could not render: %s\n", what, rr.error().message.c_str());
-    }
+    // The twin must draw every scene GL draws: a refusal is a failure, not a skipped check.
+    Expected<RenderResult> rr = raster_render(scene);
+    ASSERT_TRUE(rr.has_value()) << what << ": raster could not render: " << rr.error().format();
+    const int n = twin_mismatches(scene, *r, *rr);
+    std::printf("[%s] %d pixels differ from raster's shadow AOV\n", what, n);
+    // The twin: raster interpolates p in double, GL in float (~1e-7 relative), so a pixel
+    // whose lookup sits within that of a texel edge or of the biased compare can flip;
+    // measured 0 on these scenes, and 1% of the pixels bounds the edge pixels it could be.
+    EXPECT_LE(n, scene.image.width * scene.image.height / 100) << what;
 }
 
 // ---- shadow maps -------------------------------------------------------------------------
@@ -386,11 +385,11 @@ TEST(OpenglShadowMap, MovedLightFailsTheMask) {
     const MaskCheck c = check_mask(truth, *r, Band::map_texels);
     std::printf("[moved light] %d mismatches vs the true light's ray cast\n", c.mismatches);
     EXPECT_GT(c.mismatches, 5);
-    if (Expected<RenderResult> rr = raster_render(truth); rr) {
-        const int n = twin_mismatches(truth, *r, *rr);
-        std::printf("[moved light] %d pixels differ from raster's true-light AOV\n", n);
-        EXPECT_GT(n, truth.image.width * truth.image.height / 100);
-    }
+    Expected<RenderResult> rr = raster_render(truth);
+    ASSERT_TRUE(rr.has_value()) << "raster could not render: " << rr.error().format();
+    const int n = twin_mismatches(truth, *r, *rr);
+    std::printf("[moved light] %d pixels differ from raster's true-light AOV\n", n);
+    EXPECT_GT(n, truth.image.width * truth.image.height / 100);
 }
 
 TEST(OpenglShadowMap, HardwareCompareIsBilinearPcf) {
@@ -468,14 +467,14 @@ TEST(OpenglShadowVolume, ZFailWithTheEyeInsideMatchesRayCast) {
     EXPECT_GT(c.shadowed, 50);
     EXPECT_GT(c.pixels - c.band - c.shadowed, 50) << "lit floor in view too";
     EXPECT_EQ(c.mismatches, 0) << c.where;
-    if (Expected<RenderResult> rr = raster_render(scene); rr) {
-        const int n = twin_mismatches(scene, *r, *rr);
-        std::printf("[zfail inside] %d pixels differ from raster\n", n);
-        // Stencil edges: GL and raster rasterise the same volume triangles with the same
-        // fixed-point rule, from float (GL) and double (raster) clip coordinates: edge pixels
-        // can flip, at most 1% of the image.
-        EXPECT_LE(n, scene.image.width * scene.image.height / 100);
-    }
+    Expected<RenderResult> rr = raster_render(scene);
+    ASSERT_TRUE(rr.has_value()) << "raster could not render: " << rr.error().format();
+    const int n = twin_mismatches(scene, *r, *rr);
+    std::printf("[zfail inside] %d pixels differ from raster\n", n);
+    // Stencil edges: GL and raster rasterise the same volume triangles with the same
+    // fixed-point rule, from float (GL) and double (raster) clip coordinates: edge pixels
+    // can flip, at most 1% of the image.
+    EXPECT_LE(n, scene.image.width * scene.image.height / 100);
 }
 
 TEST(OpenglShadowVolume, ZPassWithTheEyeInsideFailsAsDocumented) {
@@ -573,8 +572,8 @@ TEST(OpenglShadowTwin, EveryShadingModeAndBiasModelShadowsLikeRaster) {
         Expected<Reference> r = s.draw(scene, mode);
         ASSERT_TRUE(r.has_value()) << r.error().format();
         Expected<RenderResult> rr = raster_render(scene);
-        if (!rr) {
-            std::printf("[%s] raster could not render: %s\n", mode, rr.error().message.c_str());
+        if (!rr) { // the twin must draw it: a failure, not a skipped check
+            ADD_FAILURE() << mode << ": raster could not render: " << rr.error().format();
             continue;
         }
         const int n = twin_mismatches(scene, *r, *rr);
@@ -602,7 +601,7 @@ namespace {
 // point light; the floor beneath all of them is inside n volumes. 8-bit INCR_WRAP counts n mod
 // 256: 255 shadows, 256 wraps to 0 and is drawn lit (the documented limit).
 std::string stack_scene(const Scratch& s, int n) {
-    const fs::path obj = s.dir / fmt::format("stack{}.obj", n);
+    const fs::path obj = s.dir() / fmt::format("stack{}.obj", n);
     std::ofstream f(obj);
     for (int i = 0; i < n; ++i) {
         // 2 mm apart: every copy distinct, all within 0.52 m of height.

@@ -33,40 +33,20 @@ using cl::cli_test::slurp;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
-struct RunResult {
-    int code = -1;
-    std::string out, err;
-    nlohmann::json json() const { return nlohmann::json::parse(out, nullptr, false); }
-};
+using RunResult = cl::cli_test::Result;
 
-/// A scratch folder per test, removed afterwards; crosslight runs in it with --cache cache.
-struct Scratch {
-    fs::path dir;
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = fs::temp_directory_path() /
-              (std::string("cl-cache-") + info->test_suite_name() + "-" + info->name() + "-" + std::to_string(::getpid()));
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    fs::path cache() const { return dir / "cache"; }
-    RunResult crosslight(const std::string& args) const {
-        const std::string cmd = "cd '" + dir.string() + "' && '" CL_CROSSLIGHT_BIN "' --cache cache " + args +
-                                " >out.txt 2>err.txt";
-        const int st = std::system(cmd.c_str());
-        return RunResult{WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
-    }
+nlohmann::json json_of(const RunResult& r) { return nlohmann::json::parse(r.out, nullptr, false); }
+
+/// The CLI tests' scratch folder: crosslight runs in it with the cache at ./.cache.
+struct Scratch : cl::cli_test::Scratch {
+    fs::path cache() const { return dir() / ".cache"; }
     /// `crosslight reference` of a calibration scene with POV-Ray, written to `out`.
     RunResult povray(const std::string& scene, const std::string& out, const std::string& extra = "") const {
         return crosslight("reference '" + (k_source / "scenes/calibration" / (scene + ".toml")).string() +
                           "' --oracle povray -o " + out + " --json " + extra);
     }
     cl::Image image(const std::string& file) const {
-        auto img = cl::read_image((dir / file).string());
+        auto img = cl::read_image((dir() / file).string());
         EXPECT_TRUE(img) << file;
         return img ? *img : cl::Image{};
     }
@@ -102,7 +82,7 @@ void brighten(const fs::path& exr, float gain) {
 fs::path first_entry(const Scratch& s, const std::string& scene = "lambert-point") {
     const RunResult r = s.povray(scene, "a.exr");
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(r.json().value("cache_hit", true));
+    EXPECT_FALSE(json_of(r).value("cache_hit", true));
     const auto e = entries(s.cache(), "povray");
     EXPECT_EQ(e.size(), 1u);
     return e.empty() ? fs::path() : e[0];
@@ -112,7 +92,7 @@ fs::path first_entry(const Scratch& s, const std::string& scene = "lambert-point
 void expect_repaired(const Scratch& s) {
     const RunResult r = s.povray("lambert-point", "hit.exr");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_TRUE(r.json().value("cache_hit", false)) << r.err;
+    EXPECT_TRUE(json_of(r).value("cache_hit", false)) << r.err;
     EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
     EXPECT_EQ(s.image("hit.exr").data(), s.image("a.exr").data());
     EXPECT_TRUE(leftovers(s.cache(), "povray").empty());
@@ -129,7 +109,7 @@ TEST(CacheIntegrity, BrighterImageSwappedInIsAWarnedMissAndTheEntryIsRepaired) {
     brighten(entry / "image.exr", 3.0f);
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(r.json().value("cache_hit", true)) << "the brighter image was served";
+    EXPECT_FALSE(json_of(r).value("cache_hit", true)) << "the brighter image was served";
     EXPECT_NE(r.err.find("warning: reference cache entry " + entry.string()), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("image.exr: does not match provenance.json"), std::string::npos) << r.err;
     EXPECT_EQ(s.image("b.exr").data(), s.image("a.exr").data());
@@ -143,7 +123,7 @@ TEST(CacheIntegrity, RefreshReplacesABadEntry) {
     brighten(entry / "image.exr", 3.0f);
     const RunResult r = s.povray("lambert-point", "b.exr", "--refresh");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(r.json().value("cache_hit", true));
+    EXPECT_FALSE(json_of(r).value("cache_hit", true));
     EXPECT_EQ(s.image("b.exr").data(), s.image("a.exr").data());
     expect_repaired(s);
 }
@@ -155,7 +135,7 @@ TEST(CacheIntegrity, TruncatedImageIsReportedAndRepaired) {
     fs::resize_file(entry / "image.exr", fs::file_size(entry / "image.exr") / 2);
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(r.json().value("cache_hit", true));
+    EXPECT_FALSE(json_of(r).value("cache_hit", true));
     EXPECT_NE(r.err.find("image.exr: "), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("truncated"), std::string::npos) << r.err;
     expect_repaired(s);
@@ -184,7 +164,7 @@ TEST(CacheIntegrity, EntryWithoutHashesIsANoteAndReplaced) {
     spit(entry / "provenance.json", j.dump(2));
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_FALSE(r.json().value("cache_hit", true));
+    EXPECT_FALSE(json_of(r).value("cache_hit", true));
     EXPECT_NE(r.err.find("note: reference cache entry " + entry.string() + ": entry predates integrity hashes"),
               std::string::npos)
         << r.err;
@@ -217,7 +197,7 @@ TEST(CacheIntegrity, VerifyFailsOnTheBrighterEntryAndPruneBadRemovesOnlyIt) {
     EXPECT_EQ(s.crosslight("cache verify").code, 0);
     // The good entry is still a hit.
     const RunResult hit = s.povray("lambert-directional", "d2.exr");
-    EXPECT_TRUE(hit.json().value("cache_hit", false)) << hit.err;
+    EXPECT_TRUE(json_of(hit).value("cache_hit", false)) << hit.err;
 }
 
 // ---- ReferenceCache on synthetic references (no tool) -----------------------------------------

@@ -6,6 +6,7 @@
 #include "reports/metrics.h"
 #include "reports/registry.h"
 #include "reports/statistics.h"
+#include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 using namespace cl;
+using cl::oracle_test::render_fresh;
 namespace fs = std::filesystem;
 
 namespace {
@@ -25,16 +27,8 @@ struct Pair {
 
 /// Renders `scene` with `oracle` and with analytic (no cache: this is the calibration).
 std::optional<Pair> render_pair(const Registry& reg, const Scene& scene, const std::string& oracle) {
-    const fs::path work = fs::temp_directory_path() / ("cl-cal-" + oracle + "-" + std::to_string(::getpid()));
-    fs::remove_all(work);
-    fs::create_directories(work);
-    auto o = reg.oracle(oracle)->render(scene, Quality::ci, work);
-    fs::remove_all(work);
-    fs::create_directories(work);
-    auto a = reg.oracle("analytic")->render(scene, Quality::ci, work);
-    fs::remove_all(work);
-    EXPECT_TRUE(o) << (o ? "" : o.error().format());
-    EXPECT_TRUE(a) << (a ? "" : a.error().format());
+    auto o = render_fresh(*reg.oracle(oracle), scene);
+    auto a = render_fresh(*reg.oracle("analytic"), scene);
     if (!o || !a) return std::nullopt;
     return Pair{std::move(*o), std::move(*a)};
 }
@@ -90,15 +84,9 @@ TEST(PovrayCalibrationCanFail, OnePercentBrighterLight) {
     Scene bright = load("lambert-point");
     auto& light = std::get<PointLight>(bright.lights.at(0).shape);
     light.intensity *= 1.01;
-    const fs::path work = fs::temp_directory_path() / ("cl-cal-bright-" + std::to_string(::getpid()));
-    fs::create_directories(work);
-    auto pov = registry().oracle("povray")->render(bright, Quality::ci, work);
-    fs::remove_all(work);
-    ASSERT_TRUE(pov) << pov.error().format();
-    const Scene normal = load("lambert-point");
-    fs::create_directories(work);
-    auto ana = registry().oracle("analytic")->render(normal, Quality::ci, work);
-    fs::remove_all(work);
+    auto pov = render_fresh(*registry().oracle("povray"), bright);
+    ASSERT_TRUE(pov);
+    auto ana = render_fresh(*registry().oracle("analytic"), load("lambert-point"));
     ASSERT_TRUE(ana);
     CompareOptions o;
     o.mask = ana->mask;

@@ -32,32 +32,15 @@ const fs::path k_source = CL_SOURCE_DIR;
 
 using cl::cli_test::slurp;
 
-struct Scratch {
-    fs::path dir;
-    Scratch() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        dir = fs::temp_directory_path() / (std::string("cl-orc-") + info->name() + "-" + std::to_string(::getpid()));
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
-    /// Runs crosslight in the scratch folder; `env` is prefixed (e.g. "PATH=/x").
-    int run(const std::string& args, const std::string& env = "") const {
-        const std::string cmd = "cd '" + dir.string() + "' && " + env + " '" CL_CROSSLIGHT_BIN "' --cache cache " + args +
-                                " >out.txt 2>err.txt";
-        const int st = std::system(cmd.c_str());
-        return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    }
+/// The CLI tests' scratch folder (crosslight runs in it with a cache of its own), plus scene copies.
+struct Scratch : cl::cli_test::Scratch {
     /// A copy of a calibration scene restricted to `oracles`, in the scratch folder.
     fs::path scene(const std::string& name, const std::string& oracles) const {
         std::string text = slurp(k_source / "scenes/calibration" / (name + ".toml"));
         const auto at = text.find("[check]\n");
         EXPECT_NE(at, std::string::npos);
         text.insert(at + 8, "oracles = [" + oracles + "]\n");
-        const fs::path p = dir / (name + ".toml");
+        const fs::path p = dir() / (name + ".toml");
         std::ofstream(p) << text;
         return p;
     }
@@ -74,27 +57,27 @@ nlohmann::json reference_of(const nlohmann::json& results, const std::string& or
 TEST(ReferenceCache, SecondRequestIsAHit) {
     Scratch s;
     const std::string scene = (k_source / "scenes/calibration/lambert-point.toml").string();
-    ASSERT_EQ(s.run("reference '" + scene + "' --oracle povray -o a.exr --json"), 0) << slurp(s.dir / "err.txt");
-    EXPECT_FALSE(nlohmann::json::parse(slurp(s.dir / "out.txt"))["cache_hit"].get<bool>());
-    ASSERT_EQ(s.run("reference '" + scene + "' --oracle povray -o b.exr --json"), 0);
-    const auto j = nlohmann::json::parse(slurp(s.dir / "out.txt"));
+    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray -o a.exr --json").code, 0) << slurp(s / ".stderr");
+    EXPECT_FALSE(nlohmann::json::parse(slurp(s / ".stdout"))["cache_hit"].get<bool>());
+    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray -o b.exr --json").code, 0);
+    const auto j = nlohmann::json::parse(slurp(s / ".stdout"));
     EXPECT_TRUE(j["cache_hit"].get<bool>());
     // Same pixels (the files differ in their capture date only).
-    auto a = cl::read_image((s.dir / "a.exr").string()), b = cl::read_image((s.dir / "b.exr").string());
+    auto a = cl::read_image((s.dir() / "a.exr").string()), b = cl::read_image((s.dir() / "b.exr").string());
     ASSERT_TRUE(a && b);
     EXPECT_EQ(a->data(), b->data());
-    ASSERT_EQ(s.run("reference '" + scene + "' --oracle povray --refresh -o c.exr --json"), 0);
-    EXPECT_FALSE(nlohmann::json::parse(slurp(s.dir / "out.txt"))["cache_hit"].get<bool>());
+    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray --refresh -o c.exr --json").code, 0);
+    EXPECT_FALSE(nlohmann::json::parse(slurp(s / ".stdout"))["cache_hit"].get<bool>());
 }
 
 TEST(OracleFailure, MissingPovrayGivesAnOracleErrorCellAndAReport) {
     Scratch s;
     const fs::path scene = s.scene("lambert-point", "\"analytic\", \"povray\"");
     // PATH without povray (crosslight itself is started by its absolute path).
-    const int rc = s.run("validate '" + scene.string() + "' --no-progress", "PATH=/nonexistent");
-    EXPECT_EQ(rc, 3) << slurp(s.dir / "err.txt");
-    ASSERT_TRUE(fs::exists(s.dir / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir / "report/results.json")), "povray");
+    const int rc = s.crosslight("validate '" + scene.string() + "' --no-progress", "PATH=/nonexistent").code;
+    EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
+    ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
+    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "povray");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("not installed"), std::string::npos) << r.dump();
     EXPECT_EQ(r["exit_code"], 3);
@@ -104,10 +87,10 @@ TEST(OracleFailure, OneSecondTimeoutGivesAnOracleErrorCellAndAReport) {
     Scratch s;
     const fs::path scene = s.scene("lambert-point", "\"analytic\", \"cycles\"");
     // Blender alone takes ~2 s to start: a 1 s limit always fires.
-    const int rc = s.run("--timeout 1 validate '" + scene.string() + "' --no-progress --quality full");
-    EXPECT_EQ(rc, 3) << slurp(s.dir / "err.txt");
-    ASSERT_TRUE(fs::exists(s.dir / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir / "report/results.json")), "cycles");
+    const int rc = s.crosslight("--timeout 1 validate '" + scene.string() + "' --no-progress --quality full").code;
+    EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
+    ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
+    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("timed out"), std::string::npos) << r.dump();
 }
@@ -126,20 +109,20 @@ TEST(OracleFailure, KillingBlenderMidRenderGivesAnOracleErrorCellAndAReport) {
                 if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
                 std::string cmdline = slurp(e.path() / "cmdline");
                 const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
-                if (fs::path(argv0).filename() != "blender" || cmdline.find(s.dir.string()) == std::string::npos) continue;
+                if (fs::path(argv0).filename() != "blender" || cmdline.find(s.dir().string()) == std::string::npos) continue;
                 ::kill(std::stoi(pid), SIGKILL);
                 killed = true;
                 break;
             }
         }
     });
-    const int rc = s.run("validate '" + scene.string() + "' --no-progress --quality full");
+    const int rc = s.crosslight("validate '" + scene.string() + "' --no-progress --quality full").code;
     done = true;
     killer.join();
     ASSERT_TRUE(killed) << "Blender was never seen running";
-    EXPECT_EQ(rc, 3) << slurp(s.dir / "err.txt");
-    ASSERT_TRUE(fs::exists(s.dir / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir / "report/results.json")), "cycles");
+    EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
+    ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
+    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("signal 9"), std::string::npos) << r.dump();
 }
@@ -191,12 +174,12 @@ v = [0.0, 2.0, 0.0]
 // povray.conf restrictions did not stop #fopen here; bwrap does.)
 TEST(OracleInputs, PovrayCannotReadOrWriteOutsideItsWorkFolder) {
     Scratch s;
-    const fs::path work = s.dir / "work", outside = s.dir / "outside.txt";
+    const fs::path work = s.dir() / "work", outside = s.dir() / "outside.txt";
     fs::create_directories(work);
-    std::ofstream(s.dir / "secret.txt") << "secret\n";
+    std::ofstream(s.dir() / "secret.txt") << "secret\n";
     std::ofstream(work / "write.pov") << "#version 3.7;\n#fopen F \"" << outside.string()
                                       << "\" write\n#write (F, \"x\")\n#fclose F\nsphere { 0, 1 }\n";
-    std::ofstream(work / "read.pov") << "#version 3.7;\n#include \"" << (s.dir / "secret.txt").string()
+    std::ofstream(work / "read.pov") << "#version 3.7;\n#include \"" << (s.dir() / "secret.txt").string()
                                      << "\"\nsphere { 0, 1 }\n";
     bool sandboxed = false;
     for (const char* pov : {"write.pov", "read.pov"}) {
@@ -216,12 +199,12 @@ TEST(OracleInputs, PovrayCannotReadOrWriteOutsideItsWorkFolder) {
 TEST(Export, WritesPovraySdlBlenderJsonAndABlendFile) {
     Scratch s;
     const std::string scene = (k_source / "scenes/calibration/mirror-emitter.toml").string();
-    ASSERT_EQ(s.run("export '" + scene + "' --to povray -o scene.pov"), 0) << slurp(s.dir / "err.txt");
-    EXPECT_NE(slurp(s.dir / "scene.pov").find("#version 3.7;"), std::string::npos);
-    ASSERT_EQ(s.run("export '" + scene + "' --to blender -o scene.json"), 0) << slurp(s.dir / "err.txt");
-    EXPECT_EQ(nlohmann::json::parse(slurp(s.dir / "scene.json"))["engine"], "CYCLES");
-    ASSERT_EQ(s.run("export '" + scene + "' --to blender -o scene.blend"), 0) << slurp(s.dir / "err.txt");
-    EXPECT_EQ(slurp(s.dir / "scene.blend").rfind("BLENDER", 0), 0u); // the .blend magic
-    for (const auto& e : fs::directory_iterator(s.dir))
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to povray -o scene.pov").code, 0) << slurp(s / ".stderr");
+    EXPECT_NE(slurp(s.dir() / "scene.pov").find("#version 3.7;"), std::string::npos);
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.json").code, 0) << slurp(s / ".stderr");
+    EXPECT_EQ(nlohmann::json::parse(slurp(s.dir() / "scene.json"))["engine"], "CYCLES");
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.blend").code, 0) << slurp(s / ".stderr");
+    EXPECT_EQ(slurp(s.dir() / "scene.blend").rfind("BLENDER", 0), 0u); // the .blend magic
+    for (const auto& e : fs::directory_iterator(s.dir()))
         EXPECT_EQ(e.path().filename().string().rfind(".crosslight-blend", 0), std::string::npos) << "work folder left behind";
 }

@@ -11,6 +11,7 @@
 #include "reports/evaluate.h"
 #include "reports/metrics.h"
 #include "reports/registry.h"
+#include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>
 
@@ -44,12 +45,7 @@ const Registry& registry() {
 
 /// One render in a fresh work folder of its own.
 std::optional<Reference> render(const Scene& scene, const std::string& oracle) {
-    const fs::path work = fs::temp_directory_path() / ("cl-scale-" + oracle + "-" + std::to_string(::getpid()));
-    fs::remove_all(work);
-    fs::create_directories(work);
-    auto r = registry().oracle(oracle)->render(scene, Quality::ci, work);
-    fs::remove_all(work);
-    EXPECT_TRUE(r) << (r ? "" : r.error().format());
+    auto r = cl::oracle_test::render_fresh(*registry().oracle(oracle), scene);
     if (!r) return std::nullopt;
     return std::move(*r);
 }

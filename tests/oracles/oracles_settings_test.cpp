@@ -8,6 +8,7 @@
 #include "oracles/povray/sdl.h"
 #include "reports/metrics.h"
 #include "reports/registry.h"
+#include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -116,13 +117,8 @@ TEST(PovraySettings, AreaLightWithinTheMidpointBoundAndABrighterLightIsNot) {
     const Registry reg = make_registry(OracleConfig{});
     Scene s = load("scenes/calibration/area-light.toml");
     const double bound = s.check.tolerances.at("povray:analytic").max;
-    const fs::path work = fs::temp_directory_path() / ("cl-area-" + std::to_string(::getpid()));
     const auto render = [&](const Scene& sc, const std::string& oracle) {
-        fs::remove_all(work);
-        fs::create_directories(work);
-        auto r = reg.oracle(oracle)->render(sc, Quality::ci, work);
-        fs::remove_all(work);
-        EXPECT_TRUE(r) << (r ? "" : r.error().format());
+        auto r = cl::oracle_test::render_fresh(*reg.oracle(oracle), sc);
         return r ? std::move(*r) : Reference{};
     };
     const Reference truth = render(s, "analytic");

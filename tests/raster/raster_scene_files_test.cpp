@@ -11,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <vector>
 
 namespace cl {
 namespace {
@@ -107,13 +108,44 @@ TEST(RasterScenes, SphereHighlightPhongPeaksAboveGouraud) {
     EXPECT_GT(max_ph, 1.5f * max_go);
 }
 
-TEST(RasterScenes, CheckerHorizonHasNoNaN) {
+TEST(RasterScenes, CheckerHorizonFiltersAsTheFileDerives) {
+    // checker-horizon.toml: 16 texels per metre (256 texels repeated 16 times over 256 m), the
+    // camera 1 m up looking along -z, no light, ambient 1 and albedo 1, so a ground pixel shows
+    // the filtered texel itself. Row centre y sees the ground at D = 1 / ((2 y / H - 1) t),
+    // t = tan(fov / 2); one row spans dD = 2 t D^2 / H there, 16 dD = 0.117 D^2 texels (across
+    // the row, 2 t aspect D / W, is less), so from D = 4.2 m on the footprint exceeds 2 texels:
+    // lambda >= 1, where every mip level is exactly 0.5. Rows with 5 m < D < 100 m (well inside
+    // the 256 m plane): trilinear gives 0.5 within 1/255 (the file's bound), nearest one texel,
+    // exactly 0 or 1.
     const Scene s = load("checker-horizon.toml");
-    for (const char* f : {"nearest", "bilinear", "trilinear"}) {
-        const RenderResult r = render(s, {{"filter", f}});
-        EXPECT_EQ(r.image.nan_count(), 0) << f;
-        EXPECT_GT(r.counters.at("fragments_shaded"), 0);
+    const int W = s.image.width, H = s.image.height;
+    const double t = std::tan(0.5 * s.camera.fov * std::numbers::pi / 180.0);
+    std::vector<int> rows;
+    for (int j = 0; j < H; ++j) {
+        const double a = 2.0 * (j + 0.5) / H - 1.0;
+        if (a > 0 && 1.0 / (a * t) > 5.0 && 1.0 / (a * t) < 100.0) rows.push_back(j);
     }
+    ASSERT_GE(rows.size(), 20u) << "the derivation must cover a band of rows";
+    const RenderResult tri = render(s, {{"filter", "trilinear"}});
+    const RenderResult near = render(s, {{"filter", "nearest"}});
+    int zeros = 0, ones = 0;
+    for (int j : rows)
+        for (int i = 0; i < W; ++i) {
+            const Vec3f v = tri.image.rgb(i, j), n = near.image.rgb(i, j);
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_NEAR(v[c], 0.5f, 1.0f / 255.0f) << "trilinear at (" << i << ", " << j << ")";
+                EXPECT_TRUE(n[c] == 0.0f || n[c] == 1.0f)
+                    << "nearest at (" << i << ", " << j << "): " << n[c];
+            }
+            zeros += n.x == 0.0f;
+            ones += n.x == 1.0f;
+        }
+    // Nearest aliases: both colours show in the band (a checker, not a flat grey or one colour).
+    EXPECT_GT(zeros, W) << "nearest must alias between 0 and 1";
+    EXPECT_GT(ones, W) << "nearest must alias between 0 and 1";
+    const RenderResult bil = render(s, {{"filter", "bilinear"}});
+    EXPECT_EQ(bil.image.nan_count(), 0);
+    EXPECT_EQ(tri.image.nan_count(), 0);
 }
 
 TEST(RasterScenes, CameraInsideASphereSeesItsInnerSideAsRaytraceDoes) {

@@ -5,4 +5,4 @@ set(_rt_sources raytrace_intersect_test.cpp raytrace_csg_test.cpp raytrace_rende
 if(EXISTS ${PROJECT_SOURCE_DIR}/core/scene/loader.cpp)
   list(APPEND _rt_sources raytrace_calibration_files_test.cpp)
 endif()
-cl_test(cl_raytrace_tests SOURCES ${_rt_sources} LIBS cl_raytrace cl_oracle_analytic)
+cl_test(cl_raytrace_tests SOURCES ${_rt_sources} LIBS cl_raytrace cl_oracle_analytic cl_metrics)

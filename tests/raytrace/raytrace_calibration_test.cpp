@@ -32,25 +32,6 @@ Pair render_both(const Scene& s, const Options& o = {}) {
     return {std::move(*ours), std::move(*truth)};
 }
 
-/// Every light and every emission scaled: the known-wrong input.
-Scene brighter(Scene s, double k) {
-    for (auto& l : s.lights)
-        std::visit(
-            [&](auto& shape) {
-                using T = std::decay_t<decltype(shape)>;
-                if constexpr (std::is_same_v<T, PointLight> || std::is_same_v<T, SpotLight>)
-                    shape.intensity *= k;
-                else if constexpr (std::is_same_v<T, DirectionalLight>)
-                    shape.irradiance *= k;
-                else
-                    shape.radiance *= k;
-            },
-            l.shape);
-    for (auto& m : s.materials)
-        m.emission *= k;
-    return s;
-}
-
 class Calibration : public ::testing::TestWithParam<CalibrationCase> {};
 
 TEST_P(Calibration, RaytraceMatchesAnalyticWithinTheFileTolerance) {

@@ -167,25 +167,6 @@ TEST(PathtraceFurnace, OnePercentHigherAlbedoFails) {
 
 // ---- calibration scenes without interreflection -------------------------------------------
 
-/// The light or emission scaled by k (the known-wrong input).
-Scene brighter(Scene s, double k) {
-    for (auto& l : s.lights)
-        std::visit(
-            [&](auto& shape) {
-                using T = std::decay_t<decltype(shape)>;
-                if constexpr (std::is_same_v<T, PointLight> || std::is_same_v<T, SpotLight>)
-                    shape.intensity *= k;
-                else if constexpr (std::is_same_v<T, DirectionalLight>)
-                    shape.irradiance *= k;
-                else
-                    shape.radiance *= k;
-            },
-            l.shape);
-    for (auto& m : s.materials)
-        m.emission *= k;
-    return s;
-}
-
 class PathtraceCalibration : public ::testing::TestWithParam<CalibrationCase> {};
 
 // Single plane under delta lights, mirror and glass in front of an albedo-0 emitter: one

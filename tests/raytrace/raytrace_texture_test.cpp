@@ -13,6 +13,7 @@
 #include "oracles/analytic/analytic.h"
 #include "tests/analytic/calibration_scenes.h"
 #include "tests/raytrace/calibration_compare.h"
+#include "tests/scratch_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -29,16 +30,8 @@ namespace fs = std::filesystem;
 using namespace cl::testing;
 
 /// A scratch folder for texture files, removed at the end of the test.
-struct TempDir {
-    fs::path path;
-    TempDir() {
-        path = fs::temp_directory_path() / ("cl-rt-tex-" + std::to_string(::getpid()));
-        fs::create_directories(path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
+struct TempDir : ScratchDir {
+    TempDir() : ScratchDir("cl-rt-tex") {}
 };
 
 // The 4x4 test texture, texel (i, j) with j = 0 the BOTTOM row (v near 0):
@@ -111,7 +104,7 @@ TEST(TextureRender, NearestPicksTheTexelUnderEachPixelCentre) {
     // 8x8 pixels over 4x4 texels: pixel (i, j) -> texel (floor(4u), floor(4v)) =
     // (floor((i + 1/2)/2), floor(4 - (j + 1/2)/2)) = (i / 2, 3 - j / 2) (integer division).
     TempDir dir;
-    const Scene s = textured_quad(8, 8, write_test_texture(dir.path), TextureFilter::nearest,
+    const Scene s = textured_quad(8, 8, write_test_texture(dir.path()), TextureFilter::nearest,
                                   TextureWrap::repeat);
     RaytraceMethod rt;
     const RenderResult r = render_with(rt, s);
@@ -142,7 +135,7 @@ TEST(TextureRender, BilinearRepeatAndClampAtTheBorder) {
     //   G: the checker at (1.25, 1.25): weights (0.75, 0.25)^2 on texels (1,1)=0, (2,1)=1,
     //   (1,2)=1, (2,2)=0 -> 2 * 0.75 * 0.25 = 0.375. B: 0.75 * 1^2 + 0.25 * 2^2 = 1.75.
     TempDir dir;
-    const fs::path tex = write_test_texture(dir.path);
+    const fs::path tex = write_test_texture(dir.path());
     RaytraceMethod rt;
     const RenderResult rep =
         render_with(rt, textured_quad(8, 8, tex, TextureFilter::bilinear, TextureWrap::repeat));
@@ -160,7 +153,7 @@ TEST(TextureRender, TrilinearFootprintFromOrthographicDifferentials) {
     // One pixel step is du = 1/W: rho = 4/W texels. W = 8: lambda = -1, W = 4: lambda = 0, both
     // magnification (GL_LINEAR on level 0): bit-identical to the bilinear render.
     TempDir dir;
-    const fs::path tex = write_test_texture(dir.path);
+    const fs::path tex = write_test_texture(dir.path());
     RaytraceMethod rt;
     for (int w : {8, 4}) {
         const RenderResult tri = render_with(
@@ -193,7 +186,7 @@ TEST(TextureRender, PathtraceAgreesWithRaytrace) {
     // One plane cannot see itself: every continuation ray escapes to a black background, so
     // the path tracer's value is the same direct term (deterministic: a delta light).
     TempDir dir;
-    const fs::path tex = write_test_texture(dir.path);
+    const fs::path tex = write_test_texture(dir.path());
     for (TextureFilter f :
          {TextureFilter::nearest, TextureFilter::bilinear, TextureFilter::trilinear}) {
         const Scene s = textured_quad(8, 8, tex, f, TextureWrap::clamp);
@@ -215,7 +208,7 @@ TEST(TextureRender, PathtraceAgreesWithRaytrace) {
 
 TEST(TextureRender, PassesAndUnsupportedShapes) {
     TempDir dir;
-    const fs::path tex = write_test_texture(dir.path);
+    const fs::path tex = write_test_texture(dir.path());
     Scene s = textured_quad(4, 4, tex, TextureFilter::bilinear, TextureWrap::repeat);
     RaytraceMethod rt;
     PathtraceMethod pt;
@@ -252,7 +245,7 @@ TEST(TextureRender, PassesAndUnsupportedShapes) {
 
     // A missing file: a Diagnostic at the texture's location in the scene, not a crash.
     Scene missing =
-        textured_quad(4, 4, dir.path / "none.exr", TextureFilter::nearest, TextureWrap::repeat);
+        textured_quad(4, 4, dir.path() / "none.exr", TextureFilter::nearest, TextureWrap::repeat);
     auto r = rt.render(missing, {});
     ASSERT_FALSE(r.has_value());
     EXPECT_EQ(r.error().loc.line, 7);
@@ -265,7 +258,7 @@ TEST(TextureRender, TexturedMeshUsesItsVt) {
     // as the analytic quad, to the barycentric rounding of float vertices (exact here: the
     // corners are +-0.5 and the pixel centres binary fractions).
     TempDir dir;
-    const fs::path tex = write_test_texture(dir.path);
+    const fs::path tex = write_test_texture(dir.path());
     Scene quad = textured_quad(8, 8, tex, TextureFilter::bilinear, TextureWrap::repeat);
     Scene mesh = quad;
     auto tm =
@@ -301,9 +294,7 @@ TEST(TextureCalibration, FilesHoldForBothTracersAndTheToleranceCanFail) {
             EXPECT_LE(err, tol.max) << m->name();
             std::printf("%s %s: max_rel %.3g (tolerance %g)\n", name, m->name().c_str(), err,
                         tol.max);
-            Scene brighter = *scene;
-            std::get<DirectionalLight>(brighter.lights[0].shape).irradiance *= 1.01;
-            auto bright = m->render(brighter, {});
+            auto bright = m->render(brighter(*scene, 1.01), {});
             ASSERT_TRUE(bright.has_value());
             EXPECT_GT(max_rel(bright->image, truth->image, truth->mask), tol.max) << m->name();
         }

@@ -9,6 +9,7 @@
 #include "core/scene/obj.h"
 #include "core/scene/planner.h"
 #include "core/scene/tessellate.h"
+#include "tests/scene/scene_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -23,44 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A fresh folder per test, removed at the end.
-class TempDir {
-  public:
-    TempDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        m_path = fs::temp_directory_path() /
-                 fmt::format("cl_limits_{}_{}_{}", getpid(), info->test_suite_name(), info->name());
-        fs::remove_all(m_path);
-        fs::create_directories(m_path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(m_path, ec);
-    }
-    fs::path operator/(const std::string& s) const { return m_path / s; }
-
-  private:
-    fs::path m_path;
-};
-
-void write_text(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-}
-
-const char* k_base = R"(format = 1
-name = "limits"
-[image]
-width = 8
-height = 8
-[camera]
-position = [0, 0, 5]
-look_at = [0, 0, 0]
-fov = 40
-[material.white]
-type = "lambert"
-albedo = [0.5, 0.5, 0.5]
-)";
+using namespace cl::scene_test;
 
 Expected<Scene> load_text(const std::string& text, const fs::path& file) {
     write_text(file, text);

@@ -6,6 +6,7 @@
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
 #include "core/scene/obj.h"
+#include "tests/scene/scene_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -31,48 +32,7 @@ fs::path corpus_dir() {
     return fs::path(CL_SOURCE_DIR) / "tests" / "malformed";
 }
 
-void write_text(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream(p, std::ios::binary) << text;
-}
-
-/// A fresh folder under the system temp dir, removed at the end of the test. Named by process
-/// and test so that ctest can run tests in parallel.
-class TempDir {
-  public:
-    TempDir() {
-        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-        std::string name =
-            fmt::format("cl_scene_{}_{}_{}", getpid(), info->test_suite_name(), info->name());
-        std::replace(name.begin(), name.end(), '/', '_');
-        m_path = fs::temp_directory_path() / name;
-        fs::remove_all(m_path);
-        fs::create_directories(m_path);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        fs::remove_all(m_path, ec);
-    }
-    const fs::path& path() const { return m_path; }
-
-  private:
-    fs::path m_path;
-};
-
-/// The smallest valid scene; tests append to it.
-const char* k_base = R"(format = 1
-name = "base"
-[image]
-width = 8
-height = 8
-[camera]
-position = [0, 0, 5]
-look_at = [0, 0, 0]
-fov = 40
-[material.white]
-type = "lambert"
-albedo = [0.5, 0.5, 0.5]
-)";
+using namespace cl::scene_test;
 
 Expected<Scene> load_text(const std::string& text, const fs::path& file = fixture("inline.toml")) {
     return load_scene_from_string(text, file);
