@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     validate->add_option("--out", a.out_dir, "report folder (default: report)");
     validate->add_option("--junit", a.junit, "also write JUnit XML here");
     validate->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
-    validate->add_option("-j,--jobs", a.jobs, "cells at once (default: cores)")->check(CLI::NonNegativeNumber);
+    validate->add_option("-j,--jobs", a.jobs, "cells at once, at most --threads (default: --threads)")->check(CLI::NonNegativeNumber);
     validate->add_flag("--no-progress", a.no_progress, "no progress bar");
     validate->add_flag("--refresh", a.refresh, "re-render references even when cached");
 
