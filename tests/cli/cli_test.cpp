@@ -775,7 +775,7 @@ struct ProcInfo {
     std::string cmdline;
 };
 
-std::optional<ProcInfo> proc_info(pid_t pid) {
+std::optional<ProcInfo> proc_info_or_throw(pid_t pid) {
     std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
     std::string stat((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
     const size_t close = stat.rfind(')');
@@ -791,6 +791,16 @@ std::optional<ProcInfo> proc_info(pid_t pid) {
     std::replace(cmd.begin(), cmd.end(), '\0', ' ');
     p.cmdline = cmd;
     return p;
+}
+
+std::optional<ProcInfo> proc_info(pid_t pid) {
+    // A process can exit between the /proc listing and these reads, which then fail with ESRCH
+    // (libstdc++ throws it from the stream buffer): the process is simply gone.
+    try {
+        return proc_info_or_throw(pid);
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
 }
 
 /// Every live process whose parent chain reaches `root`.
