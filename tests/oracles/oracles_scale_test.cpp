@@ -86,10 +86,13 @@ std::string base_of(const fs::path& stress_file) {
     return n.substr(0, n.find("-scale-"));
 }
 
+/// The scaled calibration scenes of scenes/stress (`<calibration>-scale-<k>.toml`); the stiff-case
+/// scenes beside them (`rt-3-planet.toml`, ...) are no calibration scene scaled.
 std::vector<fs::path> stress_files() {
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(k_scenes / "stress"))
-        if (e.path().extension() == ".toml") files.push_back(e.path());
+        if (e.path().extension() == ".toml" && e.path().stem().string().find("-scale-") != std::string::npos)
+            files.push_back(e.path());
     std::sort(files.begin(), files.end());
     return files;
 }

@@ -91,8 +91,13 @@ TEST(SceneLimits, EverySuiteSceneLoadsQuietly) {
     for (const fs::path& f : scenes) {
         const Expected<Scene> s = load_scene(f);
         ASSERT_TRUE(s) << s.error().format();
+        // The stiff cases of scenes/stress (rt-1's 2e-6 m sphere, rt-2's unit sphere at 1e6 m, rt-6
+        // at 1e5 m) ask beyond float32 on purpose: the warning is their subject, their probes say
+        // whether the methods survive it (scenes/stress/STIFF-CASES.md "Scene per case").
+        const bool stiff_case = f.parent_path().filename() == "stress" &&
+                                f.stem().string().find("-scale-") == std::string::npos;
         for (const Diagnostic& w : s->warnings)
-            EXPECT_EQ(w.message.find("float32"), std::string::npos) << w.format();
+            if (!stiff_case) EXPECT_EQ(w.message.find("float32"), std::string::npos) << w.format();
         for (const Material& m : s->materials)
             if (m.texture) EXPECT_TRUE(m.texture->data) << f << ": texture not decoded at load";
     }
