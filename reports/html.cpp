@@ -98,6 +98,23 @@ std::string comparison_card(const SceneRecord& s, const ComparisonRecord& c) {
     return h;
 }
 
+// The Stability section: every stiff case of scenes/stress against its expected value, per method.
+std::string stability_table(const RunRecord& run) {
+    const auto rows = stability_rows(run);
+    std::string h = "<h2 id=stability>Stability</h2>";
+    if (rows.empty())
+        return h + "<p>No stress scenes in this run (they live in scenes/stress/, listed in "
+                   "scenes/stress/STIFF-CASES.md).</p>";
+    h += "<table><tr><th>case</th><th>method</th><th>against</th><th>expected</th><th>got</th><th>error</th>"
+         "<th>tolerance</th><th>verdict</th><th>why</th></tr>";
+    for (const auto& r : rows)
+        h += fmt::format("<tr><td><a href=\"#s-{}\">{}</a></td><td>{}</td><td>{}</td><td class=num>{}</td>"
+                         "<td class=num>{}</td><td class=num>{}</td><td>{}</td><td>{}</td><td><small>{}</small></td></tr>",
+                         esc(r.scene), esc(r.scene), esc(r.method), esc(r.against), esc(r.expected), esc(r.got),
+                         num(r.error), esc(r.tolerance), badge(r.verdict), esc(r.why));
+    return h + "</table>";
+}
+
 } // namespace
 
 std::string render_html(const RunRecord& run, const std::vector<std::string>& notes) {
@@ -173,6 +190,8 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
         }
         h += "</table>";
     }
+
+    h += stability_table(run);
 
     // 2. Every comparison, failures first.
     h += "<h2>Comparisons (failures first)</h2><table><tr><th>verdict</th><th>scene</th><th>method</th>"

@@ -2,6 +2,7 @@
 
 #include "reports/study.h"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -81,6 +82,46 @@ int RunRecord::exit_code() const {
     return 0;
 }
 
+namespace {
+
+std::string rgb_text(const double (&v)[3]) { return fmt::format("{:.7g} {:.7g} {:.7g}", v[0], v[1], v[2]); }
+
+StabilityRow stability_row(const SceneRecord& s, const ProbeRecord& p) {
+    return {s.name, p.method, fmt::format("probe ({}, {})", p.x, p.y), rgb_text(p.expected), rgb_text(p.got),
+            p.worst_rel, fmt::format("rel {:g} abs {:g}", p.rel_tol, p.abs_tol),
+            p.pass ? Verdict::pass : Verdict::fail, p.why};
+}
+
+StabilityRow stability_row(const SceneRecord& s, const ComparisonRecord& c) {
+    const std::string expected = c.against == "analytic" ? "closed form" : c.against;
+    const std::string tol = c.metric.empty() ? "" : fmt::format("{} {} {:g}", c.metric, c.limit_is_min ? ">=" : "<=", c.limit);
+    const std::string got = c.metric.empty() ? c.reason : fmt::format("{} = {:.6g}", c.metric, c.value);
+    return {s.name, c.method, c.against, expected, got, c.metric.empty() ? NAN : c.value, tol, c.verdict,
+            c.why.empty() ? c.reason : c.why};
+}
+
+json stability_json(const RunRecord& run) {
+    json rows = json::array();
+    for (const auto& r : stability_rows(run))
+        rows.push_back({{"case", r.scene}, {"method", r.method}, {"against", r.against}, {"expected", r.expected},
+                        {"got", r.got}, {"error", number(r.error)}, {"tolerance", r.tolerance},
+                        {"verdict", verdict_name(r.verdict)}, {"why", r.why}});
+    return rows;
+}
+
+} // namespace
+
+std::vector<StabilityRow> stability_rows(const RunRecord& run) {
+    std::vector<StabilityRow> rows;
+    for (const auto& s : run.scenes) {
+        if (s.topic != "stress") continue;
+        for (const auto& p : s.probes) rows.push_back(stability_row(s, p));
+        for (const auto& c : s.comparisons) // a golden is last run's image, not the case's expected value
+            if (c.kind != "regression") rows.push_back(stability_row(s, c));
+    }
+    return rows;
+}
+
 json to_json(const RunRecord& run) {
     json j;
     j["started"] = run.started;
@@ -150,6 +191,7 @@ json to_json(const RunRecord& run) {
         scenes.push_back(js);
     }
     j["scenes"] = scenes;
+    j["stability"] = stability_json(run);
     return j;
 }
 

@@ -164,6 +164,23 @@ struct RunRecord {
     int exit_code() const;
 };
 
+/// One line of the report's Stability section: a stiff case (a scene of topic "stress") checked
+/// by one method against its expected value, from a probe or a comparison already recorded.
+struct StabilityRow {
+    std::string scene;     ///< the case (scenes/stress/<id>-<name>.toml)
+    std::string method;
+    std::string against;   ///< "probe (x, y)", an oracle name or "golden"
+    std::string expected;  ///< the probe's value, "closed form" (analytic oracle) or the reference's name
+    std::string got;       ///< the probe's pixel, or the comparison's metric value
+    double error = NAN;    ///< worst relative error (probe) or the metric's value (comparison)
+    std::string tolerance; ///< e.g. "rel 1e-06 abs 0" or "max_rel <= 0.001"
+    Verdict verdict = Verdict::na;
+    std::string why;       ///< the tolerance's reason
+};
+/// The Stability rows of a run, in scene order (probes, then comparisons other than goldens);
+/// empty without stress scenes.
+std::vector<StabilityRow> stability_rows(const RunRecord& run);
+
 nlohmann::json to_json(const RunRecord& run);
 /// Reads back what to_json wrote (for `crosslight accept`).
 std::optional<RunRecord> run_from_json(const nlohmann::json& j);

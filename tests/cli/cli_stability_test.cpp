@@ -1,0 +1,108 @@
+// The report's Stability section end to end (scenes/stress/STIFF-CASES.md): validate on two stiff
+// cases writes the table into index.html and results.json, and a probe value moved past its
+// tolerance turns that case red. Cheap enough for CI: both scenes are 16 x 16 pixels, one sample,
+// our three ray and raster methods, no external oracle (under a second each on one core).
+
+#include "tests/cli/scratch.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <regex>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using cl::cli_test::Result;
+using cl::cli_test::Scratch;
+using cl::cli_test::slurp;
+
+const fs::path k_stress = fs::path(CL_SOURCE_DIR) / "scenes/stress";
+// Named, not globbed: a stiff case that fails honestly stays red in `validate scenes/stress`
+// without breaking this test.
+const char* const k_planet = "rt-3-planet.toml";
+const char* const k_mirror = "rt-10c-mirror-sphere-invisible.toml";
+
+/// Copies the two cases into <scratch>/stress (the folder name is the topic the section keys on).
+fs::path copy_cases(const Scratch& s) {
+    const fs::path dst = s / "stress";
+    fs::create_directories(dst);
+    for (const char* f : {k_planet, k_mirror}) fs::copy_file(k_stress / f, dst / f);
+    return dst;
+}
+
+/// Multiplies every probe value of a scene by (1 + 2 rel_tol): twice the tolerance each probe
+/// states, so every probe of the case must fail (the probes of these two scenes are all rel_tol).
+void perturb_probes(const fs::path& scene) {
+    std::string text = slurp(scene);
+    const std::regex probe(R"(value = \[([^\]]*)\]\s*\nrel_tol = ([0-9.e+-]+))");
+    std::string out;
+    auto it = std::sregex_iterator(text.begin(), text.end(), probe);
+    size_t last = 0;
+    for (; it != std::sregex_iterator(); ++it) {
+        const double tol = std::stod((*it)[2].str());
+        std::string values = (*it)[1].str(), scaled;
+        const std::regex number(R"([0-9.e+-]+)");
+        for (auto n = std::sregex_iterator(values.begin(), values.end(), number); n != std::sregex_iterator(); ++n)
+        {
+            std::ostringstream v;
+            v << std::setprecision(17) << std::stod(n->str()) * (1 + 2 * tol); // to_string keeps 6 digits only
+            scaled += (scaled.empty() ? "" : ", ") + v.str();
+        }
+        out += text.substr(last, it->position() - last) + "value = [" + scaled + "]\nrel_tol = " + (*it)[2].str();
+        last = it->position() + it->length();
+    }
+    std::ofstream(scene) << out + text.substr(last);
+}
+
+nlohmann::json stability_of(const Scratch& s) {
+    return nlohmann::json::parse(slurp(s / "rep/results.json")).at("stability");
+}
+
+TEST(CliStability, ValidateWritesTheStabilityTableToHtmlAndJson) {
+    Scratch s;
+    copy_cases(s);
+    const Result r = s.crosslight("validate stress --out rep --no-progress");
+    ASSERT_EQ(r.code, 0) << r.err << r.out;
+    const std::string html = slurp(s / "rep/index.html");
+    EXPECT_NE(html.find("<h2 id=stability>Stability</h2>"), std::string::npos);
+    EXPECT_NE(html.find("rt-3-planet"), std::string::npos);
+    const auto rows = stability_of(s);
+    int planet = 0, mirror = 0;
+    for (const auto& row : rows) {
+        EXPECT_EQ(row.at("verdict"), "pass") << row.dump();
+        planet += row.at("case") == "rt-3-planet";
+        mirror += row.at("case") == "rt-10c-mirror-sphere-invisible";
+    }
+    EXPECT_EQ(planet, 9); // 3 probes x (raytrace, pathtrace, raster); goldens are not rows
+    EXPECT_EQ(mirror, 6); // 3 probes x (raytrace, pathtrace): raster has no mirror
+}
+
+TEST(CliStability, AProbeMovedByTwiceItsToleranceFailsItsCase) {
+    Scratch s;
+    const fs::path dir = copy_cases(s);
+    perturb_probes(dir / k_mirror);
+    const Result r = s.crosslight("validate stress --out rep --no-progress");
+    EXPECT_EQ(r.code, 1) << r.err << r.out;
+    int failed = 0, passed = 0;
+    for (const auto& row : stability_of(s)) {
+        if (row.at("case") == "rt-10c-mirror-sphere-invisible") {
+            EXPECT_EQ(row.at("verdict"), "fail") << row.dump();
+            failed += row.at("verdict") == "fail";
+        } else {
+            EXPECT_EQ(row.at("verdict"), "pass") << row.dump();
+            passed += row.at("verdict") == "pass";
+        }
+    }
+    EXPECT_EQ(failed, 6);
+    EXPECT_EQ(passed, 9);
+    EXPECT_NE(slurp(s / "rep/index.html").find("v-fail"), std::string::npos);
+}
+
+} // namespace
