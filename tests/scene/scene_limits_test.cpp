@@ -96,8 +96,11 @@ TEST(SceneLimits, EverySuiteSceneLoadsQuietly) {
         // whether the methods survive it (scenes/stress/STIFF-CASES.md "Scene per case").
         const bool stiff_case = f.parent_path().filename() == "stress" &&
                                 f.stem().string().find("-scale-") == std::string::npos;
-        for (const Diagnostic& w : s->warnings)
-            if (!stiff_case) EXPECT_EQ(w.message.find("float32"), std::string::npos) << w.format();
+        for (const Diagnostic& w : s->warnings) {
+            if (!stiff_case) {
+                EXPECT_EQ(w.message.find("float32"), std::string::npos) << w.format();
+            }
+        }
         for (const Material& m : s->materials)
             if (m.texture) EXPECT_TRUE(m.texture->data) << f << ": texture not decoded at load";
     }
