@@ -169,7 +169,7 @@ struct RunRecord {
 struct StabilityRow {
     std::string scene;     ///< the case (scenes/stress/<id>-<name>.toml)
     std::string method;
-    std::string against;   ///< "probe (x, y)", an oracle name or "golden"
+    std::string against;   ///< "probe (x, y)" or an oracle name (goldens are left out)
     std::string expected;  ///< the probe's value, "closed form" (analytic oracle) or the reference's name
     std::string got;       ///< the probe's pixel, or the comparison's metric value
     double error = NAN;    ///< worst relative error (probe) or the metric's value (comparison)

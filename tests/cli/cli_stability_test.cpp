@@ -1,7 +1,8 @@
 // The report's Stability section end to end (scenes/stress/STIFF-CASES.md): validate on two stiff
 // cases writes the table into index.html and results.json, and a probe value moved past its
 // tolerance turns that case red. Cheap enough for CI: both scenes are 16 x 16 pixels, one sample,
-// our three ray and raster methods, no external oracle (under a second each on one core).
+// our three ray and raster methods, no external oracle: 2.3 s a test, measured on the shared
+// 2-core machine under load.
 
 #include "tests/cli/scratch.h"
 
