@@ -230,7 +230,10 @@ void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, co
         c.reason = cmp.error().message;
         return;
     }
-    // A Monte Carlo reference with a second seed: bias against its measured noise.
+    // A Monte Carlo reference with a second seed: bias against its measured noise. A noisy test
+    // against an exact reference (a closed form) asked for bias_z: the reference given twice
+    // (zero noise), so the image mean is judged against the test's own variance AOV.
+    if (!ref_second && test_variance && tol && tol->metric == "bias_z") ref_second = &ref;
     if (ref_second) {
         NoiseTestOptions no;
         no.mask = mask;

@@ -3,8 +3,11 @@
 ///
 /// Parameter block (knob names are CLI contract, DESIGN.md section 3; samples, subdivide,
 /// subdivide_threshold, direct, light_samples and bounces are added here):
-/// - patch_size (metres, 0.25): largest patch edge; a face edge of length l gets
-///   ceil(l / patch_size) cells along it.
+/// - patch_size (metres, "scene"): largest patch edge; a face edge of length l gets
+///   ceil(l / patch_size) cells along it. "scene" (the default) is the longest side of the
+///   bounding box of every face (objects and area lights) / patches_per_extent, so the mesh
+///   of a scene does not depend on its unit: the same at 1e-4 and 1e4 scale (issue 12; an
+///   absolute 0.25 m asked a 1e3-scaled calibration scene for 1e9 patches).
 /// - form_factor (raycast): raycast (Wallace disk kernel, n x n point pairs, Embree
 ///   visibility), analytic (Lambert contour per point, one Embree visibility ray per point),
 ///   hemicube (hemicube.h: item buffers drawn by core/raster's depth stage; one hemicube per
@@ -23,9 +26,10 @@
 ///   patches, everything comes from the interpolated patch radiosity (the classic result).
 /// - light_samples (16): area-light points per displayed sample with direct = gather
 ///   (stratified, jittered, lights.h strata_grid: the raytrace knob of the same name).
-/// - bounces (0): 0 solves the full series (solver knob); k >= 1 stops after exactly k
-///   indirect bounces (k Jacobi updates from the direct source, the solver knob unused): the
-///   pathtrace convention, bounces = k = direct + k indirect.
+/// - bounces ("all"): "all" solves the full series (solver knob); an integer k >= 0 stops
+///   after exactly k indirect bounces (k Jacobi updates from the direct source, the solver
+///   knob unused; k = 0: direct light only): pathtrace's meaning, bounces = k = direct + k
+///   indirect (pathtrace.h bounces_knob, one parser for both).
 ///
 /// The direct / indirect split (direct = gather). Per patch i (non-light), with E_i the
 /// material exitance pi L_e, H_i the delta-light irradiance of the first gather and L the
@@ -104,6 +108,7 @@
 #include "core/radiosity/solver.h"
 #include "core/raytrace/camera.h"
 #include "core/raytrace/embree_scene.h"
+#include "core/raytrace/pathtrace.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 
@@ -125,8 +130,18 @@ using radiosity::FormFactorKind;
 using radiosity::Polygon;
 using radiosity::SolverKind;
 
-constexpr double default_patch_size = 0.25;
+// patch_size = "scene": 8 patches along the scene's longest side: the former 0.25 m on the 2 m
+// furnace boxes (384 patches, 0.1 s), 0.5 m on the 4 m calibration floors (whose display is
+// the gathered direct light alone: the patch size does not change their image).
+constexpr double patches_per_extent = 8.0;
+// The knob's range is the scene format's extent range (limits.h: coordinates within 1e12 m);
+// too fine a patch for the scene is caught by the matrix limit, with the count.
+constexpr double min_patch_size = 1e-12, max_patch_size = 1e12;
 constexpr int default_hemicube_res = 256;
+// Hemisphere rays per sample point: 64 x 9 points = 576 a patch. A row sums to 1 in a closed
+// scene whatever the count; the count sets the noise of single entries (F_ij ~ 1/N_patches:
+// a 384-patch box gets ~1.5 rays a pair, averaged out over the row by the solve).
+constexpr int default_directions = 64;
 constexpr int default_samples = 9;
 constexpr double default_tolerance = 1e-6;
 constexpr int64_t default_max_iterations = 100000;
@@ -320,6 +335,19 @@ Element make_element(const Face& f, int patch, const Cell& c, bool fine) {
             f.vertex_index(int(e.lattice[size_t(k)].x), int(e.lattice[size_t(k)].y));
     }
     return e;
+}
+
+/// The longest side of the bounding box of the faces' corners (0 without faces).
+double scene_extent(const std::vector<Face>& faces) {
+    if (faces.empty()) return 0.0;
+    Vec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
+    for (const Face& f : faces)
+        for (const Vec3& p : {f.o, f.o + f.a, f.o + f.b, f.triangle ? f.o : f.o + f.a + f.b}) {
+            lo = vmin(lo, p);
+            hi = vmax(hi, p);
+        }
+    const Vec3 d = hi - lo;
+    return std::max({d.x, d.y, d.z});
 }
 
 /// Patches a face will get (the same rule as add_patches), without building them.
@@ -627,6 +655,112 @@ std::optional<Rgb> displayed_radiosity(const Model& model, const Face& f, double
     return B;
 }
 
+/// The front face of the object hit at p (a mesh: its triangle; otherwise the face whose plane
+/// p lies on, the nearest within face_plane_slack), with p's parameters (s, t) on it; -1 when
+/// p is on none of them.
+int hit_face(const Model& model, const Scene& scene, const RtHit& h, const Vec3& p, double& bs,
+             double& bt) {
+    const auto& obj_faces = model.object_faces[size_t(h.object)];
+    if (std::holds_alternative<Mesh>(scene.objects[size_t(h.object)].shape)) {
+        if (h.prim < 0 || size_t(h.prim) >= obj_faces.size()) return -1;
+        const int fi = obj_faces[size_t(h.prim)];
+        double plane = 0;
+        return face_params(model.faces[size_t(fi)], p, bs, bt, plane) ? fi : -1;
+    }
+    int best = -1;
+    double best_plane = std::numeric_limits<double>::infinity();
+    for (int fi : obj_faces) {
+        const Face& f = model.faces[size_t(fi)];
+        double fs = 0, ft = 0, plane = 0;
+        if (!face_params(f, p, fs, ft, plane)) continue;
+        const double size = std::sqrt(length(f.a) * length(f.b));
+        if (plane > face_plane_slack * size) continue;
+        if (fs < -face_param_slack || ft < -face_param_slack || fs > 1 + face_param_slack ||
+            ft > 1 + face_param_slack)
+            continue;
+        if (plane < best_plane) {
+            best_plane = plane;
+            best = fi;
+            bs = fs;
+            bt = ft;
+        }
+    }
+    return best;
+}
+
+/// The patch of face f at its parameters (s, t), in add_patches' order (patch_cells): row j of
+/// a triangle's grid holds 2 (nu - j) - 1 cells, up and down alternating, so the cells before
+/// row j number 2 nu j - j^2. -1 for a face without patches.
+int patch_at(const Face& f, double bs, double bt) {
+    if (f.patch_count == 0) return -1;
+    const double x = std::clamp(bs, 0.0, 1.0) * f.nu, y = std::clamp(bt, 0.0, 1.0) * f.nv;
+    int i = std::min(int(x), f.nu - 1);
+    const int j = std::min(int(y), f.nv - 1);
+    if (!f.triangle) return f.first_patch + j * f.nu + i;
+    i = std::min(i, f.nu - 1 - j); // rounding past the hypotenuse: the last up cell of the row
+    const bool down = (x - i) + (y - j) > 1.0 && i + j + 1 < f.nu;
+    return f.first_patch + 2 * f.nu * j - j * j + 2 * i + (down ? 1 : 0);
+}
+
+/// The patch a ray travelling along d sees at p on face `front` (hit_face): the front's patch,
+/// or from behind its back side's (two-sided surfaces), -1 when that side has no patches.
+int seen_patch(const Model& model, int front, const Vec3& d, double bs, double bt) {
+    const Face& f = model.faces[size_t(front)];
+    if (dot(d, f.normal) < 0.0) return patch_at(f, bs, bt);
+    if (f.twin < 0) return -1;
+    return patch_at(model.faces[size_t(f.twin)], bt, bs); // a and b swapped, so are s and t
+}
+
+/// What the hemisphere rays of one patch met (rows of hemisphere_row).
+struct HemisphereCount {
+    int64_t rays = 0;
+    int64_t escaped = 0; ///< met nothing: light that leaves the scene
+    int64_t lost = 0;    ///< met a surface side without patches (or the patch's own face)
+};
+
+/// Row i of F by hemisphere ray casting (form_factor = hemisphere, the default; form_factor.h):
+/// from each sample point x_k of patch i, g x g jittered strata of the cosine-weighted
+/// hemisphere (g = ceil(sqrt(directions))), one ray each; F_ij += 1 / (points g^2) for every
+/// ray whose first hit is a point of patch j. Each ray is a sample of cos / pi over the
+/// hemisphere, whose integral over the directions that reach j is the point factor, so the
+/// row is an unbiased estimate of F_ij (midpoint rule over x), and it sums to exactly 1 minus
+/// the escaped and lost fractions: a closed scene conserves energy whatever the noise.
+/// Random numbers: Rng::for_sample(patch, point, stratum), deterministic and thread-free.
+/// Area lights are not geometry (parameter block): their columns are left to the caller.
+void hemisphere_row(const Model& model, const Scene& scene, const EmbreeScene& rt, size_t i,
+                    const std::vector<Vec3>& pts, int directions, double* row,
+                    HemisphereCount& count) {
+    const Patch& pi = model.patches[i];
+    const Face& own = model.faces[size_t(pi.face)];
+    const int g = std::max(1, int(std::ceil(std::sqrt(double(directions)))));
+    const double weight = 1.0 / (double(pts.size()) * g * g);
+    const Vec3& n = pi.poly.normal;
+    for (size_t k = 0; k < pts.size(); ++k)
+        for (int d = 0; d < g * g; ++d) {
+            Rng rng = Rng::for_sample(uint32_t(i), uint32_t(k), uint32_t(d));
+            const double u1 = ((d % g) + rng.next_double()) / g;
+            const double u2 = ((d / g) + rng.next_double()) / g;
+            double cos_t = 0;
+            const Vec3 wi = cosine_direction(n, u1, u2, cos_t);
+            const rt::Ray ray{Vec3(offset_ray_origin(Vec3f(pts[k]), Vec3f(n), Vec3f(wi))), wi};
+            ++count.rays;
+            const RtHit h = rt.intersect(ray.embree(), false);
+            if (h.object < 0) {
+                ++count.escaped;
+                continue;
+            }
+            double bs = 0, bt = 0;
+            const int face = hit_face(model, scene, h, rt.surface(ray.o, ray.d, h).p, bs, bt);
+            const int j = face < 0 ? -1 : seen_patch(model, face, wi, bs, bt);
+            if (j < 0 || model.patches[size_t(j)].face == pi.face ||
+                model.patches[size_t(j)].face == own.twin) {
+                ++count.lost;
+                continue;
+            }
+            row[j] += weight;
+        }
+}
+
 SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
     auto it = o.values.find(k);
     if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
@@ -644,8 +778,11 @@ std::string RadiosityMethod::description() const {
 
 std::vector<Knob> RadiosityMethod::knobs() const {
     return {
-        {"patch_size", "0.25", "largest patch edge, metres"},
-        {"form_factor", "raycast", "raycast, analytic, hemicube"},
+        {"patch_size", "scene",
+         "largest patch edge, metres; scene: the scene's longest side / 8"},
+        {"form_factor", "hemisphere", "hemisphere (default), raycast, analytic, hemicube"},
+        {"rays", fmt::format("{}", default_directions),
+         "hemisphere: cosine-distributed rays per sample point (rounded up to g x g strata)"},
         {"hemicube_res", fmt::format("{}", default_hemicube_res), "hemicube face resolution"},
         {"samples", fmt::format("{}", default_samples),
          "points per patch for form factors and direct light (rounded up to m x m)"},
@@ -661,7 +798,8 @@ std::vector<Knob> RadiosityMethod::knobs() const {
          "patches: all light from the interpolated patches"},
         {"light_samples", fmt::format("{}", default_light_samples),
          "area-light points per displayed sample (direct = gather)"},
-        {"bounces", "0", "0: the converged solution; k: direct + exactly k indirect bounces"},
+        {"bounces", "all",
+         "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)"},
     };
 }
 
@@ -723,10 +861,17 @@ std::vector<Pass> RadiosityMethod::passes(const Scene& scene) const {
 Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
-    auto patch_size = options.get_double("patch_size", default_patch_size, 1e-6, 1e6);
+    const bool scene_patch = !options.has("patch_size") ||
+                             options.values.at("patch_size").text == "scene";
+    auto patch_size = scene_patch ? Expected<double>(0.0)
+                                  : options.get_double("patch_size", 0.0, min_patch_size,
+                                                       max_patch_size);
     if (!patch_size) return patch_size.error();
-    auto ff = options.get_choice("form_factor", "raycast", {"raycast", "analytic", "hemicube"});
+    auto ff = options.get_choice("form_factor", "hemisphere",
+                                 {"hemisphere", "raycast", "analytic", "hemicube"});
     if (!ff) return ff.error();
+    auto directions = options.get_int("rays", default_directions, 1, 1 << 16);
+    if (!directions) return directions.error();
     auto hemicube_res = options.get_int("hemicube_res", default_hemicube_res, 8, 8192);
     if (!hemicube_res) return hemicube_res.error();
     auto samples = options.get_int("samples", default_samples, 1, 1 << 12);
@@ -750,13 +895,14 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     auto light_samples =
         options.get_int("light_samples", default_light_samples, 1, max_light_samples);
     if (!light_samples) return light_samples.error();
-    auto bounces = options.get_int("bounces", 0, 0, 1 << 20);
+    auto bounces = bounces_knob(options, all_bounces, 1 << 20);
     if (!bounces) return bounces.error();
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
     const FormFactorKind kind =
         *ff == "analytic" ? FormFactorKind::analytic : FormFactorKind::raycast;
     const bool hemicube = *ff == "hemicube";
+    const bool hemisphere = *ff == "hemisphere";
     const SolverKind skind = *solver == "jacobi"      ? SolverKind::jacobi
                              : *solver == "southwell" ? SolverKind::southwell
                              : *solver == "direct"    ? SolverKind::direct
@@ -789,6 +935,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
             f.exitance = al->radiance * std::numbers::pi;
             faces.push_back(std::move(f));
         }
+    if (scene_patch) patch_size = scene_extent(faces) / patches_per_extent;
+    if (!(*patch_size > 0.0)) patch_size = 1.0; // no face at all: nothing is meshed
     double planned = 0.0;
     for (const Face& f : faces)
         planned += patch_count_of(f, *patch_size);
@@ -863,12 +1011,35 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
         all_faces[j] = f.back ? f.twin : model.patches[j].face;
         two_sided[j] = f.twin >= 0 ? 1 : 0;
     }
+    std::vector<HemisphereCount> closure(n);
+    std::vector<size_t> light_columns;
+    for (size_t j = 0; j < n; ++j)
+        if (model.faces[size_t(model.patches[j].face)].object < 0) light_columns.push_back(j);
     parallel_for(int64_t(n), 1, [&](int64_t b, int64_t e) {
         std::unique_ptr<radiosity::Hemicube> hc;
         if (hemicube) hc = std::make_unique<radiosity::Hemicube>(int(*hemicube_res));
         std::vector<double> row;
+        std::vector<double> scratch;
         for (int64_t i = b; i < e; ++i) {
             const Patch& pi = model.patches[size_t(i)];
+            // The closure of the row (escaped and lost rays), for the energy diagnostics; with
+            // form_factor = hemisphere these rays are the row itself.
+            double* hrow = sys.F.data() + size_t(i) * n;
+            if (!hemisphere) {
+                scratch.assign(n, 0.0);
+                hrow = scratch.data();
+            }
+            hemisphere_row(model, scene, rt, size_t(i), points[size_t(i)], int(*directions), hrow,
+                           closure[size_t(i)]);
+            if (hemisphere) {
+                // Area lights are not geometry: their columns by the raycast kernel.
+                for (size_t j : light_columns)
+                    sys.F[size_t(i) * n + j] = radiosity::patch_form_factor(
+                        pi.poly, points[size_t(i)], model.patches[j].poly, points[j],
+                        FormFactorKind::raycast, visible, row_rays[size_t(i)]);
+                row_rays[size_t(i)] += closure[size_t(i)].rays;
+                continue;
+            }
             if (hemicube) {
                 // One hemicube per sample point, each weighted 1/n: the area average of the
                 // point factors (the hemicube at the centre alone is the samples = 1 case).
@@ -972,7 +1143,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     // feed: the B' that the indirect term R = rho F feed is gathered from (parameter block):
     // the solution, or with bounces = k the (k-1)-th Jacobi iterate.
     std::vector<Rgb> feed;
-    if (bounce_cap == 0) {
+    if (bounce_cap == all_bounces) {
         sol = radiosity::solve(sys, so);
         if (sol.status != radiosity::SolveStatus::converged)
             return make_error(knob_loc(options, "solver", scene),
@@ -981,8 +1152,10 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
                                           radiosity::status_name(sol.status), sol.message));
         feed = sol.B;
     } else {
-        // Exactly k Jacobi updates from B'^(0) = S: B'^(m) holds m indirect bounces.
+        // Exactly k Jacobi updates from B'^(0) = S: B'^(m) holds m indirect bounces. k = 0:
+        // B' = S and nothing is fed to the indirect term (direct light only).
         std::vector<Rgb> cur = sys.emission, next(n);
+        feed.assign(n, Rgb(0.0));
         for (int64_t m = 0; m < bounce_cap; ++m) {
             parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
                 for (int64_t i = b; i < e; ++i) {
@@ -1152,33 +1325,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
             &scene.materials[size_t(rt::resolve_material(scene, scene.objects[oi]))].model;
     auto radiance_at = [&](const RtHit& h, const SurfaceHit& s, const Vec3& d, Rng& rng,
                            int64_t& shadow) -> Rgb {
-        const auto& obj_faces = model.object_faces[size_t(h.object)];
-        int best = -1;
         double bs = 0, bt = 0;
-        if (std::holds_alternative<Mesh>(scene.objects[size_t(h.object)].shape)) {
-            if (h.prim < 0 || size_t(h.prim) >= obj_faces.size()) return Rgb(0.0);
-            best = obj_faces[size_t(h.prim)];
-            double plane = 0;
-            if (!face_params(model.faces[size_t(best)], s.p, bs, bt, plane)) return Rgb(0.0);
-        } else {
-            double best_plane = std::numeric_limits<double>::infinity();
-            for (int fi : obj_faces) {
-                const Face& f = model.faces[size_t(fi)];
-                double fs = 0, ft = 0, plane = 0;
-                if (!face_params(f, s.p, fs, ft, plane)) continue;
-                const double size = std::sqrt(length(f.a) * length(f.b));
-                if (plane > face_plane_slack * size) continue;
-                if (fs < -face_param_slack || ft < -face_param_slack || fs > 1 + face_param_slack ||
-                    ft > 1 + face_param_slack)
-                    continue;
-                if (plane < best_plane) {
-                    best_plane = plane;
-                    best = fi;
-                    bs = fs;
-                    bt = ft;
-                }
-            }
-        }
+        const int best = hit_face(model, scene, h, s.p, bs, bt);
         if (best < 0) return Rgb(0.0);
         const Face& front = model.faces[size_t(best)];
         if (front.patch_count == 0) return Rgb(0.0);
@@ -1271,8 +1419,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.counters["rays_shadow_display"] = double(display_shadow_rays.load());
     res.counters["solver_iterations"] = double(sol.iterations);
     res.counters["final_residual"] = sol.residual;
-    res.counters["converged"] = bounce_cap == 0 ? 1.0 : 0.0; // bounces = k: truncated on purpose
-    res.counters["bounces"] = double(bounce_cap);
+    res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
+    res.counters["bounces"] = double(bounce_cap); // -1: "all"
     res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
     res.counters["spectral_radius_estimate"] = radiosity::spectral_radius_power(sys, 30);
     res.counters["convergence_rate"] = sol.rate;
@@ -1301,7 +1449,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.settings["light_samples"] =
         fmt::format("{}{}", *light_samples, gather ? "" : " (unused: direct = patches)");
     res.settings["bounces"] =
-        bounce_cap == 0 ? std::string("0 (converged)") : fmt::format("{}", bounce_cap);
+        bounce_cap == all_bounces ? std::string("all") : fmt::format("{}", bounce_cap);
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();

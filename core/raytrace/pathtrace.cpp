@@ -5,7 +5,7 @@
 /// | knob     | type   | default | meaning                                                      |
 /// |----------|--------|---------|--------------------------------------------------------------|
 /// | spp      | int    | 64      | paths per pixel (1 .. 65536); the pixel value is their mean    |
-/// | bounces  | int    | 4       | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000. With point lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k, oracle-conventions.md 6); with emissive SURFACES the path sees emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV recursion_limit k and Cycles max_bounces k-1 in the sheet's furnace measurements: Cycles adds NEE to emitters at the last vertex, we do not) |
+/// | bounces  | int or "all" | 4 | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000, or "all": unbounded, paths ended by Russian roulette (below). The same meaning as radiosity's knob (issue 11): k = direct light + exactly k indirect bounces, 0 = direct only. With point lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k, oracle-conventions.md 6); with emissive SURFACES the path sees emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV recursion_limit k and Cycles max_bounces k-1 in the sheet's furnace measurements: Cycles adds NEE to emitters at the last vertex, we do not); "all" gives E / (1 - rho) |
 /// | seed     | int    | 0       | decorrelates renders: enters every random stream and every Sobol scramble |
 /// | sampler  | choice | sobol   | sobol: shuffled Owen-scrambled 2-D Sobol (0,2)-sequence per sample dimension pair (Burley, "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020); random: PCG32 Rng::for_sample(x, y, sample, seed) |
 /// | depth    | int    | 8       | specular (mirror / glass) bounces allowed along a path, as raytrace's `depth`; they do NOT consume `bounces`. A branch past it contributes 0 and counts in max_depth_reached |
@@ -24,9 +24,13 @@
 /// No MIS is needed and none is applied: each emitter is reached by exactly one strategy.
 /// Scene lights are not geometry (as in raytrace), so only NEE reaches them; emissive objects
 /// are not sampled as lights, so only camera / BRDF / specular rays reach them. Each
-/// contribution is therefore counted once and the estimator is unbiased. Russian roulette is
-/// off: bounce counts are exact, and a path with zero throughput is not continued (a zero
-/// weight times any finite radiance is zero).
+/// contribution is therefore counted once and the estimator is unbiased. With an integer
+/// `bounces` Russian roulette is off: bounce counts are exact. With bounces = "all" every path
+/// continues for roulette_start bounces, then survives each bounce with probability
+/// p = min(max_survival, max over channels of its throughput) and is reweighted by 1/p
+/// (Tracer::survives says why that stays unbiased). Either way a path with zero throughput is
+/// not continued (a zero weight times any finite radiance is zero). The roulette draws one
+/// extra dimension pair per roulette vertex, after the direction's pair.
 ///
 /// Specular surfaces follow raytrace exactly: mirror = reflectance times the reflected ray;
 /// glass traces BOTH Fresnel branches (reflection F, refraction (1-F) tint; TIR reflection
@@ -179,13 +183,32 @@ void scrambled_2d(uint32_t index, uint32_t seed, double& u, double& v) {
 
 } // namespace sobol
 
+/// Cosine-weighted direction about unit n (Malley's method: uniform on the disc, projected up;
+/// the frame is Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017).
+Vec3 cosine_direction(const Vec3& n, double u1, double u2, double& cos_theta) {
+    const double sign = std::copysign(1.0, n.z);
+    const double a = -1.0 / (sign + n.z);
+    const double b = n.x * n.y * a;
+    const Vec3 t(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    const Vec3 bt(b, sign + n.y * n.y * a, -n.y);
+    const double r = std::sqrt(u1), phi = 2.0 * std::numbers::pi * u2;
+    cos_theta = std::sqrt(std::max(0.0, 1.0 - u1));
+    return normalize(t * (r * std::cos(phi)) + bt * (r * std::sin(phi)) + n * cos_theta);
+}
+
 namespace {
 
 constexpr int default_spp = 64;
 constexpr int default_bounces = 4;
 constexpr int default_depth = 8;
 constexpr int max_spp_knob = 1 << 16;
-constexpr int max_bounces_knob = 1000; // recursion depth of trace(): far below any stack limit
+constexpr int max_bounces_knob = 1000; // an integer bound; "all" is the unbounded setting
+// Russian roulette (bounces = "all"): the first 3 bounces always continue (the short paths that
+// carry most of the light of an open scene get no roulette noise), and a path survives a
+// bounce with probability at most 0.999, so its expected length is at most 1000 bounces past
+// them (the mean of the 99.9% closed box, scenes/stress/closed-box-999.toml) whatever albedo.
+constexpr int roulette_start = 3;
+constexpr double max_survival = 0.999;
 constexpr int max_depth_knob = 1000;
 constexpr int64_t max_seed_knob = 0xffffffffLL; // seeds are uint32 streams
 constexpr int tile_size = 16;
@@ -249,19 +272,6 @@ class PathSampler {
     uint64_t m_pixel_seed;
 };
 
-/// Cosine-weighted direction about unit n (Malley's method: uniform on the disc, projected up;
-/// the frame is Duff et al., "Building an Orthonormal Basis, Revisited", JCGT 6(1), 2017).
-Vec3 cosine_direction(const Vec3& n, double u1, double u2, double& cos_theta) {
-    const double sign = std::copysign(1.0, n.z);
-    const double a = -1.0 / (sign + n.z);
-    const double b = n.x * n.y * a;
-    const Vec3 t(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
-    const Vec3 bt(b, sign + n.y * n.y * a, -n.y);
-    const double r = std::sqrt(u1), phi = 2.0 * std::numbers::pi * u2;
-    cos_theta = std::sqrt(std::max(0.0, 1.0 - u1));
-    return normalize(t * (r * std::cos(phi)) + bt * (r * std::sin(phi)) + n * cos_theta);
-}
-
 class Tracer {
   public:
     Tracer(const Scene& scene, const EmbreeScene& rt, const rt::SceneTextures& textures,
@@ -272,64 +282,72 @@ class Tracer {
     }
 
     /// Radiance along `ray`; `bounce` continuation rays and `spec` specular bounces so far.
-    Rgb trace(const Ray& ray, int bounce, int spec, PathSampler& smp, Counts& c) const {
-        const RtHit h = m_rt.intersect(ray.embree(), bounce == 0 && spec == 0);
-        if (h.object < 0) {
-            ++c.n[escaped];
-            return m_scene.world.background;
-        }
-        const SurfaceHit s = m_rt.surface(ray.o, ray.d, h);
-        const Vec3& d = ray.d;
-        const bool front = dot(d, s.ng) < 0.0;
-        const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
-        const int mi = m_material[size_t(h.object)];
-        const Material& mat = m_scene.materials[size_t(mi)];
-        Rgb L = front ? mat.emission : Rgb(0.0);
-        const Vec3 wo = -d;
-        MaterialModel textured;
-        bool looked_up = false;
-        const MaterialModel* model = &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
-        if (looked_up) ++c.n[tex_lookups];
+    /// The diffuse continuations are a loop, not a recursion (an unbounded path is ~1/(1 - rho)
+    /// bounces long: 1000 in a 99.9% box), and the chain is folded back to front at the end,
+    /// L = a_0 + w_0 (a_1 + w_1 (...)), the same operations in the same order as the recursion
+    /// this replaced, so bounded images are bit for bit what they were.
+    Rgb trace(Ray ray, int bounce, int spec, PathSampler& smp, Counts& c) const {
+        std::vector<std::pair<Rgb, Rgb>> chain; // (a_k, w_k) of every vertex continued from
+        Rgb beta(1.0);                          // throughput of the chain, for the roulette
+        Rgb tail(0.0);
+        for (;;) {
+            const RtHit h = m_rt.intersect(ray.embree(), bounce == 0 && spec == 0);
+            if (h.object < 0) {
+                ++c.n[escaped];
+                tail = m_scene.world.background;
+                break;
+            }
+            const SurfaceHit s = m_rt.surface(ray.o, ray.d, h);
+            const Vec3& d = ray.d;
+            const bool front = dot(d, s.ng) < 0.0;
+            const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
+            const int mi = m_material[size_t(h.object)];
+            const Material& mat = m_scene.materials[size_t(mi)];
+            Rgb L = front ? mat.emission : Rgb(0.0);
+            const Vec3 wo = -d;
+            MaterialModel textured;
+            bool looked_up = false;
+            const MaterialModel* model = &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
+            if (looked_up) ++c.n[tex_lookups];
 
-        if (const auto* m = std::get_if<Mirror>(&mat.model)) {
-            L += m->reflectance *
-                 specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
-                          rt::reflected_differential(ray.diff, d, s.t, ns));
-        } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
-            const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
-            const double f = fresnel_dielectric(dot(wo, ns), eta);
-            Vec3 t;
-            const bool refracts = refract(d, ns, eta, t);
-            if (f > 0.0)
-                L += specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
-                              rt::reflected_differential(ray.diff, d, s.t, ns)) *
-                     f;
-            if (refracts && f < 1.0)
-                L += g->tint *
-                     specular(s.p, ng, t, bounce, spec, smp, c, refraction,
-                              rt::refracted_differential(ray.diff, d, s.t, ns, eta, t)) *
-                     (1.0 - f);
-        } else {
-            L += direct(*model, s.p, ng, ns, wo, smp, c);
-            if (bounce < m_bounces) {
-                double u1 = 0, u2 = 0;
-                smp.next_2d(u1, u2); // drawn even for a zero weight: the pair order stays fixed
-                double cos_t = 0;
-                const Vec3 wi = cosine_direction(ns, u1, u2, cos_t);
+            if (const auto* m = std::get_if<Mirror>(&mat.model)) {
+                L += m->reflectance *
+                     specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
+                              rt::reflected_differential(ray.diff, d, s.t, ns));
+            } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
+                const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
+                const double f = fresnel_dielectric(dot(wo, ns), eta);
+                Vec3 t;
+                const bool refracts = refract(d, ns, eta, t);
+                if (f > 0.0)
+                    L += specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
+                                  rt::reflected_differential(ray.diff, d, s.t, ns)) *
+                         f;
+                if (refracts && f < 1.0)
+                    L += g->tint *
+                         specular(s.p, ng, t, bounce, spec, smp, c, refraction,
+                                  rt::refracted_differential(ray.diff, d, s.t, ns, eta, t)) *
+                         (1.0 - f);
+            } else {
+                L += direct(*model, s.p, ng, ns, wo, smp, c);
+                Vec3 wi;
                 Rgb w(0.0);
-                if (const auto* l = std::get_if<Lambert>(model))
-                    w = l->albedo; // (rho/pi) cos / (cos/pi)
-                else if (cos_t > 0.0)
-                    w = reflected_radiance(*model, ns, wo, wi, Rgb(1.0)) *
-                        (std::numbers::pi / cos_t);
-                if (!(w == Rgb(0.0))) {
+                if (continues(bounce) && diffuse_weight(*model, ns, wo, smp, wi, w) &&
+                    survives(bounce, beta, w, smp)) {
                     ++c.n[Counter::bounce];
-                    const Ray r{Vec3(offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi))), wi};
-                    L += w * trace(r, bounce + 1, spec, smp, c);
+                    chain.emplace_back(L, w);
+                    beta = beta * w;
+                    ray = Ray{Vec3(offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi))), wi};
+                    ++bounce;
+                    continue;
                 }
             }
+            tail = L;
+            break;
         }
-        return L;
+        for (auto it = chain.rbegin(); it != chain.rend(); ++it)
+            tail = it->first + it->second * tail;
+        return tail;
     }
 
   private:
@@ -381,6 +399,47 @@ class Tracer {
         return L;
     }
 
+    /// Whether a vertex after `bounce` continuation rays may spawn another.
+    bool continues(int bounce) const {
+        return m_bounces == int(all_bounces) || bounce < m_bounces;
+    }
+
+    /// One cosine-weighted direction wi about ns and its weight f cos / pdf; false for a zero
+    /// weight (a path with zero throughput is not continued). The pair is drawn even then, so
+    /// the pair order stays fixed.
+    bool diffuse_weight(const MaterialModel& model, const Vec3& ns, const Vec3& wo,
+                        PathSampler& smp, Vec3& wi, Rgb& w) const {
+        double u1 = 0, u2 = 0;
+        smp.next_2d(u1, u2);
+        double cos_t = 0;
+        wi = cosine_direction(ns, u1, u2, cos_t);
+        w = Rgb(0.0);
+        if (const auto* l = std::get_if<Lambert>(&model))
+            w = l->albedo; // (rho/pi) cos / (cos/pi)
+        else if (cos_t > 0.0)
+            w = reflected_radiance(model, ns, wo, wi, Rgb(1.0)) * (std::numbers::pi / cos_t);
+        return !(w == Rgb(0.0));
+    }
+
+    /// Russian roulette (bounces = "all" only, after roulette_start guaranteed bounces): the
+    /// path continues with probability p = min(max_survival, max_c (beta w)_c) and its weight w
+    /// becomes w / p. Unbiased: the continued estimate is (w/p) L_rest with probability p and
+    /// 0 otherwise, whose expectation is w E[L_rest], exactly the untruncated term, at every
+    /// vertex, so the expectation of the whole path is the infinite series (Arvo and Kirk,
+    /// "Particle transport and image synthesis", SIGGRAPH 1990). p from the throughput keeps
+    /// the weights near 1 (in a furnace beta w / p = 1 after the first roulette), so the
+    /// roulette adds little variance; max_survival < 1 bounds the expected path length by
+    /// 1 / (1 - max_survival) even where the throughput never falls (albedo 1).
+    bool survives(int bounce, const Rgb& beta, Rgb& w, PathSampler& smp) const {
+        if (m_bounces != int(all_bounces) || bounce < roulette_start) return true;
+        double u = 0, unused = 0;
+        smp.next_2d(u, unused);
+        const double p = std::min(max_survival, max_component(beta * w));
+        if (!(u < p)) return false;
+        w = w / p;
+        return true;
+    }
+
     const Scene& m_scene;
     const EmbreeScene& m_rt;
     const rt::SceneTextures& m_textures;
@@ -403,7 +462,7 @@ bool is_nonfinite(const Rgb& L, bool (*pred)(double)) {
 
 std::string PathtraceMethod::description() const {
     return "unbiased path tracer on Embree 3 (robust): next-event estimation to every light, "
-           "cosine-sampled diffuse bounces (exact count, no Russian roulette), specular "
+           "cosine-sampled diffuse bounces (exact count, or unbounded with Russian roulette), specular "
            "mirror/glass splitting, Owen-scrambled Sobol or random sampling";
 }
 
@@ -411,7 +470,8 @@ std::vector<Knob> PathtraceMethod::knobs() const {
     return {
         {"spp", fmt::format("{}", default_spp), "paths per pixel", KnobKind::pixel_samples},
         {"bounces", fmt::format("{}", default_bounces),
-         "diffuse continuation rays after the first hit (k: direct + k indirect)"},
+         "k: direct + exactly k indirect bounces (0: direct only); all: unbounded, Russian "
+         "roulette"},
         {"seed", "0", "random seed (streams and Sobol scrambles)"},
         {"sampler", "sobol", "sobol (Owen-scrambled, shuffled 2-D Sobol) or random (PCG32)"},
         {"depth", fmt::format("{}", default_depth),
@@ -470,7 +530,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     auto spp = options.get_int("spp", default_spp, 1, max_spp_knob);
     if (!spp) return spp.error();
-    auto bounces = options.get_int("bounces", default_bounces, 0, max_bounces_knob);
+    auto bounces = bounces_knob(options, default_bounces, max_bounces_knob);
     if (!bounces) return bounces.error();
     auto seed = options.get_int("seed", 0, 0, max_seed_knob);
     if (!seed) return seed.error();
@@ -542,7 +602,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     res.counters["triangles"] = double((*rt)->triangle_count());
     res.counters["texture_lookups"] = double(totals[tex_lookups].load());
     res.settings["spp"] = fmt::format("{}", N);
-    res.settings["bounces"] = fmt::format("{}", *bounces);
+    res.settings["bounces"] = *bounces == all_bounces ? "all" : fmt::format("{}", *bounces);
     res.settings["seed"] = fmt::format("{}", *seed);
     res.settings["sampler"] = *sampler;
     res.settings["depth"] = fmt::format("{}", *depth);
@@ -550,6 +610,12 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();
     return res;
+}
+
+Expected<int64_t> bounces_knob(const Options& options, int64_t fallback, int64_t max) {
+    const auto it = options.values.find("bounces");
+    if (it != options.values.end() && it->second.text == "all") return all_bounces;
+    return options.get_int("bounces", fallback, 0, max);
 }
 
 std::unique_ptr<Method> make_pathtrace_method() {

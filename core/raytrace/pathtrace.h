@@ -23,6 +23,19 @@ class PathtraceMethod final : public Method {
 /// Factory for the method table (reports/registry.cpp).
 std::unique_ptr<Method> make_pathtrace_method();
 
+/// Cosine-weighted direction about unit n from (u1, u2) in [0,1)^2 (Malley's method: uniform
+/// on the disc, projected up; pdf cos / pi); cos_theta = the direction's cosine with n.
+Vec3 cosine_direction(const Vec3& n, double u1, double u2, double& cos_theta);
+
+/// The value bounces_knob returns for `bounces = "all"`: no bound on the bounce count.
+inline constexpr int64_t all_bounces = -1;
+
+/// The `bounces` knob of pathtrace and radiosity, one meaning in both (issue 11): an integer
+/// k in [0, max] is direct light plus exactly k indirect bounces (0: direct only), "all" the
+/// unbounded, converged series (returned as all_bounces). `fallback` when unset (may be
+/// all_bounces). A bad value is a bad_input at its location.
+Expected<int64_t> bounces_knob(const Options& options, int64_t fallback, int64_t max);
+
 /// The 2-D Sobol points the `sobol` sampler is built from, exposed for the tests.
 namespace sobol {
 /// Unscrambled Sobol coordinate `dim` (0 or 1) of point `index`, as a 32-bit fraction.

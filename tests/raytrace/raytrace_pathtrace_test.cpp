@@ -137,6 +137,68 @@ TEST(PathtraceFurnace, BouncesKGiveEmissionAfterZeroToKReflections) {
         }
 }
 
+// ---- bounces = "all": Russian roulette (issue 12) ---------------------------------------------
+
+/// Image mean of channel 0.
+double image_mean(const Image& im) {
+    double sum = 0;
+    for (int y = 0; y < im.height(); ++y)
+        for (int x = 0; x < im.width(); ++x)
+            sum += im.at(x, y, 0);
+    return sum / (double(im.width()) * im.height());
+}
+
+TEST(PathtraceAllBounces, ClosedBox99MeanWithinTwoPercent) {
+    // scenes/stress/closed-box-99.toml: L = L_e / (1 - rho) = 100; bounces = 4 gives
+    // 1 + 0.99 + ... + 0.99^4 = 4.90. With "all" the roulette is unbiased, so the image mean of
+    // 16 x 16 x 128 = 32768 paths is 100 within its standard error: each path has a relative
+    // spread ~1 (its length is geometric, mean 100), so 1/sqrt(32768) = 0.55%; 2% is 3.6 of
+    // them, and the render is deterministic (fixed seed). ~3 CPU s: the one long-path test.
+    auto scene = load_scene(fs::path(CL_SOURCE_DIR) / "scenes/stress/closed-box-99.toml");
+    ASSERT_TRUE(scene.has_value()) << scene.error().format();
+    Options o;
+    o.values = scene->check.settings.at("pathtrace");
+    EXPECT_EQ(o.values.at("bounces").text, "all");
+    const RenderResult r = render(*scene, o);
+    ASSERT_FALSE(r.image.empty());
+    const double mean = image_mean(r.image);
+    std::printf("[ closed-box-99 ] pathtrace bounces=all spp=%s: mean %.4f (truth 100), %.0f "
+                "bounce rays, %.2f s\n",
+                r.settings.at("spp").c_str(), mean, r.counters.at("rays_bounce"), r.wall_seconds);
+    EXPECT_NEAR(mean / 100.0, 1.0, 2e-2);
+    EXPECT_EQ(r.settings.at("bounces"), "all");
+    EXPECT_EQ(r.counters.at("rays_escaped"), 0);
+    EXPECT_EQ(r.counters.at("nan_samples"), 0);
+    EXPECT_EQ(r.counters.at("inf_samples"), 0);
+    // The paths are ~1/(1 - rho) = 100 bounces long on average (the roulette's survival is the
+    // throughput, rho per bounce), not 4: within 10% of 100 per path.
+    const double per_path = r.counters.at("rays_bounce") / r.counters.at("rays_camera");
+    EXPECT_NEAR(per_path / 100.0, 1.0, 0.1);
+    // The truncated default is the 5-term series, exactly (no roulette with an integer).
+    o.values["bounces"].text = "4";
+    o.values["spp"].text = "1";
+    EXPECT_NEAR(image_mean(render(*scene, o).image),
+                analytic::furnace_radiance_truncated(1.0, 0.99, 4), 1e-5);
+}
+
+TEST(PathtraceAllBounces, FurnaceAllMatchesTheInfiniteSeries) {
+    // The calibration furnace (rho <= 0.5): "all" against E / (1 - rho). The roulette starts
+    // after 3 guaranteed bounces; paths then have weight ~1 and a geometric number of emission
+    // terms, so the image is noisy: the mean of 32 x 32 x 16 paths is within 1%
+    // (relative spread per path <= rho^3 / (1 - rho) ~ 0.25 -> 0.2% standard error).
+    const Scene s = furnace();
+    const RenderResult r = render(s, opts({{"bounces", "all"}, {"spp", "16"}}));
+    ASSERT_FALSE(r.image.empty());
+    const Rgb want{2.0, 2.5, 4.0};
+    for (int c = 0; c < 3; ++c) {
+        double sum = 0;
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 32; ++x)
+                sum += r.image.at(x, y, c);
+        EXPECT_NEAR(sum / (32 * 32) / want[c], 1.0, 1e-2) << "channel " << c;
+    }
+}
+
 TEST(PathtraceFurnace, VarianceAovIsZero) {
     const RenderResult r = render(furnace(), opts({{"bounces", "6"}, {"spp", "16"}}));
     ASSERT_EQ(r.aovs.count("variance"), 1u);
@@ -440,6 +502,8 @@ TEST(PathtraceKnobs, BadValuesAreErrors) {
     EXPECT_FALSE(m.render(s, opts({{"sampler", "halton"}})).has_value());
     EXPECT_FALSE(m.render(s, opts({{"spp", "0"}})).has_value());
     EXPECT_FALSE(m.render(s, opts({{"bounces", "-1"}})).has_value());
+    EXPECT_FALSE(m.render(s, opts({{"bounces", "All"}})).has_value()); // "all", spelled so
+    EXPECT_FALSE(m.render(s, opts({{"bounces", "1001"}})).has_value());
     EXPECT_FALSE(m.render(s, opts({{"samples", "4"}})).has_value()); // a raytrace knob
     const RenderResult r = render(s, opts({{"spp", "1"}}));
     EXPECT_EQ(r.aovs.count("variance"), 0u); // undefined from one sample: not written
