@@ -15,7 +15,8 @@
 /// - hemicube_res (256): hemicube face resolution in pixels (sides res x res/2).
 /// - samples (9): points per patch for form factors and the first gather, rounded up to m x m.
 /// - solver (gauss-seidel): jacobi, gauss-seidel, southwell, direct (solver.h).
-/// - tolerance (1e-6): relative residual (solver.h). max_iterations (100000).
+/// - tolerance (1e-6): bound of the relative error of B, residual / (1 - q) with q the
+///   contraction of rho F (solver.h). max_iterations (100000).
 /// - display (gouraud): gouraud, vertex values (area-weighted average of the elements around
 ///   each vertex of a face) interpolated; flat, the element values.
 /// - subdivide (off) / subdivide_threshold (0.1): second pass splitting every patch whose
@@ -787,7 +788,8 @@ std::vector<Knob> RadiosityMethod::knobs() const {
         {"samples", fmt::format("{}", default_samples),
          "points per patch for form factors and direct light (rounded up to m x m)"},
         {"solver", "gauss-seidel", "jacobi, gauss-seidel, southwell, direct"},
-        {"tolerance", "1e-6", "relative residual at which the iterative solvers stop"},
+        {"tolerance", "1e-6",
+         "relative error bound (residual / (1 - q), solver.h) at which the iterative solvers stop"},
         {"max_iterations", fmt::format("{}", default_max_iterations),
          "updates / sweeps / shots before giving up"},
         {"display", "gouraud", "gouraud (vertex radiosities interpolated) or flat"},
@@ -1419,6 +1421,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.counters["rays_shadow_display"] = double(display_shadow_rays.load());
     res.counters["solver_iterations"] = double(sol.iterations);
     res.counters["final_residual"] = sol.residual;
+    res.counters["error_bound"] = sol.error_bound;     // solver.h: residual / (1 - q), relative
+    res.counters["stop_contraction"] = sol.contraction; // q of that bound
     res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
     res.counters["bounces"] = double(bounce_cap); // -1: "all"
     res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);

@@ -31,6 +31,10 @@ constexpr double rounding_floor = 1e-11;
 // Direct solve: a reciprocal condition number below 1e-12 gives a relative error bound
 // cond * 2^-53 >= 1e-4, worse than any tolerance the knob is for: treat as singular.
 constexpr double min_rcond = 1e-12;
+// Power-iteration products when the norm bound is >= 1 (stop_contraction): 30 products of a
+// nonnegative matrix bring the estimate within ~(lambda_2 / lambda_1)^30 of the radius, and
+// cost 30 of the ~hundreds of products a stiff solve needs.
+constexpr int power_steps = 30;
 
 double max_abs_emission(const System& s) {
     double m = 0.0;
@@ -56,7 +60,7 @@ Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
 
 /// Checks the observed rate every window; returns true to stop (status set in r).
 bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
-                    const std::vector<double>& monitored, SolveResult& r) {
+                    const std::vector<double>& monitored, double target, SolveResult& r) {
     if (k < window + rate_warmup || (k - rate_warmup) % window != 0) return false;
     const double now = monitored[size_t(k)], then = monitored[size_t(k - window)];
     if (!(then > 0.0)) return false;
@@ -66,8 +70,8 @@ bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
         r.status = SolveStatus::singular;
         r.message = now < rounding_floor
                         ? fmt::format("residual stalled at {:.3g}, the double rounding floor: "
-                                      "tolerance {:.3g} cannot be reached",
-                                      now, o.tolerance)
+                                      "tolerance {:.3g} (residual {:.3g}) cannot be reached",
+                                      now, o.tolerance, target)
                         : fmt::format("residual does not decrease (ratio {:.12f} per iteration "
                                       "over {} iterations, residual {:.3g}): spectral radius "
                                       ">= 1, the system is singular (albedo 1 in a closed "
@@ -75,7 +79,7 @@ bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
                                       q, window, now);
         return true;
     }
-    const double predicted = double(k) + std::log(o.tolerance / now) / std::log(q);
+    const double predicted = double(k) + std::log(target / now) / std::log(q);
     if (predicted > double(o.max_iterations)) {
         r.status = SolveStatus::max_iterations;
         r.predicted_iterations = predicted;
@@ -86,6 +90,26 @@ bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
         return true;
     }
     return false;
+}
+
+double max_abs(const std::vector<Rgb>& B) {
+    double m = 0.0;
+    for (const Rgb& b : B)
+        m = std::max(m, max_component(vabs(b)));
+    return m;
+}
+
+/// The relative residual at which the error bound of B reaches the tolerance (solver.h):
+/// r_rel e_max / ((1 - q) max|B|) <= tol  <=>  r_rel <= tol (1 - q) max|B| / e_max.
+double stop_residual(const SolveOptions& o, double q, const std::vector<Rgb>& B, double e_max) {
+    return o.tolerance * (1.0 - q) * max_abs(B) / e_max;
+}
+
+/// The stop residual once B has grown to its limit, for predicting the iteration count: max|B|
+/// replaced by its bound max|B| + r e_max / (1 - q) (exact in the closed box, solver.h), i.e.
+/// stop_residual + tol r.
+double predicted_target(const SolveOptions& o, double target, double residual) {
+    return target + o.tolerance * residual;
 }
 
 void finish(const System& s, SolveResult& r) {
@@ -99,7 +123,8 @@ void finish(const System& s, SolveResult& r) {
     if (r.ambient_display.empty()) r.ambient_display.assign(size_t(s.n), Rgb(0.0));
 }
 
-void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, double e_max) {
+void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, double e_max,
+                    double q) {
     r.B = s.emission;
     std::vector<Rgb> next(size_t(s.n));
     for (int64_t k = 0;; ++k) {
@@ -112,39 +137,45 @@ void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, doub
         r.history.push_back(res);
         r.iterations = k;
         if (!std::isfinite(res)) return;
-        if (res <= o.tolerance) return;
+        const double target = stop_residual(o, q, r.B, e_max);
+        if (res <= target) return;
         if (k >= o.max_iterations) {
             r.status = SolveStatus::max_iterations;
             r.message =
                 fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
             return;
         }
-        if (rate_says_stop(o, rate_window, k, r.history, r)) return;
+        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res), r))
+            return;
         r.B.swap(next);
     }
 }
 
-void iterate_gauss_seidel(const System& s, const SolveOptions& o, SolveResult& r) {
+void iterate_gauss_seidel(const System& s, const SolveOptions& o, SolveResult& r, double e_max,
+                          double q) {
     r.B = s.emission;
     r.history.push_back(relative_residual(s, r.B));
     for (int64_t k = 0;; ++k) {
         const double res = r.history.back();
         r.iterations = k;
-        if (!std::isfinite(res) || res <= o.tolerance) return;
+        const double target = stop_residual(o, q, r.B, e_max);
+        if (!std::isfinite(res) || res <= target) return;
         if (k >= o.max_iterations) {
             r.status = SolveStatus::max_iterations;
             r.message =
                 fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
             return;
         }
-        if (rate_says_stop(o, rate_window, k, r.history, r)) return;
+        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res), r))
+            return;
         for (int i = 0; i < s.n; ++i)
             r.B[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, r.B);
         r.history.push_back(relative_residual(s, r.B));
     }
 }
 
-void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, double e_max) {
+void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, double e_max,
+                       double q) {
     const size_t n = size_t(s.n);
     r.B = s.emission;
     std::vector<Rgb> unshot = s.emission; // = E + rho F B - B, the residual (invariant)
@@ -176,14 +207,18 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
     for (int64_t k = 0;; ++k) {
         const double res = r.history.back();
         r.iterations = k;
-        if (!std::isfinite(res) || res <= o.tolerance) break;
+        const double target = stop_residual(o, q, r.B, e_max);
+        if (!std::isfinite(res) || res <= target) break;
         if (k >= o.max_iterations) {
             r.status = SolveStatus::max_iterations;
             r.message = fmt::format("max_iterations = {} shots reached, residual {:.3g}",
                                     o.max_iterations, res);
             break;
         }
-        if (rate_says_stop(o, window, k, power, r)) break;
+        // The power sum is relative to its start: its target is the residual's, relative.
+        if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0],
+                           r))
+            break;
         // The shooter: most unshot power (sum over channels of A |dB|).
         size_t shooter = 0;
         double best = -1.0;
@@ -333,15 +368,16 @@ SolveResult solve(const System& s, const SolveOptions& o) {
             }
         }
     }
+    r.contraction = stop_contraction(s);
     switch (o.kind) {
     case SolverKind::jacobi:
-        iterate_jacobi(s, o, r, e_max);
+        iterate_jacobi(s, o, r, e_max, r.contraction);
         break;
     case SolverKind::gauss_seidel:
-        iterate_gauss_seidel(s, o, r);
+        iterate_gauss_seidel(s, o, r, e_max, r.contraction);
         break;
     case SolverKind::southwell:
-        iterate_southwell(s, o, r, e_max);
+        iterate_southwell(s, o, r, e_max, r.contraction);
         break;
     case SolverKind::direct:
         solve_direct(s, r);
@@ -354,7 +390,17 @@ SolveResult solve(const System& s, const SolveOptions& o) {
         if (a > 0.0 && b > 0.0) r.rate = std::pow(b / a, 1.0 / double(span));
     }
     finish(s, r);
+    const double bmax = max_abs(r.B);
+    r.error_bound = bmax > 0.0 && r.contraction < 1.0
+                        ? r.residual * e_max / ((1.0 - r.contraction) * bmax)
+                        : std::numeric_limits<double>::infinity();
     return r;
+}
+
+double stop_contraction(const System& s) {
+    const double bound = spectral_radius_bound(s);
+    if (bound < 1.0) return bound;
+    return spectral_radius_power(s, power_steps);
 }
 
 const char* solver_name(SolverKind k) {

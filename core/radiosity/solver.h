@@ -7,12 +7,24 @@
 /// B radiosity and E emitted exitance in W/m^2, F_ij the form factor from patch i to patch j
 /// (row-major, F_ii = 0 for planar patches), rho_i the patch albedo.
 ///
-/// Stopping test, the same for every iterative solver: the relative residual
-///     r(B) = max_{i,c} |E + rho F B - B|_{i,c} / max_{i,c} |E|_{i,c}  <= tolerance.
-/// For a closed box with uniform rho and E (stiff-cases.md RAD-6) Jacobi from B^0 = E has
-/// r(B^k) = rho^(k+1), which is also its relative error, so it stops after
-/// k = ceil(ln tol / ln rho) - 1 updates: `iterations` counts updates (Jacobi), sweeps
-/// (Gauss-Seidel) or shots (Southwell), never the initial guess.
+/// Stopping test, the same for every iterative solver: the ERROR, not just the residual.
+/// With the relative residual
+///     r(B) = max_{i,c} |E + rho F B - B|_{i,c} / max_{i,c} |E|_{i,c}
+/// the error is B* - B = (I - rho F)^-1 (E + rho F B - B), and for q = ||rho F||_inf < 1 the
+/// Neumann series gives ||(I - rho F)^-1||_inf <= 1 / (1 - q), so the relative error
+///     ||B* - B||_inf / ||B||_inf <= r(B) max|E| / ((1 - q) max|B|) =: error_bound
+/// and the solvers stop when error_bound <= tolerance. q (stop_contraction) is that norm
+/// bound, max_i max_c rho_ic sum_j F_ij; where it is >= 1 (row sums above 1, analytic or
+/// hemicube form factors) the power-iteration estimate of the spectral radius stands in: an
+/// estimate of the asymptotic amplification, not a bound.
+/// Closed box, uniform rho and E (stiff-cases.md RAD-6), row sums 1, so q = rho: Jacobi from
+/// B^0 = E has B^k = E (1 - rho^(k+1)) / (1 - rho) and r(B^k) = rho^(k+1), so
+///     error_bound = rho^(k+1) / (1 - rho^(k+1)) = |B* - B^k| / B^k   (the bound is exact),
+/// and it stops after k = ceil(ln(tol / (1 + tol)) / ln rho) - 1 updates. The residual alone
+/// would be 1 - rho times smaller than the error relative to E (1e-3 at rho = 0.999): a
+/// residual test says nothing about the error unless scaled by 1 / (1 - q). `iterations`
+/// counts updates (Jacobi), sweeps (Gauss-Seidel) or shots (Southwell), never the initial
+/// guess. Southwell's residual is its unshot radiosity, so its test is the same bound.
 ///
 /// - jacobi: B^{k+1} = E + rho F B^k. Its residual is B^{k+1} - B^k, so each iteration costs
 ///   one matrix-vector product.
@@ -69,6 +81,8 @@ struct SolveResult {
     std::vector<double> history; ///< r after each iteration (history[0]: the initial guess)
     double rate = 0.0;           ///< observed residual ratio per iteration at the end (0: n.a.)
     double predicted_iterations = 0.0; ///< when stopped early: the predicted total
+    double contraction = 0.0; ///< q of the stopping test (stop_contraction)
+    double error_bound = 0.0; ///< relative error bound of B: r max|E| / ((1 - q) max|B|)
     std::string message;               ///< why it did not converge, in words
 };
 
@@ -80,6 +94,9 @@ double spectral_radius_bound(const System& sys);
 
 /// Power-iteration estimate of the spectral radius of diag(max_c rho) F (`steps` products).
 double spectral_radius_power(const System& sys, int steps);
+
+/// q of the stopping test: ||diag(rho) F||_inf when it is < 1, else spectral_radius_power.
+double stop_contraction(const System& sys);
 
 SolveResult solve(const System& sys, const SolveOptions& options);
 

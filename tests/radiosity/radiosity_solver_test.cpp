@@ -78,13 +78,14 @@ TEST(Furnace, ClosedBoxGivesEOverOneMinusRho) {
 }
 
 TEST(Furnace, JacobiIterationsMatchTheSpectralRadius) {
-    // RAD-6: Jacobi from B0 = E has relative residual rho^(k+1) after k updates, so it stops
-    // at k = ceil(ln tol / ln rho) - 1: 19, 131, 1374, 13808 for tol = 1e-6. Exact equality:
-    // ln tol / ln rho is not within 1e-3 of an integer for these rho (checked), so rounding of
-    // the residual (1e-15 relative) cannot move the count.
+    // RAD-6: Jacobi from B0 = E has relative residual rho^(k+1) after k updates and error
+    // bound rho^(k+1) / (1 - rho^(k+1)) (solver.h, exact here), so it stops at
+    // k = ceil(ln(tol / (1 + tol)) / ln rho) - 1: 19, 131, 1374, 13808 for tol = 1e-6. Exact
+    // equality: that quotient is not within 1e-3 of an integer for these rho (checked), so
+    // rounding of the residual (1e-15 relative) cannot move the count.
     constexpr double tol = 1e-6;
     for (double rho : {0.5, 0.9, 0.99, 0.999}) {
-        const double q = std::log(tol) / std::log(rho);
+        const double q = std::log(tol / (1.0 + tol)) / std::log(rho);
         ASSERT_GT(std::fabs(q - std::round(q)), 1e-3);
         const int64_t predicted = int64_t(std::ceil(q)) - 1;
         const SolveResult r = run(cube_system(rho, Rgb(1.0), Rgb(1.0)), SolverKind::jacobi, tol);
@@ -92,9 +93,58 @@ TEST(Furnace, JacobiIterationsMatchTheSpectralRadius) {
         // The observed rate is the spectral radius rho (F row-stochastic): to rounding.
         EXPECT_NEAR(r.rate, rho, 1e-9) << "rho " << rho;
         // Can fail: the prediction for a 1% larger albedo is a different count.
-        const double q2 = std::log(tol) / std::log(std::min(0.9999, rho * 1.01));
+        const double q2 = std::log(tol / (1.0 + tol)) / std::log(std::min(0.9999, rho * 1.01));
         EXPECT_NE(int64_t(std::ceil(q2)) - 1, r.iterations);
     }
+}
+
+TEST(StopRule, ErrorNotResidualIsBelowTheTolerance) {
+    // A dark emitter (rho 0, E = 1) whose light reaches a 99.9% pair of plates through a small
+    // factor: B_1, B_2 ~ 0.5 while max|B| = 1, and the pair's contraction q = 0.999 * 0.999 ~
+    // 0.998 amplifies a residual r into an error ~ r / (1 - q) = 500 r. A residual test at 1e-6
+    // stops with an error ~5e-4 (checked below by plain Jacobi); the error-bound test
+    // (solver.h) must give |B - B*| / max|B*| <= tol for every iterative solver.
+    System s;
+    s.n = 3;
+    s.F = {0.0, 1.0, 0.0,      // the emitter sees plate 1 only
+           1e-3, 0.0, 0.999,   // plate 1: a little back to the emitter, the rest to plate 2
+           0.0, 0.999, 0.0};   // plate 2: plate 1 (0.001 escapes)
+    s.area = {1.0, 1.0, 1.0};
+    s.rho = {Rgb(0.0), Rgb(0.999), Rgb(0.999)};
+    s.emission = {Rgb(1.0), Rgb(0.0), Rgb(0.0)};
+    constexpr double tol = 1e-6;
+    const SolveResult exact = run(s, SolverKind::direct, tol);
+    double bmax = 0;
+    for (const Rgb& b : exact.B) bmax = std::max(bmax, b.x);
+    auto error_of = [&](const std::vector<Rgb>& B) {
+        double e = 0;
+        for (size_t i = 0; i < B.size(); ++i) e = std::max(e, std::fabs(B[i].x - exact.B[i].x));
+        return e / bmax;
+    };
+    for (SolverKind k : {SolverKind::jacobi, SolverKind::gauss_seidel, SolverKind::southwell}) {
+        const SolveResult r = run(s, k, tol);
+        ASSERT_EQ(r.status, SolveStatus::converged) << solver_name(k) << " " << r.message;
+        std::printf("%-12s %6lld iterations, residual %.2e, error bound %.2e, error %.2e, q %.6f\n",
+                    solver_name(k), (long long)r.iterations, r.residual, r.error_bound,
+                    error_of(r.B), r.contraction);
+        EXPECT_LE(error_of(r.B), tol) << solver_name(k);
+        EXPECT_LE(error_of(r.B), r.error_bound * 1.0001) << solver_name(k); // it is a bound
+        EXPECT_LE(r.error_bound, tol) << solver_name(k);
+    }
+    // Can fail: Jacobi stopped by the residual alone misses the tolerance by ~500x.
+    std::vector<Rgb> B = s.emission, next(3);
+    for (int it = 0; it < 1000000; ++it) {
+        double res = 0;
+        for (int i = 0; i < 3; ++i) {
+            Rgb g(0.0);
+            for (int j = 0; j < 3; ++j) g += B[size_t(j)] * s.F[size_t(i * 3 + j)];
+            next[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * g;
+            res = std::max(res, std::fabs(next[size_t(i)].x - B[size_t(i)].x));
+        }
+        if (res <= tol) break;
+        B.swap(next);
+    }
+    EXPECT_GT(error_of(B), 100 * tol);
 }
 
 TEST(Furnace, GaussSeidelRateMatchesItsIterationMatrix) {
