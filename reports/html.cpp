@@ -193,6 +193,12 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
     h += "</table>";
 
     // 3. Per scene: plan, renders, references, probes, comparison cards.
+    // A render's status cell: ok, its error, and any warnings the method gave about its answer.
+    const auto render_status = [&](const RenderRecord& r) {
+        std::string st = r.ok ? "ok" : "<b>error</b><pre>" + esc(r.error) + "</pre>";
+        for (const auto& w : r.warnings) st += "<br><b>warning:</b> " + esc(w);
+        return st;
+    };
     for (const auto& s : run.scenes) {
         h += fmt::format("<h2 id=\"s-{}\">{} <small>({})</small></h2>", esc(s.name), esc(s.name), esc(s.file));
         h += fmt::format("<details><summary>plan</summary><pre>{}</pre></details>", esc(s.plan_text));
@@ -203,7 +209,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
             for (const auto& [k, v] : r.settings) settings += fmt::format("{}={} ", esc(k), esc(v));
             h += fmt::format("<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
                              "<td class=num>{}/{}</td><td><small>{}</small></td><td><small>{}</small></td></tr>",
-                             esc(r.method), r.ok ? "ok" : "<b>error</b><pre>" + esc(r.error) + "</pre>",
+                             esc(r.method), render_status(r),
                              num(r.wall_seconds), num(r.cpu_seconds), r.nan_values, r.inf_values, counters, settings);
         }
         h += "</table>";

@@ -105,7 +105,7 @@ json to_json(const RunRecord& run) {
             renders.push_back({{"method", r.method}, {"ok", r.ok}, {"error", r.error},
                                {"wall_seconds", r.wall_seconds}, {"cpu_seconds", r.cpu_seconds},
                                {"counters", numbers(r.counters)}, {"settings", r.settings},
-                               {"nan_values", r.nan_values}, {"inf_values", r.inf_values},
+                               {"warnings", r.warnings}, {"nan_values", r.nan_values}, {"inf_values", r.inf_values},
                                {"image_exr", r.image_exr}, {"image_png", r.image_png},
                                {"command", r.command}});
         js["renders"] = renders;

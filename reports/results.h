@@ -31,6 +31,7 @@ struct RenderRecord {
     double cpu_seconds = 0.0;
     std::map<std::string, double> counters;
     std::map<std::string, std::string> settings;
+    std::vector<std::string> warnings; ///< RenderResult::warnings
     int64_t nan_values = 0, inf_values = 0;
     std::string image_exr; ///< relative to the report folder
     std::string image_png;

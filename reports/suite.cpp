@@ -437,6 +437,7 @@ bool run_render_cell(const Registry& registry, SceneWork& w, size_t index, Image
     r.cpu_seconds = res->cpu_seconds;
     r.counters = res->counters;
     r.settings = res->settings;
+    r.warnings = res->warnings;
     r.nan_values = res->image.nan_count();
     r.inf_values = res->image.inf_count();
     r.image_exr = images.write(fmt::format("images/{}/{}.exr", w.scene.name, r.method), res->image);

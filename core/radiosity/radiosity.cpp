@@ -143,6 +143,12 @@ constexpr int default_hemicube_res = 256;
 // scene whatever the count; the count sets the noise of single entries (F_ij ~ 1/N_patches:
 // a 384-patch box gets ~1.5 rays a pair, averaged out over the row by the solve).
 constexpr int default_directions = 64;
+// The energy warning fires when the predicted error of the solution is above 1%: the tightest
+// radiosity tolerance of the suite is 1.5% (furnace-box.toml), so a prediction above 1% is
+// an error the comparisons may or may not catch. And only where the deficit is 4 standard
+// errors of the closure rays' sampling (false alarms 6e-5), so noise does not warn.
+constexpr double energy_warning_limit = 1e-2;
+constexpr double energy_warning_sigmas = 4.0;
 constexpr int default_samples = 9;
 constexpr double default_tolerance = 1e-6;
 constexpr int64_t default_max_iterations = 100000;
@@ -762,6 +768,76 @@ void hemisphere_row(const Model& model, const Scene& scene, const EmbreeScene& r
         }
 }
 
+/// The energy balance of F (issue 12): per patch i, the closure deficit
+///     d_i = 1 - (escaped_i + lost_i) / rays_i - sum_{j not a light} F_ij,
+/// the light a row loses (d > 0) or invents (d < 0) beyond what leaves the scene, with the
+/// closure measured by the patch's hemisphere rays (hemisphere_row; exact for
+/// form_factor = hemisphere, where d = 0 up to rounding). Area lights are left out: they are
+/// not geometry, their columns carry light the closure rays never see. A discrete solution
+/// with uniform deficit d is B = E / (1 - rho (1 - d)) for E / (1 - rho): relative error
+/// -rho d / (1 - q) to first order, q = rho (1 - d) the spectral radius; with k bounces the
+/// amplification is (1 - q^k) / (1 - q) instead.
+struct EnergyBalance {
+    double mean = 0.0;      ///< area-weighted mean d
+    double max_abs = 0.0;   ///< max |d_i|
+    double sigma = 0.0;     ///< standard error of `mean` from the closure rays' sampling
+    double escaped = 0.0;   ///< area-weighted fraction of closure rays that left the scene
+    double rho = 0.0;       ///< area-weighted albedo (max channel)
+    double predicted = 0.0; ///< predicted relative error of the solution
+};
+
+EnergyBalance energy_balance(const Model& model, const radiosity::System& sys,
+                             const std::vector<HemisphereCount>& closure, double q,
+                             int64_t bounces) {
+    EnergyBalance e;
+    const size_t n = size_t(sys.n);
+    double area = 0.0, var = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        if (model.faces[size_t(model.patches[i].face)].object < 0 || closure[i].rays == 0)
+            continue;
+        double sum = 0.0;
+        for (size_t j = 0; j < n; ++j)
+            if (model.faces[size_t(model.patches[j].face)].object >= 0) sum += sys.F[i * n + j];
+        const double open = double(closure[i].escaped + closure[i].lost) / double(closure[i].rays);
+        const double d = 1.0 - open - sum, a = sys.area[i];
+        e.mean += a * d;
+        e.escaped += a * double(closure[i].escaped) / double(closure[i].rays);
+        e.rho += a * max_component(sys.rho[i]);
+        e.max_abs = std::max(e.max_abs, std::abs(d));
+        var += a * a * open * (1.0 - open) / double(closure[i].rays);
+        area += a;
+    }
+    if (!(area > 0.0)) return e;
+    e.mean /= area;
+    e.escaped /= area;
+    e.rho /= area;
+    e.sigma = std::sqrt(var) / area;
+    const double amplification =
+        !(q < 1.0) ? std::numeric_limits<double>::infinity()
+        : bounces == all_bounces ? 1.0 / (1.0 - q)
+                                 : (1.0 - std::pow(q, double(bounces))) / (1.0 - q);
+    e.predicted = -e.rho * e.mean * amplification;
+    return e;
+}
+
+/// The warning for an energy balance whose predicted error is above energy_warning_limit and
+/// is not the closure rays' own noise (beyond energy_warning_sigmas standard errors).
+std::optional<std::string> energy_warning(const EnergyBalance& e, const std::string& kind,
+                                          double q) {
+    if (!(std::abs(e.predicted) > energy_warning_limit) ||
+        !(std::abs(e.mean) > energy_warning_sigmas * e.sigma))
+        return std::nullopt;
+    return fmt::format(
+        "energy balance: the {} form factors {} {:.3g}% of the light at every bounce (area-"
+        "weighted row-sum deficit d = {:.3g}, max |d| = {:.3g}, beyond the {:.3g}% that leaves "
+        "the scene); with albedo {:.3g} and spectral radius q = {:.4g} that predicts the "
+        "solution {:.3g}% too {} (rho d / (1 - q)), above the {:.0f}% this check allows; "
+        "form_factor = hemisphere conserves energy",
+        kind, e.mean > 0 ? "lose" : "invent", 100.0 * std::abs(e.mean), e.mean, e.max_abs,
+        100.0 * e.escaped, e.rho, q, 100.0 * std::abs(e.predicted),
+        e.predicted < 0 ? "dark" : "bright", 100.0 * energy_warning_limit);
+}
+
 SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
     auto it = o.values.find(k);
     if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
@@ -1087,9 +1163,12 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
         }
     });
     const double ff_seconds = ff_clock.wall_seconds();
-    int64_t ff_rays = 0;
+    int64_t ff_rays = 0, closure_rays = 0;
     for (int64_t r : row_rays)
         ff_rays += r;
+    if (!hemisphere)
+        for (const HemisphereCount& c : closure)
+            closure_rays += c.rays;
 
     // ---- first gather of delta lights, emission -----------------------------------------
     std::vector<int64_t> elem_rays(model.elements.size(), 0);
@@ -1410,6 +1489,15 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     int64_t shadow_rays = 0;
     for (int64_t r : elem_rays)
         shadow_rays += r;
+    const double radius = radiosity::spectral_radius_power(sys, 30);
+    const EnergyBalance balance = energy_balance(model, sys, closure, radius, bounce_cap);
+    if (auto w = energy_warning(balance, *ff, radius)) res.warnings.push_back(*w);
+    res.counters["energy_deficit_mean"] = balance.mean;
+    res.counters["energy_deficit_max"] = balance.max_abs;
+    res.counters["energy_deficit_sigma"] = balance.sigma;
+    res.counters["escaped_fraction"] = balance.escaped;
+    res.counters["predicted_energy_error"] = balance.predicted;
+    res.counters["rays_closure"] = double(closure_rays);
     res.counters["patches"] = double(n);
     res.counters["elements"] = double(model.elements.size());
     res.counters["elements_subdivided"] = double(split_count);
@@ -1426,7 +1514,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
     res.counters["bounces"] = double(bounce_cap); // -1: "all"
     res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
-    res.counters["spectral_radius_estimate"] = radiosity::spectral_radius_power(sys, 30);
+    res.counters["spectral_radius_estimate"] = radius;
     res.counters["convergence_rate"] = sol.rate;
     res.counters["row_sum_min"] = n ? row_min : 0.0;
     res.counters["row_sum_max"] = row_max;

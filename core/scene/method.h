@@ -57,6 +57,9 @@ struct RenderResult {
     double cpu_seconds = 0.0;
     std::map<std::string, double> counters; ///< rays by kind, nan_samples, triangles, ...
     std::map<std::string, std::string> settings; ///< every knob as it was used
+    /// What the method predicts is wrong with its own answer (e.g. radiosity's energy
+    /// balance), in words and numbers; shown in the report's render cell and results.json.
+    std::vector<std::string> warnings;
 };
 
 class Method {

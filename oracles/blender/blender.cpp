@@ -303,6 +303,10 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     return d;
 }
 
+namespace {
+constexpr int cycles_all_bounces = 1024; // the UI's and the Python API's hard maximum
+} // namespace
+
 Expected<int> blender_cycles_bounces(const Scene& scene) {
     const auto it = scene.check.settings.find("cycles");
     if (it == scene.check.settings.end()) return 0;
@@ -311,6 +315,9 @@ Expected<int> blender_cycles_bounces(const Scene& scene) {
     for (const auto& [k, v] : o.values)
         if (k != "bounces")
             return make_error(v.loc, fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces)", k));
+    // "all" (pathtrace's and radiosity's unbounded setting): Cycles' largest bounce count,
+    // 1024; its own Russian roulette ends paths long before in any scene with albedo < 1.
+    if (o.values.count("bounces") && o.values.at("bounces").text == "all") return cycles_all_bounces;
     auto b = o.get_int("bounces", 0, 0, 1000); // pathtrace's own range
     if (!b) return b.error();
     return int(*b);

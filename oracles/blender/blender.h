@@ -57,6 +57,8 @@ std::unique_ptr<Oracle> make_blender_oracle(BlenderEngine engine, const OracleCo
 /// than pathtrace sees (sheet 6, the furnace: Cycles k-1 = POV k); with bounces given, the
 /// materials' "multiple importance" (sample_as_light) is therefore switched off, so emissive
 /// surfaces are reached by BSDF rays only, as in pathtrace, and k counts the same for both.
+/// bounces = "all" (the unbounded setting of pathtrace and radiosity) gives k = 1024, Cycles'
+/// maximum; Cycles ends its paths by Russian roulette, so that is the converged series.
 /// Unknown keys and bad values: bad_input at the value's location.
 Expected<int> blender_cycles_bounces(const Scene& scene);
 

@@ -291,7 +291,10 @@ Expected<SdlRadiosity> povray_radiosity_settings(const Scene& scene, bool ci) {
                                                  "bounces, count, error_bound, area_light_grid)",
                                                  k));
     // POV's own limits: recursion_limit 1..20 (0 here = off), count up to its 4096 pool.
-    auto bounces = o.get_int("bounces", 0, 0, 20);
+    // "all" (unbounded, as pathtrace and radiosity read it) is POV's largest, 20: a documented
+    // limit (sdl.h), the series truncated after 20 bounces.
+    const bool all = o.values.count("bounces") && o.values.at("bounces").text == "all";
+    auto bounces = all ? Expected<int64_t>(int64_t(pov_max_recursion)) : o.get_int("bounces", 0, 0, 20);
     if (!bounces) return bounces.error();
     auto count = o.get_int("count", r.count, 1, 4096);
     if (!count) return count.error();

@@ -37,6 +37,9 @@ namespace cl {
 /// [check.settings.povray] bounces = N. N is POV's recursion_limit: with light sources it
 /// gives direct light plus N diffuse inter-reflections, the meaning of pathtrace `bounces`
 /// (sheet 6, "Bounce counting", measured in a furnace).
+/// POV-Ray's largest radiosity recursion_limit (its documentation: 1..20).
+inline constexpr int pov_max_recursion = 20;
+
 struct SdlRadiosity {
     int recursion_limit = 0;    ///< 0: no radiosity block at all
     int count = 200;            ///< gather rays per cache sample
@@ -51,7 +54,7 @@ struct SdlRadiosity {
 /// The settings POV-Ray reads from [check.settings.povray], for the quality:
 /// | key             | type  | default           | meaning                                     |
 /// |-----------------|-------|-------------------|---------------------------------------------|
-/// | bounces         | int   | 0 (no radiosity)  | 1..20: radiosity on, recursion_limit = bounces |
+/// | bounces         | int or "all" | 0 (no radiosity) | 1..20: radiosity on, recursion_limit = bounces; "all": 20, POV's maximum (a limit: the series stops after 20 bounces, a relative deficit rho^21, 0.81 at rho 0.99, so a high-albedo closed scene cannot be compared with "all") |
 /// | count           | int   | ci 200, full 1600 | gather rays per cache sample, 1..4096        |
 /// | error_bound     | float | ci 0.5, full 0.05 | POV error_bound, [1e-6, 10]                  |
 /// | area_light_grid | int   | ci 8, full 16     | N x N point lights per area light, 1..64     |
