@@ -22,6 +22,17 @@
 ///       F_ij = (1/n) sum_k sum_l cos cos (A_j/n) / (pi r^2 + A_j/n) V(x_k, y_l).
 ///   It stays bounded where patches touch (the plain point kernel diverges, RAD-5), at the
 ///   price of a bias there, measured in the tests.
+/// - hemisphere (the radiosity method's default, radiosity.cpp hemisphere_row; it needs the
+///   scene's patches to name what a ray hits, so it lives there): from each of patch i's
+///   sample points, cosine-distributed rays over the hemisphere (jittered strata, seeded by
+///   patch, point and stratum); F_ij = the fraction whose first hit is on patch j. Why it is
+///   the default: each ray lands somewhere exactly once, so a row sums to exactly 1 minus the
+///   fraction that escapes (or meets a side without patches). The other kinds estimate each
+///   F_ij separately and their row sums miss 1 by 1e-4 .. 1e-2; in a closed scene of albedo rho
+///   that deficit d is amplified to an error ~rho d / (1 - rho) of the solution (-29% at
+///   rho = 0.99 for raycast, scenes/stress/closed-box-99.toml). The hemisphere's price is
+///   noise in single entries (a few rays a pair) and reciprocity only on average; the noise
+///   is spatial (the image is blotchy at low `rays`), never a loss of energy.
 
 #include "core/math/vec.h"
 

@@ -8,10 +8,13 @@
 ///   bounding box of every face (objects and area lights) / patches_per_extent, so the mesh
 ///   of a scene does not depend on its unit: the same at 1e-4 and 1e4 scale (issue 12; an
 ///   absolute 0.25 m asked a 1e3-scaled calibration scene for 1e9 patches).
-/// - form_factor (raycast): raycast (Wallace disk kernel, n x n point pairs, Embree
-///   visibility), analytic (Lambert contour per point, one Embree visibility ray per point),
-///   hemicube (hemicube.h: item buffers drawn by core/raster's depth stage; one hemicube per
-///   sample point).
+/// - form_factor (hemisphere): hemisphere (cosine-distributed rays from each sample point,
+///   F_ij = the fraction that first hits patch j: rows sum to exactly 1 where the scene is
+///   closed, form_factor.h says why it is the default), raycast (Wallace disk kernel, n x n
+///   point pairs, Embree visibility), analytic (Lambert contour per point, one Embree
+///   visibility ray per point), hemicube (hemicube.h: item buffers drawn by core/raster's
+///   depth stage; one hemicube per sample point).
+/// - rays (64): hemisphere rays per sample point, g x g jittered strata (g = ceil(sqrt)).
 /// - hemicube_res (256): hemicube face resolution in pixels (sides res x res/2).
 /// - samples (9): points per patch for form factors and the first gather, rounded up to m x m.
 /// - solver (gauss-seidel): jacobi, gauss-seidel, southwell, direct (solver.h).
@@ -88,6 +91,11 @@
 /// solver adds one N x N LU. Above max_matrix_bytes the render is refused (bad_input at
 /// patch_size) before anything is allocated.
 ///
+/// Energy counters (energy_balance, issue 12): energy_deficit_mean / _max / _sigma (the
+/// closure deficit d of the rows, measured by each patch's hemisphere rays, which every kind
+/// casts: rays_closure for the kinds that do not use them as their rows), escaped_fraction,
+/// predicted_energy_error (-rho d / (1 - q)); above 1% it is also a warning of the render.
+/// error_bound and stop_contraction: the solver's stopping test (solver.h).
 /// Counters: patches, elements, elements_subdivided, form_factor_seconds, solve_seconds,
 /// rays_form_factor, rays_shadow (first gather), rays_shadow_display (direct = gather),
 /// rays_camera, solver_iterations, final_residual, bounces,

@@ -1,7 +1,8 @@
 #pragma once
 /// The `pathtrace` method: unbiased path tracing for diffuse global illumination on
 /// EmbreeScene (next-event estimation to every light, cosine-sampled continuation, exact
-/// bounce counts). See pathtrace.cpp for the parameter block and the conventions.
+/// bounce counts, or unbounded with Russian roulette for bounces = "all"). See pathtrace.cpp
+/// for the parameter block and the conventions.
 
 #include "core/scene/method.h"
 

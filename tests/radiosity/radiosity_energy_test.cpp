@@ -5,6 +5,7 @@
 // render is 16 x 16 pixels and 384 patches (~0.1 s): cheap enough for CI.
 
 #include "tests/radiosity/radiosity_test_util.h"
+#include "core/base/parallel.h"
 #include "core/radiosity/radiosity.h"
 
 #include <gtest/gtest.h>
@@ -59,6 +60,18 @@ TEST(ClosedBox, DefaultRadiosityConservesEnergy) {
         EXPECT_EQ(r.settings.at("bounces"), "all");
         EXPECT_EQ(r.counters.at("patches"), 384); // 2 m box / 8: 0.25 m patches, 8 x 8 a wall
     }
+}
+
+TEST(ClosedBox, HemisphereRowsAreTheSameBitsForOneAndTwoThreads) {
+    // Seeds by patch, point and stratum, never by thread: the golden holds on any machine.
+    const Scene s = load("scenes/stress/closed-box-99.toml");
+    set_thread_count(1);
+    const RenderResult a = render_with(RadiosityMethod{}, s, {});
+    set_thread_count(2);
+    const RenderResult b = render_with(RadiosityMethod{}, s, {});
+    set_thread_count(0);
+    ASSERT_TRUE(a.image.same_shape(b.image));
+    EXPECT_EQ(a.image.data(), b.image.data());
 }
 
 TEST(ClosedBox, RaycastDeficitIsWarnedWithItsPrediction) {
