@@ -78,6 +78,25 @@ TEST(PovraySettings, BadKeysAndValuesAreErrorsAtTheirLocation) {
     EXPECT_FALSE(oracle->check_settings({{"error_bound", value("nan")}}));
 }
 
+// bounces = "all" (pathtrace's and radiosity's unbounded setting): POV's largest
+// recursion_limit, 20 (sdl.h: a documented limit); Cycles' largest bounce count, 1024.
+TEST(PovraySettings, AllBouncesIsPovsMaximumRecursion) {
+    Scene s = load("scenes/radiosity/cornell-box.toml");
+    s.check.settings["povray"]["bounces"] = value("all");
+    auto o = povray_sdl_options(s, Quality::ci);
+    ASSERT_TRUE(o) << o.error().format();
+    EXPECT_EQ(o->radiosity.recursion_limit, 20);
+    EXPECT_FALSE(make_povray_oracle({})->check_settings({{"bounces", value("ALL")}}));
+}
+
+TEST(CyclesSettings, AllBouncesIsCyclesMaximum) {
+    Scene s = load("scenes/radiosity/cornell-box.toml");
+    s.check.settings["cycles"]["bounces"] = value("all");
+    const nlohmann::json d = blender_description(s, BlenderEngine::cycles, Quality::ci);
+    EXPECT_EQ(d["cycles"]["diffuse_bounces"], 1024);
+    EXPECT_EQ(d["cycles"]["max_bounces"], 1024 + 16);
+}
+
 // Cycles diffuse bounces follow [check.settings.cycles] bounces (the pathtrace meaning, see
 // blender.h); without it they stay 0 (direct light plus specular chains, as raytrace).
 TEST(CyclesSettings, BouncesReachTheDescription) {
