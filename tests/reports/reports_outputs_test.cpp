@@ -62,6 +62,23 @@ TEST(Results, JsonKeepsInfinityAndNanAsStringsAndRoundTrips) {
     EXPECT_TRUE(std::isnan(back->scenes[0].comparisons[1].value));
 }
 
+// A method's warnings about its own answer (RenderResult::warnings, e.g. radiosity's energy
+// balance) reach results.json and the render cell of the HTML report.
+TEST(Results, RenderWarningsReachJsonAndHtml) {
+    RunRecord run = sample_run();
+    RenderRecord r;
+    r.method = "radiosity";
+    r.ok = true;
+    r.warnings = {"energy balance: predicts the solution 28.8% too dark"};
+    run.scenes[0].renders.push_back(r);
+    const nlohmann::json j = to_json(run);
+    const auto& renders = j["scenes"][0]["renders"];
+    EXPECT_EQ(renders.back()["warnings"][0], r.warnings[0]);
+    const std::string h = render_html(run, {});
+    EXPECT_NE(h.find("<b>warning:</b> energy balance: predicts the solution 28.8% too dark"),
+              std::string::npos);
+}
+
 TEST(Junit, FailureElementAndEscaping) {
     const std::string x = render_junit(sample_run());
     EXPECT_NE(x.find("<failure message=\"max_abs = 0.1 &gt; 0\""), std::string::npos) << x;
