@@ -144,6 +144,7 @@ int cmd_render(const Registry& registry, const CommandArgs& a) {
                             r->image.height(), r->wall_seconds, r->cpu_seconds, a.output));
     if (nans || infs) std::fprintf(stderr, "  non-finite values: %lld NaN, %lld Inf (kept, not hidden)\n",
                                    (long long)nans, (long long)infs);
+    for (const auto& w : r->warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
     for (const auto& p : probes)
         std::fprintf(stderr, "  probe (%d, %d): %s got %.7g %.7g %.7g expected %.7g %.7g %.7g (worst rel %.3g, tol %.3g)\n",
                      p.x, p.y, p.pass ? "pass" : "FAIL", p.got[0], p.got[1], p.got[2], p.expected[0], p.expected[1],
@@ -163,6 +164,7 @@ int cmd_render(const Registry& registry, const CommandArgs& a) {
         json counters = json::object();
         for (const auto& [k, v] : r->counters) counters[k] = number(v);
         j["counters"] = counters;
+        j["warnings"] = r->warnings;
         j["aovs"] = aov_files;
         json jp = json::array();
         for (const auto& p : probes)

@@ -194,6 +194,19 @@ TEST(Cli, RenderPassesCalibrationProbesAndWritesJson) {
     EXPECT_TRUE(fs::exists(s / "out.exr"));
 }
 
+// A method's warning about its own answer is printed and in the JSON (issue 12: the raycast
+// form factors of a 99% closed box lose 0.4% a bounce, -29% in the image). ~1 s: 384 patches.
+TEST(Cli, RenderPrintsTheMethodsEnergyWarning) {
+    Scratch s;
+    const Result r = s.crosslight("render '" + (k_source / "scenes/stress/closed-box-99.toml").string() +
+                               "' --method radiosity --set form_factor=raycast -o out.exr --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("warning: energy balance: the raycast form factors lose"), std::string::npos) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j["warnings"].size(), 1u);
+    EXPECT_NE(j["warnings"][0].get<std::string>().find("too dark"), std::string::npos);
+}
+
 // validate writes the report, JUnit and one history row per run; a later malformed run exits 2
 // and leaves the earlier report and history exactly as they were.
 TEST(Cli, ValidateWritesReportJunitHistoryAndBadInputKeepsThem) {
