@@ -846,6 +846,136 @@ std::optional<std::string> energy_warning(const EnergyBalance& e, const std::str
         e.predicted < 0 ? "dark" : "bright", 100.0 * energy_warning_limit);
 }
 
+/// The form-factor stage's settings (render's knobs).
+struct FormFactorSetup {
+    FormFactorKind kind = FormFactorKind::raycast; ///< raycast or analytic (pairwise kinds)
+    bool hemisphere = true, hemicube = false;
+    int hemicube_res = 0, nsamples = 0, directions = 0;
+};
+
+/// The form-factor stage's results: the sample points of every patch (the later stages gather
+/// with them), F (row-major), form-factor rays per row and each row's closure rays.
+struct FormFactorResult {
+    std::vector<std::vector<Vec3>> points;
+    std::vector<double> F;
+    std::vector<int64_t> row_rays;
+    std::vector<HemisphereCount> closure;
+    std::vector<Polygon> all_polys; ///< hemicube inputs (also for the subdivision pass)
+    std::vector<int> all_ids, all_faces;
+    std::vector<uint8_t> two_sided;
+};
+
+/// The "form factors" pass: F for every patch pair by the chosen kind, and every row's
+/// closure by its hemisphere rays (the energy diagnostics).
+FormFactorResult form_factors(const Model& model, const Scene& scene, const EmbreeScene& rt,
+                              const radiosity::Visibility& visible, const FormFactorSetup& o) {
+    const size_t n = model.patches.size();
+    const FormFactorKind kind = o.kind;
+    const bool hemisphere = o.hemisphere, hemicube = o.hemicube;
+    const int nsamples = o.nsamples;
+    FormFactorResult out;
+    std::vector<std::vector<Vec3>>& points = out.points;
+    points.resize(n);
+    for (size_t i = 0; i < n; ++i)
+        points[i] = radiosity::sample_points(model.patches[i].poly, nsamples);
+    out.F.assign(n * n, 0.0);
+    out.row_rays.assign(n, 0);
+    std::vector<double>& F = out.F;
+    std::vector<int64_t>& row_rays = out.row_rays;
+    // Hemicube inputs: both sides of a surface share its id (the face a point lies on is not
+    // drawn from it, neither side), and a two-sided patch is drawn only from its front.
+    std::vector<Polygon>& all_polys = out.all_polys;
+    std::vector<int>& all_ids = out.all_ids;
+    std::vector<int>& all_faces = out.all_faces;
+    std::vector<uint8_t>& two_sided = out.two_sided;
+    all_polys.resize(n);
+    all_ids.resize(n);
+    all_faces.resize(n);
+    two_sided.resize(n);
+    for (size_t j = 0; j < n; ++j) {
+        const Face& f = model.faces[size_t(model.patches[j].face)];
+        all_polys[j] = model.patches[j].poly;
+        all_ids[j] = int(j);
+        all_faces[j] = f.back ? f.twin : model.patches[j].face;
+        two_sided[j] = f.twin >= 0 ? 1 : 0;
+    }
+    out.closure.assign(n, HemisphereCount{});
+    std::vector<HemisphereCount>& closure = out.closure;
+    std::vector<size_t> light_columns;
+    for (size_t j = 0; j < n; ++j)
+        if (model.faces[size_t(model.patches[j].face)].object < 0) light_columns.push_back(j);
+    parallel_for(int64_t(n), 1, [&](int64_t b, int64_t e) {
+        std::unique_ptr<radiosity::Hemicube> hc;
+        if (hemicube) hc = std::make_unique<radiosity::Hemicube>(o.hemicube_res);
+        std::vector<double> row;
+        std::vector<double> scratch;
+        for (int64_t i = b; i < e; ++i) {
+            const Patch& pi = model.patches[size_t(i)];
+            // The closure of the row (escaped and lost rays), for the energy diagnostics; with
+            // form_factor = hemisphere these rays are the row itself.
+            double* hrow = F.data() + size_t(i) * n;
+            if (!hemisphere) {
+                scratch.assign(n, 0.0);
+                hrow = scratch.data();
+            }
+            hemisphere_row(model, scene, rt, size_t(i), points[size_t(i)], o.directions, hrow,
+                           closure[size_t(i)]);
+            if (hemisphere) {
+                // Area lights are not geometry: their columns by the raycast kernel.
+                for (size_t j : light_columns)
+                    F[size_t(i) * n + j] = radiosity::patch_form_factor(
+                        pi.poly, points[size_t(i)], model.patches[j].poly, points[j],
+                        FormFactorKind::raycast, visible, row_rays[size_t(i)]);
+                row_rays[size_t(i)] += closure[size_t(i)].rays;
+                continue;
+            }
+            if (hemicube) {
+                // One hemicube per sample point, each weighted 1/n: the area average of the
+                // point factors (the hemicube at the centre alone is the samples = 1 case).
+                row.assign(n, 0.0);
+                const auto& pts = points[size_t(i)];
+                for (const Vec3& x : pts)
+                    hc->accumulate(x, pi.poly.normal, all_polys, all_ids, all_faces[size_t(i)],
+                                   all_faces, 1.0 / double(pts.size()), row, two_sided);
+                std::copy(row.begin(), row.end(), F.begin() + i * int64_t(n));
+                continue;
+            }
+            std::vector<Vec3> fine_i; // built on the first near pair of the row
+            for (size_t j = 0; j < n; ++j) {
+                const Patch& pj = model.patches[j];
+                // Coplanar (the same face, or its other side): F = 0.
+                if (pj.face == pi.face || pj.face == model.faces[size_t(pi.face)].twin) continue;
+                // RAD-5: where patches are closer than near_pair_reach patch diameters the
+                // point kernel varies across the patch and the m x m rule is coarse (a
+                // touching pair's reciprocity was 1.7e-2 at 16 points): refine that pair.
+                const double diam = std::sqrt(2.0 * std::max(pi.poly.area, pj.poly.area));
+                const bool near =
+                    length(pi.poly.centroid - pj.poly.centroid) < near_pair_reach * diam;
+                if (near) {
+                    // analytic: 16x receiver points (the contour is exact at each, and the
+                    // far end only aims the visibility ray); raycast: 4x points at both ends
+                    // (16x point pairs, so the double sum's cost stays bounded).
+                    const int refine =
+                        kind == FormFactorKind::analytic ? near_refinement : near_refinement / 4;
+                    if (fine_i.empty())
+                        fine_i = radiosity::sample_points(pi.poly, nsamples * refine);
+                    const std::vector<Vec3> fine_j =
+                        kind == FormFactorKind::analytic
+                            ? points[j]
+                            : radiosity::sample_points(pj.poly, nsamples * refine);
+                    F[size_t(i) * n + j] = radiosity::patch_form_factor(
+                        pi.poly, fine_i, pj.poly, fine_j, kind, visible, row_rays[size_t(i)]);
+                    continue;
+                }
+                F[size_t(i) * n + j] =
+                    radiosity::patch_form_factor(pi.poly, points[size_t(i)], pj.poly, points[j],
+                                                 kind, visible, row_rays[size_t(i)]);
+            }
+        }
+    });
+    return out;
+}
+
 SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
     auto it = o.values.find(k);
     if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
@@ -1078,98 +1208,24 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
 
     // ---- form factors -----------------------------------------------------------------
     const Stopwatch ff_clock;
-    std::vector<std::vector<Vec3>> points(n);
-    for (size_t i = 0; i < n; ++i)
-        points[i] = radiosity::sample_points(model.patches[i].poly, nsamples);
+    FormFactorSetup ffs;
+    ffs.kind = kind;
+    ffs.hemisphere = hemisphere;
+    ffs.hemicube = hemicube;
+    ffs.hemicube_res = int(*hemicube_res);
+    ffs.nsamples = nsamples;
+    ffs.directions = int(*directions);
+    FormFactorResult ffr = form_factors(model, scene, rt, visible, ffs);
+    const std::vector<std::vector<Vec3>>& points = ffr.points;
+    const std::vector<int64_t>& row_rays = ffr.row_rays;
+    const std::vector<HemisphereCount>& closure = ffr.closure;
+    const std::vector<Polygon>& all_polys = ffr.all_polys;
+    const std::vector<int>& all_ids = ffr.all_ids;
+    const std::vector<int>& all_faces = ffr.all_faces;
+    const std::vector<uint8_t>& two_sided = ffr.two_sided;
     radiosity::System sys;
     sys.n = int(n);
-    sys.F.assign(n * n, 0.0);
-    std::vector<int64_t> row_rays(n, 0);
-    std::vector<Polygon> all_polys(n);
-    // Hemicube inputs: both sides of a surface share its id (the face a point lies on is not
-    // drawn from it, neither side), and a two-sided patch is drawn only from its front.
-    std::vector<int> all_ids(n), all_faces(n);
-    std::vector<uint8_t> two_sided(n);
-    for (size_t j = 0; j < n; ++j) {
-        const Face& f = model.faces[size_t(model.patches[j].face)];
-        all_polys[j] = model.patches[j].poly;
-        all_ids[j] = int(j);
-        all_faces[j] = f.back ? f.twin : model.patches[j].face;
-        two_sided[j] = f.twin >= 0 ? 1 : 0;
-    }
-    std::vector<HemisphereCount> closure(n);
-    std::vector<size_t> light_columns;
-    for (size_t j = 0; j < n; ++j)
-        if (model.faces[size_t(model.patches[j].face)].object < 0) light_columns.push_back(j);
-    parallel_for(int64_t(n), 1, [&](int64_t b, int64_t e) {
-        std::unique_ptr<radiosity::Hemicube> hc;
-        if (hemicube) hc = std::make_unique<radiosity::Hemicube>(int(*hemicube_res));
-        std::vector<double> row;
-        std::vector<double> scratch;
-        for (int64_t i = b; i < e; ++i) {
-            const Patch& pi = model.patches[size_t(i)];
-            // The closure of the row (escaped and lost rays), for the energy diagnostics; with
-            // form_factor = hemisphere these rays are the row itself.
-            double* hrow = sys.F.data() + size_t(i) * n;
-            if (!hemisphere) {
-                scratch.assign(n, 0.0);
-                hrow = scratch.data();
-            }
-            hemisphere_row(model, scene, rt, size_t(i), points[size_t(i)], int(*directions), hrow,
-                           closure[size_t(i)]);
-            if (hemisphere) {
-                // Area lights are not geometry: their columns by the raycast kernel.
-                for (size_t j : light_columns)
-                    sys.F[size_t(i) * n + j] = radiosity::patch_form_factor(
-                        pi.poly, points[size_t(i)], model.patches[j].poly, points[j],
-                        FormFactorKind::raycast, visible, row_rays[size_t(i)]);
-                row_rays[size_t(i)] += closure[size_t(i)].rays;
-                continue;
-            }
-            if (hemicube) {
-                // One hemicube per sample point, each weighted 1/n: the area average of the
-                // point factors (the hemicube at the centre alone is the samples = 1 case).
-                row.assign(n, 0.0);
-                const auto& pts = points[size_t(i)];
-                for (const Vec3& x : pts)
-                    hc->accumulate(x, pi.poly.normal, all_polys, all_ids, all_faces[size_t(i)],
-                                   all_faces, 1.0 / double(pts.size()), row, two_sided);
-                std::copy(row.begin(), row.end(), sys.F.begin() + i * int64_t(n));
-                continue;
-            }
-            std::vector<Vec3> fine_i; // built on the first near pair of the row
-            for (size_t j = 0; j < n; ++j) {
-                const Patch& pj = model.patches[j];
-                // Coplanar (the same face, or its other side): F = 0.
-                if (pj.face == pi.face || pj.face == model.faces[size_t(pi.face)].twin) continue;
-                // RAD-5: where patches are closer than near_pair_reach patch diameters the
-                // point kernel varies across the patch and the m x m rule is coarse (a
-                // touching pair's reciprocity was 1.7e-2 at 16 points): refine that pair.
-                const double diam = std::sqrt(2.0 * std::max(pi.poly.area, pj.poly.area));
-                const bool near =
-                    length(pi.poly.centroid - pj.poly.centroid) < near_pair_reach * diam;
-                if (near) {
-                    // analytic: 16x receiver points (the contour is exact at each, and the
-                    // far end only aims the visibility ray); raycast: 4x points at both ends
-                    // (16x point pairs, so the double sum's cost stays bounded).
-                    const int refine =
-                        kind == FormFactorKind::analytic ? near_refinement : near_refinement / 4;
-                    if (fine_i.empty())
-                        fine_i = radiosity::sample_points(pi.poly, nsamples * refine);
-                    const std::vector<Vec3> fine_j =
-                        kind == FormFactorKind::analytic
-                            ? points[j]
-                            : radiosity::sample_points(pj.poly, nsamples * refine);
-                    sys.F[size_t(i) * n + j] = radiosity::patch_form_factor(
-                        pi.poly, fine_i, pj.poly, fine_j, kind, visible, row_rays[size_t(i)]);
-                    continue;
-                }
-                sys.F[size_t(i) * n + j] =
-                    radiosity::patch_form_factor(pi.poly, points[size_t(i)], pj.poly, points[j],
-                                                 kind, visible, row_rays[size_t(i)]);
-            }
-        }
-    });
+    sys.F = std::move(ffr.F);
     const double ff_seconds = ff_clock.wall_seconds();
     int64_t ff_rays = 0, closure_rays = 0;
     for (int64_t r : row_rays)
