@@ -976,6 +976,42 @@ FormFactorResult form_factors(const Model& model, const Scene& scene, const Embr
     return out;
 }
 
+/// The "solve" pass: with bounces = "all" the discrete system by the solver knob (its status
+/// tells whether it converged); with k, exactly k Jacobi updates from B'^(0) = S (B'^(m) holds
+/// m indirect bounces; k = 0: B' = S, direct light only). `feed` is the B' that the indirect
+/// term R = rho F feed is gathered from (parameter block): the solution, or the (k-1)-th
+/// iterate (zeros for k = 0).
+radiosity::SolveResult solve_pass(const radiosity::System& sys, const radiosity::SolveOptions& so,
+                                  int64_t bounce_cap, std::vector<Rgb>& feed) {
+    const size_t n = size_t(sys.n);
+    radiosity::SolveResult sol;
+    if (bounce_cap == all_bounces) {
+        sol = radiosity::solve(sys, so);
+        feed = sol.B;
+        return sol;
+    }
+    std::vector<Rgb> cur = sys.emission, next(n);
+    feed.assign(n, Rgb(0.0));
+    for (int64_t m = 0; m < bounce_cap; ++m) {
+        parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i) {
+                Rgb g(0.0);
+                const double* row = sys.F.data() + size_t(i) * n;
+                for (size_t j = 0; j < n; ++j)
+                    g += cur[j] * row[j];
+                next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * g;
+            }
+        });
+        if (m + 1 == bounce_cap) feed = cur;
+        std::swap(cur, next);
+    }
+    sol.B = std::move(cur);
+    sol.ambient_display.assign(n, Rgb(0.0));
+    sol.iterations = bounce_cap;
+    sol.residual = radiosity::relative_residual(sys, sol.B);
+    return sol;
+}
+
 SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
     auto it = o.values.find(k);
     if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
@@ -1284,41 +1320,13 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     so.kind = skind;
     so.tolerance = *tolerance;
     so.max_iterations = *max_it;
-    radiosity::SolveResult sol;
-    // feed: the B' that the indirect term R = rho F feed is gathered from (parameter block):
-    // the solution, or with bounces = k the (k-1)-th Jacobi iterate.
     std::vector<Rgb> feed;
-    if (bounce_cap == all_bounces) {
-        sol = radiosity::solve(sys, so);
-        if (sol.status != radiosity::SolveStatus::converged)
-            return make_error(knob_loc(options, "solver", scene),
-                              fmt::format("radiosity solver {} did not converge ({}): {}",
-                                          radiosity::solver_name(skind),
-                                          radiosity::status_name(sol.status), sol.message));
-        feed = sol.B;
-    } else {
-        // Exactly k Jacobi updates from B'^(0) = S: B'^(m) holds m indirect bounces. k = 0:
-        // B' = S and nothing is fed to the indirect term (direct light only).
-        std::vector<Rgb> cur = sys.emission, next(n);
-        feed.assign(n, Rgb(0.0));
-        for (int64_t m = 0; m < bounce_cap; ++m) {
-            parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
-                for (int64_t i = b; i < e; ++i) {
-                    Rgb g(0.0);
-                    const double* row = sys.F.data() + size_t(i) * n;
-                    for (size_t j = 0; j < n; ++j)
-                        g += cur[j] * row[j];
-                    next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * g;
-                }
-            });
-            if (m + 1 == bounce_cap) feed = cur;
-            std::swap(cur, next);
-        }
-        sol.B = std::move(cur);
-        sol.ambient_display.assign(n, Rgb(0.0));
-        sol.iterations = bounce_cap;
-        sol.residual = radiosity::relative_residual(sys, sol.B);
-    }
+    radiosity::SolveResult sol = solve_pass(sys, so, bounce_cap, feed);
+    if (sol.status != radiosity::SolveStatus::converged)
+        return make_error(knob_loc(options, "solver", scene),
+                          fmt::format("radiosity solver {} did not converge ({}): {}",
+                                      radiosity::solver_name(skind),
+                                      radiosity::status_name(sol.status), sol.message));
     const double solve_seconds = solve_clock.wall_seconds();
 
     // R_i = rho_i sum_j F_ij feed_j (+ the Southwell ambient): what gather displays.
@@ -1573,8 +1581,10 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.counters["rays_shadow_display"] = double(display_shadow_rays.load());
     res.counters["solver_iterations"] = double(sol.iterations);
     res.counters["final_residual"] = sol.residual;
-    res.counters["error_bound"] = sol.error_bound;     // solver.h: residual / (1 - q), relative
-    res.counters["stop_contraction"] = sol.contraction; // q of that bound
+    if (bounce_cap == all_bounces) { // k bounces: truncated on purpose, no solver bound
+        res.counters["error_bound"] = sol.error_bound;     // solver.h: residual / (1 - q)
+        res.counters["stop_contraction"] = sol.contraction; // q of that bound
+    }
     res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
     res.counters["bounces"] = double(bounce_cap); // -1: "all"
     res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
