@@ -311,6 +311,7 @@ double loader_render_seconds(const std::string& log) {
         sum += std::stod((*it)[1].str());
     return n > 0 ? sum / n : 0.0;
 }
+constexpr int cycles_all_bounces = 1024; // the UI's and the Python API's hard maximum
 } // namespace
 
 Expected<int> blender_cycles_bounces(const Scene& scene) {
@@ -322,6 +323,9 @@ Expected<int> blender_cycles_bounces(const Scene& scene) {
         if (k != "bounces" && k != "samples")
             return make_error(v.loc,
                               fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces, samples)", k));
+    // "all" (pathtrace's and radiosity's unbounded setting): Cycles' largest bounce count,
+    // 1024; its own Russian roulette ends paths long before in any scene with albedo < 1.
+    if (o.values.count("bounces") && o.values.at("bounces").text == "all") return cycles_all_bounces;
     auto b = o.get_int("bounces", 0, 0, 1000); // pathtrace's own range
     if (!b) return b.error();
     return int(*b);
