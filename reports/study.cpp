@@ -93,6 +93,28 @@ bool has_knob(const Method& m, const std::string& name) {
     return std::any_of(k.begin(), k.end(), [&](const Knob& x) { return x.name == name; });
 }
 
+/// The index of the rendered point that is most accurate by its knobs' declarations: the
+/// highest value of the cost axes (raising them buys accuracy), the first cost axis first; the
+/// last rendered point among equals (and when no axis is a cost axis).
+std::optional<size_t> most_accurate_point(const Method& m, const Sweep& sweep,
+                                          const std::vector<std::vector<Image>>& images) {
+    const auto knobs = m.knobs();
+    auto accuracy = [&](size_t i) {
+        std::vector<double> key;
+        for (size_t a = 0; a < sweep.axes.size(); ++a) {
+            const Knob* k = find_knob(knobs, sweep.axes[a]);
+            if (!k || !k->cost_axis) continue;
+            const auto v = parse_number(value_of(sweep.combos[i][a]));
+            key.push_back(v ? *v : -INFINITY); // a word ("scene") ranks below every number
+        }
+        return key;
+    };
+    std::optional<size_t> best;
+    for (size_t i = 0; i < images.size(); ++i)
+        if (!images[i].empty() && (!best || accuracy(i) >= accuracy(*best))) best = i;
+    return best;
+}
+
 bool names_knob(const std::vector<std::string>& kvs, const std::string& knob) {
     return std::any_of(kvs.begin(), kvs.end(), [&](const std::string& kv) { return knob_of(kv) == knob; });
 }
@@ -279,6 +301,15 @@ std::string settings_text(const std::vector<std::string>& s) { return fmt::forma
 
 } // namespace
 
+bool numeric_axis(const Method& m, const std::string& knob, const std::vector<std::string>& values) {
+    const auto knobs = m.knobs();
+    const Knob* k = find_knob(knobs, knob);
+    const bool numbers = std::all_of(values.begin(), values.end(),
+                                     [](const std::string& v) { return parse_number(v).has_value(); });
+    if (!k || k->type == KnobType::text) return numbers; // legacy: undeclared type
+    return k->numeric() && numbers;                      // a word ("all") is no point on an axis
+}
+
 std::vector<StudyFit> fit_study(const StudyOutcome& o) {
     std::vector<StudyFit> fits;
     for (size_t a = 0; a < o.axes.size(); ++a) {
@@ -286,8 +317,8 @@ std::vector<StudyFit> fit_study(const StudyOutcome& o) {
             StudyFit f;
             f.axis = o.axes[a];
             f.against = o.axes[a];
-            f.fit.reason = "categorical: the values are not numbers, so the points are grouped by value "
-                           "and never fitted";
+            f.fit.reason = "categorical: a choice or on/off knob (or a word among the values), so the "
+                           "points are grouped by value and never fitted";
             fits.push_back(f);
             continue;
         }
@@ -358,9 +389,8 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
     }
     StudyOutcome out;
     out.axes = sweep->axes;
-    for (const auto& values : sweep->values)
-        out.numeric.push_back(std::all_of(values.begin(), values.end(),
-                                          [](const std::string& v) { return parse_number(v).has_value(); }));
+    for (size_t a = 0; a < sweep->axes.size(); ++a)
+        out.numeric.push_back(numeric_axis(*m, sweep->axes[a], sweep->values[a]));
     const bool seeded = has_knob(*m, "seed") && !names_knob(o.sets, "seed") &&
                         std::find(out.axes.begin(), out.axes.end(), "seed") == out.axes.end();
     out.repeat = o.repeat > 0 ? o.repeat : k_default_study_repeat;
@@ -380,19 +410,16 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
                      p.runs.size(), p.error.empty() ? "" : " (failed)");
         out.points.push_back(std::move(p));
     }
-    if (!*truth) {
-        for (size_t i = images.size(); i-- > 0;)
-            if (!images[i].empty()) {
-                Truth t;
-                t.image = images[i].front();
-                t.name = fmt::format("{} at {} (no truth oracle runs on this scene; the last sweep point stands "
-                                     "in, so its own error reads 0)",
-                                     o.method, settings_text(out.points[i].settings));
-                t.how = "not known: the truth is the study's own last point";
-                *truth = std::move(t);
-                break;
-            }
-    }
+    if (!*truth)
+        if (const auto i = most_accurate_point(*m, *sweep, images)) {
+            Truth t;
+            t.image = images[*i].front();
+            t.name = fmt::format("{} at {} (no truth oracle runs on this scene; the most accurate sweep point "
+                                 "stands in, so its own error reads 0)",
+                                 o.method, settings_text(out.points[*i].settings));
+            t.how = "not known: the truth is the study's own most accurate point";
+            *truth = std::move(t);
+        }
     if (*truth) {
         out.truth = (*truth)->name;
         out.truth_rmse = (*truth)->rmse;

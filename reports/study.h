@@ -66,6 +66,12 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
                                      const StudyRequest& request,
                                      const Reference* plan_truth = nullptr);
 
+/// Whether a swept knob is a numeric axis (fitted) or categorical (grouped), from the knob's
+/// declaration: integer and real knobs are numeric, choice and on/off knobs categorical, whatever
+/// the values look like; a numeric knob swept over its word ("all", "scene") is categorical. A
+/// legacy `text` knob (core/scene/knob.h) is numeric when every value is a number.
+bool numeric_axis(const Method& method, const std::string& knob, const std::vector<std::string>& values);
+
 /// The fits of every axis of a measured study (measure_study calls it; exposed for tests).
 std::vector<StudyFit> fit_study(const StudyOutcome& outcome);
 

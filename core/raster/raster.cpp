@@ -191,6 +191,17 @@ struct Frame {
     std::vector<uint8_t> shadow_light; ///< per scene light: 1 when shaded through a slot
     std::vector<ShadowSlot> slots;     ///< shadow-casting lights
     std::vector<int> receiver;         ///< per object: planar receiver index, or -1
+    // Decoded knobs and the camera (decode_knobs, set_up_camera).
+    shadows::ShadowSettings shadow_settings;
+    VolumeMode volume_mode = VolumeMode::zfail;
+    int width = 0, height = 0; ///< pixels
+    double aspect = 1.0;
+    Mat4 view, view_proj, vp; ///< world to eye, to clip; clip to the sample raster
+    // Geometry (load_geometry).
+    size_t vertex_count = 0;                              ///< the meshes' own vertices
+    std::vector<std::pair<uint32_t, uint32_t>> sources;   ///< (object, triangle) per triangle
+    std::vector<std::shared_ptr<const Texture>> textures; ///< owns what `texture` points to
+    int open_meshes = 0; ///< shadows = volume: meshes with per-triangle volumes, over lights
     double at(uint32_t v, int k) const { return attr[size_t(v) * size_t(n_attr) + size_t(k)]; }
 };
 
@@ -461,24 +472,33 @@ std::string RasterMethod::description() const {
            "flat/Gouraud/Phong shading, mipmapped textures, supersampling";
 }
 
-std::vector<Knob> RasterMethod::knobs() const {
+std::vector<Knob> raster_knobs() {
     std::vector<Knob> k = {
-        {"shading", "phong", "flat, gouraud, phong"},
-        {"visibility", "zbuffer", "zbuffer, painter (depth sort, no depth test)"},
-        {"depth", "reversed",
-         "standard (LESS, clear 1) or reversed (GREATER, clear 0) float depth"},
-        {"filter", "scene", "texture filter: scene, nearest, bilinear, trilinear"},
-        {"samples", "scene",
-         "pixel samples: ordered nx x ny grid (lights.h strata_grid), box resolve",
-         KnobKind::pixel_samples},
-        {"wireframe", "off", "on: add the wireframe AOV (Bresenham lines of every drawn triangle)"},
+        Knob::choice("shading", {"flat", "gouraud", "phong"}, "phong", "shading model (shading.h)"),
+        Knob::choice("visibility", {"zbuffer", "painter"}, "zbuffer",
+                     "zbuffer, or painter (depth sort, no depth test)"),
+        Knob::choice("depth", {"standard", "reversed"}, "reversed",
+                     "standard (LESS, clear 1) or reversed (GREATER, clear 0) float depth"),
+        Knob::choice("filter", {"scene", "nearest", "bilinear", "trilinear"}, "scene",
+                     "texture filter (scene: each material's own)"),
+        Knob::integer("samples", 1, max_samples_knob, "scene",
+                      "pixel samples: ordered nx x ny grid (lights.h strata_grid), box resolve; "
+                      "scene: image.samples")
+            .or_word("scene")
+            .per_pixel()
+            .costly()
+            .with_unit("samples per pixel"),
+        Knob::boolean("wireframe", false,
+                      "on: add the wireframe AOV (Bresenham lines of every drawn triangle)"),
     };
     for (Knob& s : shadows::shadow_knobs())
         k.push_back(std::move(s));
-    k.push_back({"volume_mode", "zfail",
-                 "zfail, zpass: stencil counting of shadows = volume (shadow_pass.h)"});
+    k.push_back(Knob::choice("volume_mode", {"zfail", "zpass"}, "zfail",
+                             "stencil counting of shadows = volume (shadow_pass.h)"));
     return k;
 }
+
+std::vector<Knob> RasterMethod::knobs() const { return raster_knobs(); }
 
 /// The scene's [check.settings.raster] value of a knob, or "".
 std::string scene_setting(const Scene& scene, const std::string& knob) {
@@ -573,74 +593,60 @@ std::vector<Pass> RasterMethod::passes(const Scene& scene) const {
     return p;
 }
 
-Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& options) const {
-    const Stopwatch clock;
-    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
-    auto shading = options.get_choice("shading", "phong", {"flat", "gouraud", "phong"});
-    if (!shading) return shading.error();
-    auto visibility = options.get_choice("visibility", "zbuffer", {"zbuffer", "painter"});
-    if (!visibility) return visibility.error();
-    auto depth = options.get_choice("depth", "reversed", {"standard", "reversed"});
-    if (!depth) return depth.error();
-    auto filter =
-        options.get_choice("filter", "scene", {"scene", "nearest", "bilinear", "trilinear"});
-    if (!filter) return filter.error();
-    auto wireframe = options.get_choice("wireframe", "off", {"off", "on"});
-    if (!wireframe) return wireframe.error();
-    auto shadow_settings = shadows::parse_shadow_settings(options);
-    if (!shadow_settings) return shadow_settings.error();
-    auto volume_mode = options.get_choice("volume_mode", "zfail", {"zfail", "zpass"});
-    if (!volume_mode) return volume_mode.error();
-    Options opt = options;
-    if (auto it = opt.values.find("samples"); it != opt.values.end() && it->second.text == "scene")
-        opt.values.erase(it);
-    auto spp = opt.get_int("samples", scene.image.samples, 1, max_samples_knob);
-    if (!spp) return spp.error();
-    const int W = scene.image.width, H = scene.image.height;
-    if (W < 1 || H < 1) return make_error(scene.camera.loc, "image size must be at least 1 x 1");
+namespace {
 
-    Frame f;
-    f.scene = &scene;
-    f.shading = *shading == "flat"      ? ShadingMode::flat
-                : *shading == "gouraud" ? ShadingMode::gouraud
-                                        : ShadingMode::phong;
-    f.painter = *visibility == "painter";
-    f.depth = *depth == "standard" ? DepthMode::standard : DepthMode::reversed;
-    if (*filter == "nearest") f.filter_override = TexFilter::nearest;
-    if (*filter == "bilinear") f.filter_override = TexFilter::bilinear;
-    if (*filter == "trilinear") f.filter_override = TexFilter::trilinear;
-    const StrataGrid grid = strata_grid(int(*spp));
+// ---- the stages of render(), in the order of passes() -----------------------------------------
+
+/// Knob decoding: the frame's modes and sample grid from raster's parsed knobs.
+void decode_knobs(Frame& f, const KnobValues& k, const Scene& scene) {
+    const std::string& shading = k.choice("shading");
+    f.shading = shading == "flat"      ? ShadingMode::flat
+                : shading == "gouraud" ? ShadingMode::gouraud
+                                       : ShadingMode::phong;
+    f.painter = k.choice("visibility") == "painter";
+    f.depth = k.choice("depth") == "standard" ? DepthMode::standard : DepthMode::reversed;
+    const std::string& filter = k.choice("filter");
+    if (filter == "nearest") f.filter_override = TexFilter::nearest;
+    if (filter == "bilinear") f.filter_override = TexFilter::bilinear;
+    if (filter == "trilinear") f.filter_override = TexFilter::trilinear;
+    const int64_t spp = k.is_word("samples") ? scene.image.samples : k.integer("samples");
+    const StrataGrid grid = strata_grid(int(spp));
     f.nx = grid.nx;
     f.ny = grid.ny;
-    f.sw = W * f.nx;
-    f.sh = H * f.ny;
-    const int N = f.nx * f.ny;
+    f.width = scene.image.width;
+    f.height = scene.image.height;
+    f.sw = f.width * f.nx;
+    f.sh = f.height * f.ny;
+    f.shadow_settings = shadows::shadow_settings_from(k);
+    f.volume_mode = k.choice("volume_mode") == "zpass" ? VolumeMode::zpass : VolumeMode::zfail;
+}
+
+/// The camera's transforms for the sample raster.
+void set_up_camera(Frame& f, const Scene& scene) {
     const Camera& cam = scene.camera;
     const CameraFrame frame = camera_frame(cam.position, cam.look_at, cam.up);
     f.ortho = cam.type == CameraType::orthographic;
     f.eye = cam.position;
     f.forward = frame.forward;
-    const double aspect = double(W) / double(H);
-    const Mat4 view = look_at(cam.position, cam.look_at, cam.up);
-    const Mat4 proj = f.ortho ? orthographic(cam.height, aspect, cam.near, cam.far)
-                              : perspective(cam.fov, aspect, cam.near, cam.far);
-    const Mat4 view_proj = proj * view;
-    const Mat4 vp = viewport(f.sw, f.sh);
+    f.aspect = double(f.width) / double(f.height);
+    f.view = look_at(cam.position, cam.look_at, cam.up);
+    const Mat4 proj = f.ortho ? orthographic(cam.height, f.aspect, cam.near, cam.far)
+                              : perspective(cam.fov, f.aspect, cam.near, cam.far);
+    f.view_proj = proj * f.view;
+    f.vp = viewport(f.sw, f.sh);
+}
 
-    // Geometry and textures.
-    std::vector<std::shared_ptr<const Texture>> textures;
+/// "transform and clip", first half: every object tessellated (world space), textures decoded.
+Status load_geometry(Frame& f, const Scene& scene) {
     f.texture.assign(scene.materials.size(), nullptr);
     for (size_t i = 0; i < scene.materials.size(); ++i) {
         const Material& m = scene.materials[i];
         if (!m.texture) continue;
         auto t = texture_of(*m.texture); // the loader's decoded copy
         if (!t) return t.error();
-        textures.push_back(*t);
-        f.texture[i] = textures.back().get();
+        f.textures.push_back(*t);
+        f.texture[i] = f.textures.back().get();
     }
-    std::vector<uint32_t>& vertex_base = f.vertex_base;
-    std::vector<std::pair<uint32_t, uint32_t>> sources;
-    size_t vertex_count = 0;
     for (size_t i = 0; i < scene.objects.size(); ++i) {
         auto mesh = tessellate(scene.objects[i]);
         if (!mesh) {
@@ -651,127 +657,160 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         f.meshes.push_back(std::move(*mesh));
         f.material.push_back(material_of(scene, scene.objects[i]));
         f.cull.push_back(culls_back_faces(scene, scene.objects[i], f.meshes.back()) ? 1 : 0);
-        vertex_base.push_back(uint32_t(vertex_count));
-        vertex_count += f.meshes.back().positions.size();
+        f.vertex_base.push_back(uint32_t(f.vertex_count));
+        f.vertex_count += f.meshes.back().positions.size();
         for (size_t t = 0; t < f.meshes.back().triangle_count(); ++t)
-            sources.push_back({uint32_t(i), uint32_t(t)});
+            f.sources.push_back({uint32_t(i), uint32_t(t)});
     }
-    if (vertex_count >= extra_bit)
+    if (f.vertex_count >= extra_bit)
         return make_error(SourceLoc{scene.file.string(), 0, 0},
-                          fmt::format("{} vertices: raster indexes at most 2^31", vertex_count));
+                          fmt::format("{} vertices: raster indexes at most 2^31", f.vertex_count));
+    return Ok{};
+}
 
-    // Shadow passes (shadow_pass.h), before shading: maps, stencils, planar masks.
+/// The homogeneous position of a point or directional light (area lights have none: w = 0, 0).
+Vec4 light_h(const Light& light) {
+    if (const auto* d = std::get_if<DirectionalLight>(&light.shape))
+        return shadows::directional_light_h(d->direction);
+    if (const auto* pl = std::get_if<PointLight>(&light.shape))
+        return shadows::point_light_h(pl->position);
+    if (const auto* sl = std::get_if<SpotLight>(&light.shape))
+        return shadows::point_light_h(sl->position);
+    return Vec4();
+}
+
+/// "shadows", planning: the technique a light's slot uses (a fallback with its reason), or a
+/// bad_input error for an area light under a technique raster cannot draw it with.
+Expected<ShadowSlot> plan_shadow_slot(const Frame& f, const Scene& scene, size_t li) {
+    const Light& light = scene.lights[li];
+    const shadows::ShadowSettings& settings = f.shadow_settings;
+    ShadowSlot slot;
+    slot.light = int(li);
+    slot.technique = settings.technique;
+    const bool area = std::holds_alternative<AreaLight>(light.shape);
+    if (area && settings.technique != shadows::Technique::map)
+        return make_error(light.loc.known() ? light.loc : SourceLoc{scene.file.string(), 0, 0},
+                          fmt::format("light {} is an area light: raster renders it only "
+                                      "with shadows = map (soft = pcss for penumbrae)",
+                                      light_label(scene, li)));
+    if (slot.technique == shadows::Technique::volume && (area || f.ortho)) {
+        slot.technique = shadows::Technique::map;
+        slot.fallback = area ? "volume: an area light has no single centre of projection"
+                             : "volume: an orthographic camera has no infinite far plane";
+    }
+    if (slot.technique == shadows::Technique::planar && area) {
+        slot.technique = shadows::Technique::map;
+        slot.fallback = "planar: an area light has no single centre of projection";
+    }
+    return slot;
+}
+
+/// The scene's depth under the infinite-far projection, made once for all volume slots.
+struct InfiniteDepth {
+    std::vector<float> depth;
+    Mat4 view_proj;
+};
+
+/// "shadows", planar: one mask per receiver quad of the samples the light's projection of every
+/// other object's triangles covers.
+void fill_planar_slot(const Frame& f, const std::vector<int>& receivers, const Vec4& lh,
+                      ShadowSlot& slot) {
+    const Mat4& view_proj = f.view_proj;
+    const Mat4 vpp = viewport(f.sw, f.sh);
+    std::vector<ClipVertex> poly, scratch;
+    for (const int r : receivers) {
+        // The receiver's plane from its tessellated (world-space) triangle.
+        const TriangleMesh& rm = f.meshes[size_t(r)];
+        const Vec3 r0(rm.positions[rm.indices[0]]), r1(rm.positions[rm.indices[1]]),
+            r2(rm.positions[rm.indices[2]]);
+        const shadows::Plane plane =
+            shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
+        std::vector<uint8_t> mask(size_t(f.sw) * size_t(f.sh), 0);
+        for (size_t o = 0; o < f.meshes.size(); ++o) {
+            if (int(o) == r) continue;
+            const TriangleMesh& m = f.meshes[o];
+            for (size_t t = 0; t < m.triangle_count(); ++t) {
+                std::array<Vec3, 3> tri;
+                for (int k = 0; k < 3; ++k)
+                    tri[size_t(k)] = Vec3(m.positions[m.indices[3 * t + size_t(k)]]);
+                // The lit side: the plane's side the light is on.
+                shadows::Plane lit = plane;
+                if (lit.eval(lh) < 0) lit = {-plane.n, -plane.d};
+                const std::vector<Vec3> poly3 = shadows::planar_shadow_polygon(tri, lit, lh, true);
+                for (size_t k = 1; k + 1 < poly3.size(); ++k) {
+                    const Vec4 c[3] = {view_proj * Vec4(poly3[0], 1.0),
+                                       view_proj * Vec4(poly3[k], 1.0),
+                                       view_proj * Vec4(poly3[k + 1], 1.0)};
+                    rasterize_clip_triangle(c, vpp, f.sw, f.sh, f.depth, poly, scratch,
+                                            [&](int x, int y, double, bool) {
+                                                mask[size_t(y) * size_t(f.sw) + size_t(x)] = 1;
+                                            });
+                }
+            }
+        }
+        slot.planar.push_back(std::move(mask));
+    }
+}
+
+/// "shadows": shadow-slot planning and the passes before shading (shadow_pass.h): maps,
+/// stencils, planar masks, one slot per shadow-casting light.
+Status shadow_passes(Frame& f, const Scene& scene) {
+    const shadows::ShadowSettings& settings = f.shadow_settings;
     f.shadow_light.assign(scene.lights.size(), 0);
     f.receiver.assign(scene.objects.size(), -1);
-    int open_meshes = 0;
     for (size_t li = 0; li < scene.lights.size(); ++li)
         if (std::holds_alternative<AreaLight>(scene.lights[li].shape) &&
-            shadow_settings->technique == shadows::Technique::none)
+            settings.technique == shadows::Technique::none)
             return make_error(scene.lights[li].loc,
                               fmt::format("light {} is an area light: raster renders it only "
                                           "with shadows = map and soft = pcss",
                                           light_label(scene, li)));
-    if (shadow_settings->technique != shadows::Technique::none) {
-        const shadows::Bounds3 bounds = shadows::bounds_of(f.meshes);
-        std::vector<float> scene_depth_inf;
-        Mat4 view_proj_inf;
-        std::vector<int> receivers; // object indices of the quads
-        for (size_t i = 0; i < scene.objects.size(); ++i)
-            if (std::holds_alternative<Quad>(scene.objects[i].shape)) {
-                f.receiver[i] = int(receivers.size());
-                receivers.push_back(int(i));
-            }
-        for (size_t li = 0; li < scene.lights.size(); ++li) {
-            const Light& light = scene.lights[li];
-            if (!light.shadows) continue;
-            ShadowSlot slot;
-            slot.light = int(li);
-            slot.technique = shadow_settings->technique;
-            const bool area = std::holds_alternative<AreaLight>(light.shape);
-            if (area && shadow_settings->technique != shadows::Technique::map)
-                return make_error(light.loc.known() ? light.loc
-                                                    : SourceLoc{scene.file.string(), 0, 0},
-                                  fmt::format("light {} is an area light: raster renders it only "
-                                              "with shadows = map (soft = pcss for penumbrae)",
-                                              light_label(scene, li)));
-            if (slot.technique == shadows::Technique::volume && (area || f.ortho)) {
-                slot.technique = shadows::Technique::map;
-                slot.fallback = area ? "volume: an area light has no single centre of projection"
-                                     : "volume: an orthographic camera has no infinite far plane";
-            }
-            if (slot.technique == shadows::Technique::planar && area) {
-                slot.technique = shadows::Technique::map;
-                slot.fallback = "planar: an area light has no single centre of projection";
-            }
-            Vec4 lh;
-            if (const auto* d = std::get_if<DirectionalLight>(&light.shape))
-                lh = shadows::directional_light_h(d->direction);
-            else if (const auto* pl = std::get_if<PointLight>(&light.shape))
-                lh = shadows::point_light_h(pl->position);
-            else if (const auto* sl = std::get_if<SpotLight>(&light.shape))
-                lh = shadows::point_light_h(sl->position);
-            if (slot.technique == shadows::Technique::map) {
-                Expected<shadows::LightView> lv = shadows::light_view_for(light, bounds);
-                if (!lv) return lv.error();
-                slot.map.emplace(std::move(*lv), shadow_settings->map_size);
-                fill_shadow_map(*slot.map, f.meshes);
-                slot.bias = shadows::bias_for(*slot.map, *shadow_settings);
-                slot.filter = shadows::filter_for(scene, int(li), *shadow_settings);
-            } else if (slot.technique == shadows::Technique::volume) {
-                if (scene_depth_inf.empty()) {
-                    view_proj_inf = shadows::infinite_perspective(cam.fov, aspect, cam.near) * view;
-                    scene_depth_inf =
-                        render_depth(f.meshes, view_proj_inf, f.sw, f.sh, DepthMode::standard);
-                }
-                slot.stencil = stencil_shadow_pass(
-                    f.meshes, lh, view_proj_inf, f.sw, f.sh, scene_depth_inf,
-                    *volume_mode == "zpass" ? VolumeMode::zpass : VolumeMode::zfail, &open_meshes);
-            } else {
-                const Mat4 vpp = viewport(f.sw, f.sh);
-                std::vector<ClipVertex> poly, scratch;
-                for (const int r : receivers) {
-                    const Quad& quad = std::get<Quad>(scene.objects[size_t(r)].shape);
-                    (void)quad;
-                    // The receiver's plane from its tessellated (world-space) triangle.
-                    const TriangleMesh& rm = f.meshes[size_t(r)];
-                    const Vec3 r0(rm.positions[rm.indices[0]]), r1(rm.positions[rm.indices[1]]),
-                        r2(rm.positions[rm.indices[2]]);
-                    const shadows::Plane plane =
-                        shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
-                    std::vector<uint8_t> mask(size_t(f.sw) * size_t(f.sh), 0);
-                    for (size_t o = 0; o < f.meshes.size(); ++o) {
-                        if (int(o) == r) continue;
-                        const TriangleMesh& m = f.meshes[o];
-                        for (size_t t = 0; t < m.triangle_count(); ++t) {
-                            std::array<Vec3, 3> tri;
-                            for (int k = 0; k < 3; ++k)
-                                tri[size_t(k)] = Vec3(m.positions[m.indices[3 * t + size_t(k)]]);
-                            // The lit side: the plane's side the light is on.
-                            shadows::Plane lit = plane;
-                            if (lit.eval(lh) < 0) lit = {-plane.n, -plane.d};
-                            const std::vector<Vec3> poly3 =
-                                shadows::planar_shadow_polygon(tri, lit, lh, true);
-                            for (size_t k = 1; k + 1 < poly3.size(); ++k) {
-                                const Vec4 c[3] = {view_proj * Vec4(poly3[0], 1.0),
-                                                   view_proj * Vec4(poly3[k], 1.0),
-                                                   view_proj * Vec4(poly3[k + 1], 1.0)};
-                                rasterize_clip_triangle(
-                                    c, vpp, f.sw, f.sh, f.depth, poly, scratch,
-                                    [&](int x, int y, double, bool) {
-                                        mask[size_t(y) * size_t(f.sw) + size_t(x)] = 1;
-                                    });
-                            }
-                        }
-                    }
-                    slot.planar.push_back(std::move(mask));
-                }
-            }
-            f.shadow_light[li] = 1;
-            f.slots.push_back(std::move(slot));
+    if (settings.technique == shadows::Technique::none) return Ok{};
+    const shadows::Bounds3 bounds = shadows::bounds_of(f.meshes);
+    InfiniteDepth inf;
+    std::vector<int> receivers; // object indices of the quads
+    for (size_t i = 0; i < scene.objects.size(); ++i)
+        if (std::holds_alternative<Quad>(scene.objects[i].shape)) {
+            f.receiver[i] = int(receivers.size());
+            receivers.push_back(int(i));
         }
+    for (size_t li = 0; li < scene.lights.size(); ++li) {
+        const Light& light = scene.lights[li];
+        if (!light.shadows) continue;
+        Expected<ShadowSlot> slot = plan_shadow_slot(f, scene, li);
+        if (!slot) return slot.error();
+        const Vec4 lh = light_h(light);
+        if (slot->technique == shadows::Technique::map) {
+            Expected<shadows::LightView> lv = shadows::light_view_for(light, bounds);
+            if (!lv) return lv.error();
+            slot->map.emplace(std::move(*lv), settings.map_size);
+            fill_shadow_map(*slot->map, f.meshes);
+            slot->bias = shadows::bias_for(*slot->map, settings);
+            slot->filter = shadows::filter_for(scene, int(li), settings);
+        } else if (slot->technique == shadows::Technique::volume) {
+            if (inf.depth.empty()) {
+                const Camera& cam = scene.camera;
+                inf.view_proj = shadows::infinite_perspective(cam.fov, f.aspect, cam.near) * f.view;
+                inf.depth = render_depth(f.meshes, inf.view_proj, f.sw, f.sh, DepthMode::standard);
+            }
+            slot->stencil = stencil_shadow_pass(f.meshes, lh, inf.view_proj, f.sw, f.sh,
+                                                inf.depth, f.volume_mode, &f.open_meshes);
+        } else {
+            fill_planar_slot(f, receivers, lh, *slot);
+        }
+        f.shadow_light[li] = 1;
+        f.slots.push_back(std::move(*slot));
     }
+    return Ok{};
+}
 
-    // Vertex stage.
+/// "transform and clip", vertex stage: clip positions, attributes and, under Gouraud shading, the
+/// per-vertex light (each shadow-casting light apart).
+void transform_vertices(Frame& f, const Scene& scene) {
+    const size_t vertex_count = f.vertex_count;
+    const std::vector<uint32_t>& vertex_base = f.vertex_base;
+    const Mat4& view_proj = f.view_proj;
+    const Mat4& vp = f.vp;
     const int n_attr = f.shading == ShadingMode::gouraud ? max_attributes : base_attributes;
     f.n_attr = n_attr;
     f.clip.resize(vertex_count);
@@ -835,6 +874,16 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         });
     }
 
+}
+
+/// "transform and clip" and "back-face culling", triangle stage: clipping, culling and fixed-point
+/// setup in parallel chunks, merged in order; the painter's sort. Returns the stage's counts.
+Expected<Counts> set_up_triangles(Frame& f, const Scene& scene) {
+    const auto& sources = f.sources;
+    const std::vector<uint32_t>& vertex_base = f.vertex_base;
+    const Mat4& view = f.view;
+    const Mat4& vp = f.vp;
+    const int n_attr = f.n_attr;
     // Triangle stage: fixed chunks, merged in chunk order (deterministic for any thread count).
     const int64_t n_chunks = (int64_t(sources.size()) + chunk_triangles - 1) / chunk_triangles;
     std::vector<ChunkOut> chunks(static_cast<size_t>(n_chunks));
@@ -870,6 +919,19 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
         std::stable_sort(f.tris.begin(), f.tris.end(),
                          [](const SetupTri& a, const SetupTri& b) { return a.key > b.key; });
 
+    return totals;
+}
+
+/// Triangle indices per screen tile, in draw order.
+struct Bins {
+    int tiles_x = 0, tiles_y = 0;
+    int tile_sx = 0, tile_sy = 0; ///< tile size in samples
+    std::vector<std::vector<uint32_t>> bins;
+};
+
+/// "rasterization", binning: each set-up triangle into the tiles its bounding box touches.
+Bins bin_triangles(const Frame& f) {
+    const int W = f.width, H = f.height;
     // Binning: triangle indices per tile, in draw order.
     const int tiles_x = (W + tile_pixels - 1) / tile_pixels,
               tiles_y = (H + tile_pixels - 1) / tile_pixels;
@@ -883,11 +945,26 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                 bins[size_t(ty) * size_t(tiles_x) + size_t(tx)].push_back(uint32_t(i));
     }
 
-    RenderResult res;
-    res.image = Image(W, H, 3);
-    Image coverage(W, H, 1), depth_aov(W, H, 1);
+    return {tiles_x, tiles_y, tile_sx, tile_sy, std::move(bins)};
+}
+
+/// The frame's per-pixel outputs.
+struct Target {
+    Image image, coverage, depth;
+    std::vector<Image> shadow; ///< per slot
+};
+
+/// "rasterization", "texture sampling" and "anti-aliasing", per tile: visibility into the tile's
+/// sample buffer, deferred shading of the visible samples, then the box resolve to pixels.
+/// Returns the stage's counts.
+Counts rasterize_and_shade(const Frame& f, const Scene& scene, const Bins& binned, Target& out) {
+    const int W = f.width, H = f.height, N = f.nx * f.ny;
+    const int tiles_x = binned.tiles_x, tile_sx = binned.tile_sx, tile_sy = binned.tile_sy;
+    const auto& bins = binned.bins;
     const size_t n_slots = f.slots.size();
-    std::vector<Image> shadow_aov(n_slots, Image(W, H, 1));
+    Image& coverage = out.coverage;
+    Image& depth_aov = out.depth;
+    std::vector<Image>& shadow_aov = out.shadow;
     std::vector<Counts> tile_counts(bins.size());
     parallel_for(int64_t(bins.size()), 1, [&](int64_t b, int64_t e) {
         // Per-thread tile buffers, reused across tiles and frames (contents never carry over:
@@ -972,59 +1049,95 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
                         }
                     for (size_t s = 0; s < n_slots && s < 16; ++s)
                         shadow_aov[s].at(px, py, 0) = float(vsum[s] * inv);
-                    res.image.set_rgb(px, py, Vec3f(sum * inv));
+                    out.image.set_rgb(px, py, Vec3f(sum * inv));
                     coverage.at(px, py, 0) = float(cov * inv);
                     depth_aov.at(px, py, 0) = float(dsum * inv);
                 }
         }
     });
+    Counts totals;
     for (const Counts& c : tile_counts)
         for (int k = 0; k < counter_count; ++k)
             totals.n[k] += c.n[k];
+    return totals;
+}
 
-    if (*wireframe == "on") {
-        Image wire(W, H, 1);
-        std::vector<std::array<int, 2>> px;
-        for (const SetupTri& t : f.tris)
-            for (int k = 0; k < 3; ++k) {
-                const WindowVertex &a = f.wins[t.v[k]], &b = f.wins[t.v[(k + 1) % 3]];
-                px.clear();
-                bresenham(a.x / f.nx, a.y / f.ny, b.x / f.nx, b.y / f.ny, px);
-                for (const auto& q : px)
-                    if (q[0] >= 0 && q[0] < W && q[1] >= 0 && q[1] < H)
-                        wire.at(q[0], q[1], 0) = 1.0f;
-            }
-        res.aovs["wireframe"] = std::move(wire);
-    }
-    res.aovs["coverage"] = std::move(coverage);
-    for (size_t s = 0; s < n_slots && s < 16; ++s)
-        res.aovs["shadow:" + light_label(scene, size_t(f.slots[s].light))] =
-            std::move(shadow_aov[s]);
-    res.aovs["depth"] = std::move(depth_aov);
-    for (int k = 0; k < counter_count; ++k)
-        res.counters[counter_names[k]] = double(totals.n[k]);
-    res.settings["shading"] = *shading;
-    res.settings["visibility"] = *visibility;
-    res.settings["depth"] = *depth;
-    res.settings["filter"] = *filter;
-    res.settings["samples"] = fmt::format("{}", N);
-    res.settings["wireframe"] = *wireframe;
+/// The wireframe AOV: Bresenham lines of every drawn triangle, in pixels.
+Image wireframe_aov(const Frame& f) {
+    const int W = f.width, H = f.height;
+    Image wire(W, H, 1);
+    std::vector<std::array<int, 2>> px;
+    for (const SetupTri& t : f.tris)
+        for (int k = 0; k < 3; ++k) {
+            const WindowVertex &a = f.wins[t.v[k]], &b = f.wins[t.v[(k + 1) % 3]];
+            px.clear();
+            bresenham(a.x / f.nx, a.y / f.ny, b.x / f.nx, b.y / f.ny, px);
+            for (const auto& q : px)
+                if (q[0] >= 0 && q[0] < W && q[1] >= 0 && q[1] < H)
+                    wire.at(q[0], q[1], 0) = 1.0f;
+        }
+    return wire;
+}
+
+/// Every knob as it was used: the declarations' echo, samples as the grid's count (a "scene"
+/// resolved), and the technique each shadow-casting light got.
+void echo_settings(const Frame& f, const Scene& scene, const KnobValues& knobs,
+                   RenderResult& res) {
+    echo_knobs(knobs, res.settings);
+    res.settings["samples"] = fmt::format("{}", f.nx * f.ny);
     const char* const tech_names[] = {"none", "map", "volume", "planar"};
-    res.settings["shadows"] = tech_names[int(shadow_settings->technique)];
-    res.settings["map_size"] = fmt::format("{}", shadow_settings->map_size);
-    res.settings["bias"] =
-        *options.get_choice("bias", "slope", {"constant", "slope", "normal", "receiver"});
-    res.settings["pcf"] = fmt::format("{}", shadow_settings->filter.width);
-    res.settings["soft"] =
-        shadow_settings->filter.kind == shadows::FilterKind::pcss ? "pcss" : "off";
-    res.settings["volume_mode"] = *volume_mode;
     for (const ShadowSlot& slot : f.slots) {
         std::string v = tech_names[int(slot.technique)];
         if (!slot.fallback.empty()) v += " (fallback from " + slot.fallback + ")";
         res.settings["shadows:" + light_label(scene, size_t(slot.light))] = v;
     }
-    if (open_meshes > 0) res.counters["shadow_volume_open_meshes"] = double(open_meshes);
     res.settings["threads"] = fmt::format("{}", thread_count());
+}
+
+/// The outputs, counters and settings of a finished frame.
+RenderResult assemble(const Frame& f, const Scene& scene, const KnobValues& knobs, Target& out,
+                      const Counts& totals) {
+    RenderResult res;
+    res.image = std::move(out.image);
+    if (knobs.boolean("wireframe")) res.aovs["wireframe"] = wireframe_aov(f);
+    res.aovs["coverage"] = std::move(out.coverage);
+    for (size_t s = 0; s < f.slots.size() && s < 16; ++s)
+        res.aovs["shadow:" + light_label(scene, size_t(f.slots[s].light))] =
+            std::move(out.shadow[s]);
+    res.aovs["depth"] = std::move(out.depth);
+    for (int k = 0; k < counter_count; ++k)
+        res.counters[counter_names[k]] = double(totals.n[k]);
+    echo_settings(f, scene, knobs, res);
+    if (f.open_meshes > 0) res.counters["shadow_volume_open_meshes"] = double(f.open_meshes);
+    return res;
+}
+
+} // namespace
+
+Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& options) const {
+    const Stopwatch clock;
+    if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
+    const Expected<KnobValues> knobs = knob_values(*this, options);
+    if (!knobs) return knobs.error();
+    if (scene.image.width < 1 || scene.image.height < 1)
+        return make_error(scene.camera.loc, "image size must be at least 1 x 1");
+    Frame f;
+    f.scene = &scene;
+    decode_knobs(f, *knobs, scene);
+    set_up_camera(f, scene);
+    if (Status s = load_geometry(f, scene); !s) return s.error();
+    if (Status s = shadow_passes(f, scene); !s) return s.error();
+    transform_vertices(f, scene);
+    Expected<Counts> totals = set_up_triangles(f, scene);
+    if (!totals) return totals.error();
+    const Bins bins = bin_triangles(f);
+    const int W = f.width, H = f.height;
+    Target out{Image(W, H, 3), Image(W, H, 1), Image(W, H, 1),
+               std::vector<Image>(f.slots.size(), Image(W, H, 1))};
+    const Counts shaded = rasterize_and_shade(f, scene, bins, out);
+    for (int k = 0; k < counter_count; ++k)
+        totals->n[k] += shaded.n[k];
+    RenderResult res = assemble(f, scene, *knobs, out, *totals);
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();
     return res;

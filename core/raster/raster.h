@@ -19,6 +19,10 @@ class RasterMethod final : public Method {
     Expected<RenderResult> render(const Scene& scene, const Options& options) const override;
 };
 
+/// Raster's knob declarations (RasterMethod::knobs()): also what the OpenGL oracle reads the
+/// scene's [check.settings.raster] with, so the twins agree on names, ranges and defaults.
+std::vector<Knob> raster_knobs();
+
 /// Factory for the method table (reports/registry.cpp).
 std::unique_ptr<Method> make_raster_method();
 

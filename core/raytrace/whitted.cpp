@@ -327,11 +327,21 @@ std::string RaytraceMethod::description() const {
 
 std::vector<Knob> RaytraceMethod::knobs() const {
     return {
-        {"depth", fmt::format("{}", default_depth), "max specular bounces (reflection/refraction)"},
-        {"samples", "scene", "pixel samples (1 = pixel centre; N: stratified jittered)",
-         KnobKind::pixel_samples},
-        {"light_samples", fmt::format("{}", default_light_samples),
-         "points per area light per shading point (stratified grid)"},
+        Knob::integer("depth", 0, max_depth_knob, fmt::format("{}", default_depth),
+                      "max specular bounces (reflection/refraction)")
+            .costly(),
+        Knob::integer("samples", 1, max_samples_knob, "scene",
+                      "pixel samples (1 = pixel centre; N: stratified jittered); scene: "
+                      "image.samples")
+            .or_word("scene")
+            .per_pixel()
+            .costly()
+            .with_unit("samples per pixel"),
+        Knob::integer("light_samples", 1, max_samples_knob,
+                      fmt::format("{}", default_light_samples),
+                      "points per area light per shading point (stratified grid)")
+            .costly()
+            .with_unit("points per area light"),
     };
 }
 
@@ -390,17 +400,11 @@ std::vector<Pass> RaytraceMethod::passes(const Scene& scene) const {
 Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
-    auto depth = options.get_int("depth", default_depth, 0, max_depth_knob);
-    if (!depth) return depth.error();
-    int64_t spp_fallback = scene.image.samples;
-    Options opt = options;
-    if (auto it = opt.values.find("samples"); it != opt.values.end() && it->second.text == "scene")
-        opt.values.erase(it);
-    auto spp = opt.get_int("samples", spp_fallback, 1, max_samples_knob);
-    if (!spp) return spp.error();
-    auto light_samples =
-        options.get_int("light_samples", default_light_samples, 1, max_samples_knob);
-    if (!light_samples) return light_samples.error();
+    const Expected<KnobValues> knobs = knob_values(*this, options);
+    if (!knobs) return knobs.error();
+    const int64_t depth = knobs->integer("depth");
+    const int64_t spp = knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
+    const int64_t light_samples = knobs->integer("light_samples");
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
 
@@ -408,10 +412,10 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     if (!rt) return rt.error();
     auto textures = rt::SceneTextures::load(scene);
     if (!textures) return textures.error();
-    const Tracer tracer(scene, **rt, *textures, int(*depth), int(*light_samples));
+    const Tracer tracer(scene, **rt, *textures, int(depth), int(light_samples));
     const bool differentials = textures->any();
     const CameraSetup cam(scene);
-    const int W = scene.image.width, H = scene.image.height, N = int(*spp);
+    const int W = scene.image.width, H = scene.image.height, N = int(spp);
     const StrataGrid pixel_grid = strata_grid(N);
 
     RenderResult res;
@@ -514,9 +518,8 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     res.counters["max_depth_reached"] = double(totals[depth_cap].load());
     res.counters["triangles"] = double((*rt)->triangle_count());
     res.counters["texture_lookups"] = double(totals[tex_lookups].load());
-    res.settings["depth"] = fmt::format("{}", *depth);
-    res.settings["samples"] = fmt::format("{}", N);
-    res.settings["light_samples"] = fmt::format("{}", *light_samples);
+    echo_knobs(*knobs, res.settings);
+    res.settings["samples"] = fmt::format("{}", N); // "scene" resolved
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();

@@ -1,5 +1,5 @@
 # Scene model, TOML loader, OBJ meshes, tessellation, the method interface and the planner.
-set(_scene_sources scene.cpp method.cpp planner.cpp limits.cpp)
+set(_scene_sources scene.cpp knob.cpp method.cpp planner.cpp limits.cpp)
 foreach(_f loader.cpp tessellate.cpp obj.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_f})
     list(APPEND _scene_sources ${_f})

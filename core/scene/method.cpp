@@ -77,16 +77,7 @@ Status check_pixel_samples(const Knob& knob, const Options& options, const Image
 
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image) {
     const auto knobs = method.knobs();
-    for (const auto& [k, v] : options.values) {
-        bool known = false;
-        for (const auto& kn : knobs) known = known || kn.name == k;
-        if (!known) {
-            std::vector<std::string> names;
-            for (const auto& kn : knobs) names.push_back(kn.name);
-            return make_error(v.loc, fmt::format("method '{}' has no knob '{}' (knobs: {})",
-                                                 method.name(), k, fmt::join(names, ", ")));
-        }
-    }
+    if (auto parsed = parse_knobs(method.name(), knobs, options); !parsed) return parsed.error();
     if (image)
         for (const Knob& kn : knobs)
             if (kn.kind == KnobKind::pixel_samples)

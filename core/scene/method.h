@@ -5,6 +5,7 @@
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
+#include "core/scene/knob.h"
 #include "core/scene/scene.h"
 
 #include <cstdint>
@@ -13,20 +14,6 @@
 #include <vector>
 
 namespace cl {
-
-/// What a knob's value means to the limits of the scene format (core/scene/limits.h).
-enum class KnobKind {
-    plain,
-    pixel_samples, ///< samples per pixel: pixels x value is bounded by k_max_pixel_samples
-};
-
-/// A named knob with its default, as listed in DESIGN.md section 3 (names are CLI contract).
-struct Knob {
-    std::string name;
-    std::string default_value; ///< "scene" style defaults are spelled as the value text
-    std::string help;
-    KnobKind kind = KnobKind::plain;
-};
 
 /// One stage of a method's work on a scene, and whether the scene needs it, with the reason.
 struct Pass {
@@ -42,7 +29,10 @@ class Options {
     int threads = 0; ///< 0: all cores
 
     bool has(const std::string& k) const { return values.count(k) != 0; }
-    /// Typed access; a malformed value is a bad_input Diagnostic at the value's location.
+    /// Legacy path, for methods whose knobs are still declared as `text` (radiosity, pathtrace)
+    /// and the POV-Ray/Blender adapters: typed access with the range and default repeated here.
+    /// A converted method reads knob_values() (core/scene/knob.h) instead. A malformed value is
+    /// a bad_input Diagnostic at the value's location.
     Expected<int64_t> get_int(const std::string& k, int64_t fallback, int64_t min, int64_t max) const;
     Expected<double> get_double(const std::string& k, double fallback, double min, double max) const;
     /// One of `choices`.
@@ -64,6 +54,7 @@ class Method {
     virtual ~Method() = default;
     virtual std::string name() const = 0;
     virtual std::string description() const = 0;
+    /// Every knob, declared once (core/scene/knob.h); parsing, defaults and echo derive from it.
     virtual std::vector<Knob> knobs() const = 0;
     /// Reasons this method cannot render the scene; empty when it can.
     virtual std::vector<std::string> unsupported(const Scene& scene) const = 0;
@@ -72,8 +63,8 @@ class Method {
     virtual Expected<RenderResult> render(const Scene& scene, const Options& options) const = 0;
 };
 
-/// Checks that every key in options is a knob of `method` (bad_input at its location if not).
-/// With `image`, also that no pixel_samples knob asks for more than k_max_pixel_samples pixel
+/// Checks that every key in options is a knob of `method` and that every typed knob's value
+/// parses under its declaration (bad_input at the value's location if not). With `image`, also that no pixel_samples knob asks for more than k_max_pixel_samples pixel
 /// samples of that image (bad_input at the value; "scene" and non-integers are left to the
 /// method, which parses the value).
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image = nullptr);

@@ -17,49 +17,56 @@ constexpr int k_max_pcf = 64;
 
 std::vector<Knob> shadow_knobs() {
     return {
-        {"shadows", "map",
-         "none, map, volume, planar: shadow technique for lights that cast shadows"},
-        {"map_size", "2048", "shadow-map texels per face side"},
-        {"bias", "slope", "constant, slope, normal, receiver: shadow-map depth bias model"},
-        {"pcf", "1", "PCF filter width in texels (1: nearest texel, no filtering)"},
-        {"soft", "off", "off, pcss: percentage-closer soft shadows for area lights"},
+        Knob::choice("shadows", {"none", "map", "volume", "planar"}, "map",
+                     "shadow technique for lights that cast shadows"),
+        Knob::integer("map_size", 1, k_max_map_size, "2048", "shadow-map texels per face side")
+            .with_unit("texels")
+            .costly(),
+        Knob::choice("bias", {"constant", "slope", "normal", "receiver"}, "slope",
+                     "shadow-map depth bias model"),
+        Knob::integer("pcf", 1, k_max_pcf, "1",
+                      "PCF filter width in texels (1: nearest texel, no filtering)")
+            .with_unit("texels"),
+        Knob::choice("soft", {"off", "pcss"}, "off",
+                     "percentage-closer soft shadows for area lights"),
     };
 }
 
-Expected<ShadowSettings> parse_shadow_settings(const Options& options) {
+ShadowSettings shadow_settings_from(const KnobValues& k) {
     ShadowSettings s;
-    const Expected<std::string> tech =
-        options.get_choice("shadows", "map", {"none", "map", "volume", "planar"});
-    if (!tech) return tech.error();
-    s.technique = *tech == "none"     ? Technique::none
-                  : *tech == "volume" ? Technique::volume
-                  : *tech == "planar" ? Technique::planar
-                                      : Technique::map;
-    const Expected<int64_t> size = options.get_int("map_size", 2048, 1, k_max_map_size);
-    if (!size) return size.error();
-    s.map_size = int(*size);
-    const Expected<std::string> bias =
-        options.get_choice("bias", "slope", {"constant", "slope", "normal", "receiver"});
-    if (!bias) return bias.error();
-    s.bias.model = *bias == "constant"   ? BiasModel::constant
-                   : *bias == "normal"   ? BiasModel::normal
-                   : *bias == "receiver" ? BiasModel::receiver
-                                         : BiasModel::slope;
+    const std::string& tech = k.choice("shadows");
+    s.technique = tech == "none"     ? Technique::none
+                  : tech == "volume" ? Technique::volume
+                  : tech == "planar" ? Technique::planar
+                                     : Technique::map;
+    s.map_size = int(k.integer("map_size"));
+    const std::string& bias = k.choice("bias");
+    s.bias.model = bias == "constant"   ? BiasModel::constant
+                   : bias == "normal"   ? BiasModel::normal
+                   : bias == "receiver" ? BiasModel::receiver
+                                        : BiasModel::slope;
     s.bias.slope_scale = 1.0;
     s.bias.normal_texels = 1.0;
-    const Expected<int64_t> pcf = options.get_int("pcf", 1, 1, k_max_pcf);
-    if (!pcf) return pcf.error();
-    s.filter.kind = *pcf == 1 ? FilterKind::nearest : FilterKind::pcf;
-    s.filter.width = double(*pcf);
+    const int64_t pcf = k.integer("pcf");
+    s.filter.kind = pcf == 1 ? FilterKind::nearest : FilterKind::pcf;
+    s.filter.width = double(pcf);
     // Slope-scaled bias under a box PCF of width w: the taps' texel centres lie up to (w + 1) / 2
     // texels from the lookup per axis, so a plane's depth differs from the receiver's by up to
     // max_slope (|dx| + |dy|) <= (w + 1) max_slope; one texel-slope (nearest: |dx|, |dy| <= 1/2)
     // leaves the outer taps in acne (measured: mean |dV| 0.15 at pcf 3 on box-on-plane).
-    if (*pcf > 1) s.bias.slope_scale = double(*pcf) + 1.0;
-    const Expected<std::string> soft = options.get_choice("soft", "off", {"off", "pcss"});
-    if (!soft) return soft.error();
-    if (*soft == "pcss") s.filter.kind = FilterKind::pcss;
+    if (pcf > 1) s.bias.slope_scale = double(pcf) + 1.0;
+    if (k.choice("soft") == "pcss") s.filter.kind = FilterKind::pcss;
     return s;
+}
+
+Expected<ShadowSettings> parse_shadow_settings(const Options& options) {
+    const std::vector<Knob> knobs = shadow_knobs();
+    Options mine; // only the shadow knobs: the options may hold every raster knob
+    for (const auto& [name, v] : options.values)
+        if (find_knob(knobs, name)) mine.values[name] = v;
+    Expected<KnobValues> k = parse_knobs("raster", knobs, mine);
+    if (!k) return k.error();
+    return shadow_settings_from(*k);
 }
 
 Expected<std::vector<LightShadowMap>> prepare_shadow_maps(const Scene& scene,

@@ -8,7 +8,8 @@
 ///
 /// Use from the raster method:
 ///   1. knobs():   append shadow_knobs() (shadows, map_size, bias, pcf, soft: DESIGN.md §3).
-///   2. render():  ShadowSettings s = parse_shadow_settings(options)  (bad_input on bad values)
+///   2. render():  ShadowSettings s = shadow_settings_from(knob_values(...)) (raster's parsed
+///                 knobs), or parse_shadow_settings(options) (bad_input on bad values)
 ///                 maps = prepare_shadow_maps(scene, world_meshes, s)  (bad_input, light's loc)
 ///                 for each map: raster::fill_shadow_map(map, meshes) (render_depth per face,
 ///                   then store_window; or fill_by_ray_casting(map, meshes) as the reference);
@@ -34,11 +35,15 @@ struct ShadowSettings {
     FilterSettings filter; ///< `pcf` width (1 = nearest), or PCSS with `soft = pcss`
 };
 
-/// shadows = none|map|volume|planar (map) · map_size = N (2048) · bias = constant|slope|normal|
-/// receiver (slope) · pcf = N texels (1: none) · soft = off|pcss (off).
+/// The declarations (raster's knobs): shadows = none|map|volume|planar (map) · map_size = N
+/// (2048) · bias = constant|slope|normal|receiver (slope) · pcf = N texels (1: none) ·
+/// soft = off|pcss (off).
 std::vector<Knob> shadow_knobs();
 
-/// Reads the knobs above. Bias constants (documented in shadows.cpp): slope scale 1 texel of
+/// The settings from the parsed knobs above (values that include them, e.g. raster's).
+ShadowSettings shadow_settings_from(const KnobValues& knobs);
+
+/// Parses the knobs above out of `options` (other names are ignored) as raster's knobs. Bias constants (documented in shadows.cpp): slope scale 1 texel of
 /// depth slope (pcf + 1 with pcf > 1: the kernel's outer taps), normal offset 1 texel, and a
 /// constant of 2^-20 of the light's far depth (8 ulps of float depth) under every model.
 Expected<ShadowSettings> parse_shadow_settings(const Options& options);

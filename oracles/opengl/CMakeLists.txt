@@ -12,7 +12,7 @@ target_link_libraries(crosslight-gl PRIVATE cl_oracle_common cl_raster cl_scene 
 set_target_properties(crosslight-gl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/reports)
 
 add_library(cl_oracle_opengl opengl.cpp)
-target_link_libraries(cl_oracle_opengl PUBLIC cl_oracle_common PRIVATE cl_shading cl_shadows nlohmann_json::nlohmann_json fmt::fmt)
+target_link_libraries(cl_oracle_opengl PUBLIC cl_oracle_common PRIVATE cl_raster cl_shading cl_shadows nlohmann_json::nlohmann_json fmt::fmt)
 # The build tree's helper, the last place opengl_helper() looks (tests run from their own folder).
 target_compile_definitions(cl_oracle_opengl PRIVATE CL_GL_HELPER_BUILD_PATH="$<TARGET_FILE:crosslight-gl>")
 add_dependencies(cl_oracle_opengl crosslight-gl)

@@ -43,6 +43,7 @@
 #include "core/image/image_io.h"
 #include "core/image/texture.h"
 #include "core/math/transform.h"
+#include "core/raster/raster.h"
 #include "core/raster/shading.h"
 #include "core/scene/loader.h"
 #include "core/scene/tessellate.h"
@@ -465,13 +466,12 @@ ShadowPlan plan_shadows(const Scene& scene, const gl::Settings& st) {
     Options options;
     for (const auto& [k, v] : st.shadow_knobs)
         options.values[k] = SettingValue{v, SourceLoc{}};
-    Expected<shadows::ShadowSettings> parsed = shadows::parse_shadow_settings(options);
-    if (!parsed) fail(gl::exit_bad_input, parsed.error().format());
-    Expected<std::string> mode = options.get_choice("volume_mode", "zfail", {"zfail", "zpass"});
-    if (!mode) fail(gl::exit_bad_input, mode.error().format());
+    // Raster's own declarations: the same names, ranges and defaults as the method.
+    const Expected<KnobValues> k = parse_knobs("raster", raster_knobs(), options);
+    if (!k) fail(gl::exit_bad_input, k.error().format());
     ShadowPlan plan;
-    plan.settings = *parsed;
-    plan.zpass = *mode == "zpass";
+    plan.settings = shadows::shadow_settings_from(*k);
+    plan.zpass = k->choice("volume_mode") == "zpass";
     plan.slot_of_light.assign(scene.lights.size(), -1);
     if (plan.settings.technique == shadows::Technique::none) return plan;
     for (size_t i = 0; i < scene.lights.size(); ++i) {

@@ -2,6 +2,7 @@
 
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
+#include "core/raster/raster.h"
 #include "core/shading/lights.h"
 #include "core/shadows/shadows.h"
 #include "oracles/common/cache.h"
@@ -34,7 +35,6 @@ constexpr const char* raster_method = "raster"; // whose knobs the oracle draws 
 constexpr int lp_num_threads = 2;               // llvmpipe threads: the 2-core target machine
 constexpr double ci_timeout_seconds = 60.0;     // a ci scene draws in well under a second
 constexpr double full_timeout_seconds = 600.0;
-constexpr int max_samples = 256; // per pixel: beyond it a frame is GL_MAX_TEXTURE_SIZE-bound
 
 template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
 template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
@@ -46,59 +46,36 @@ const SettingValue* raster_knob(const Scene& scene, const std::string& knob) {
     return k == m->second.end() ? nullptr : &k->second;
 }
 
-/// The raster knobs that choose and tune the shadow technique (core/shadows/shadows.h
-/// shadow_knobs() and raster's volume_mode, core/raster/shadow_pass.h).
-constexpr const char* shadow_knob_names[] = {"shadows", "map_size", "bias",
-                                             "pcf",     "soft",     "volume_mode"};
+/// The scene's [check.settings.raster], parsed with raster's own declarations (raster.h
+/// raster_knobs()): the twins agree on names, ranges and defaults, and a bad value is bad_input
+/// at its location exactly as the raster method reports it.
+Expected<KnobValues> raster_knob_values(const Scene& scene) {
+    Options options;
+    if (const auto m = scene.check.settings.find(raster_method); m != scene.check.settings.end())
+        options.values = m->second;
+    return parse_knobs(raster_method, raster_knobs(), options);
+}
 
-/// The requested pixel sample count (raster knob, else image.samples), or a bad_input error.
-Expected<int> requested_samples(const Scene& scene) {
-    const SettingValue* v = raster_knob(scene, "samples");
-    if (!v) return scene.image.samples;
-    char* end = nullptr;
-    const long n = std::strtol(v->text.c_str(), &end, 10);
-    if (v->text.empty() || *end != '\0' || n < 1 || n > max_samples)
-        return make_error(v->loc,
-                          fmt::format("raster knob samples = '{}': expected an integer in 1..{}",
-                                      v->text, max_samples));
-    return int(n);
+/// The raster knobs that choose and tune the shadow technique: raster's shadow declarations
+/// (core/shadows/shadows.h shadow_knobs()) and its volume_mode (core/raster/shadow_pass.h).
+bool is_shadow_knob(const std::string& name) {
+    return name == "volume_mode" || find_knob(shadows::shadow_knobs(), name) != nullptr;
 }
 
 Expected<gl::Settings> resolve_settings(const Scene& scene) {
     gl::Settings s;
-    auto choose = [&](const char* knob, std::string& out,
-                      std::initializer_list<const char*> allowed) -> Status {
-        const SettingValue* v = raster_knob(scene, knob);
-        if (!v) return Ok{};
-        for (const char* a : allowed)
-            if (v->text == a) {
-                out = v->text;
-                return Ok{};
-            }
-        std::string list;
-        for (const char* a : allowed)
-            list += std::string(list.empty() ? "" : ", ") + a;
-        return make_error(
-            v->loc, fmt::format("raster knob {} = '{}': expected one of {}", knob, v->text, list));
-    };
-    if (Status st = choose("shading", s.shading, {"flat", "gouraud", "phong"}); !st)
-        return st.error();
-    if (Status st = choose("depth", s.depth, {"standard", "reversed"}); !st) return st.error();
-    if (Status st = choose("filter", s.filter, {"scene", "nearest", "bilinear", "trilinear"}); !st)
-        return st.error();
-    Expected<int> n = requested_samples(scene);
-    if (!n) return n.error();
-    // Shadow knobs: validated here with the raster method's own parser (bad values are
-    // bad_input at their position), passed on as text for the child to parse the same way.
-    Options options;
-    for (const char* knob : shadow_knob_names)
-        if (const SettingValue* v = raster_knob(scene, knob)) {
-            options.values[knob] = *v;
-            s.shadow_knobs[knob] = v->text;
-        }
-    if (auto parsed = shadows::parse_shadow_settings(options); !parsed) return parsed.error();
-    if (auto mode = options.get_choice("volume_mode", "zfail", {"zfail", "zpass"}); !mode)
-        return mode.error();
+    const Expected<KnobValues> knobs = raster_knob_values(scene);
+    if (!knobs) return knobs.error();
+    s.shading = knobs->choice("shading");
+    s.depth = knobs->choice("depth");
+    s.filter = knobs->choice("filter");
+    // Raster's range (1..256) also keeps a frame within GL_MAX_TEXTURE_SIZE.
+    const int64_t n =
+        knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
+    // Shadow knobs: validated above with raster's declarations, passed on as given for the
+    // child to parse the same way (and for the cache key).
+    for (const auto& [knob, v] : knobs->all())
+        if (v.given && is_shadow_knob(knob)) s.shadow_knobs[knob] = raster_knob(scene, knob)->text;
     if (auto m = scene.check.settings.find("opengl"); m != scene.check.settings.end())
         if (auto k = m->second.find("shadow_lookup"); k != m->second.end())
             s.shadow_lookup = k->second.text;
@@ -108,8 +85,8 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
                                       "twin or hardware",
                                       s.shadow_lookup));
     // The raster method's ordered grid (core/raster/shading.h): 16 -> 4x4, 8 -> 2x4.
-    const StrataGrid g = strata_grid(*n);
-    s.samples = *n;
+    const StrataGrid g = strata_grid(int(n));
+    s.samples = int(n);
     s.grid_x = g.nx;
     s.grid_y = g.ny;
     return s;
