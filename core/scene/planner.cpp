@@ -27,6 +27,26 @@ SourceLoc name_loc(const std::vector<SourceLoc>& locs, size_t i, const SourceLoc
 // still paired with every running method: an image is an image. The oracle's own
 // unsupported() decides what it can express.
 
+/// One [[check.study]] entry, "knob=value" or (a sweep) "knob=v1,v2,...": the knob is the
+/// method's and each value parses under its declaration (bad_input at the entry's string).
+Status check_study_entry(const Method& m, const SettingValue& kv, bool sweep) {
+    const size_t eq = kv.text.find('=');
+    const std::string knob = kv.text.substr(0, eq);
+    const std::string rest = eq == std::string::npos ? "" : kv.text.substr(eq + 1);
+    std::vector<std::string> values;
+    for (size_t b = 0; b <= rest.size();) {
+        const size_t e = sweep ? std::min(rest.find(',', b), rest.size()) : rest.size();
+        if (e > b || !sweep) values.push_back(rest.substr(b, e - b));
+        b = e + 1;
+    }
+    for (const std::string& v : values) {
+        Options o;
+        o.values.emplace(knob, SettingValue{v, kv.loc});
+        if (Status s = check_knobs(m, o); !s) return s;
+    }
+    return Ok{};
+}
+
 } // namespace
 
 SceneFeatures scene_features(const Scene& scene) {
@@ -124,8 +144,8 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
         }
     }
 
-    // [[check.study]]: the method must exist and every knob named must be one of its knobs
-    // (the values are the method's to check when the study runs).
+    // [[check.study]]: the method must exist, every knob named must be one of its knobs and
+    // every value (each of a sweep's "knob=v1,v2,...") must parse under the knob's declaration.
     for (const StudySpec& st : check.studies) {
         const Method* m = nullptr;
         for (const Method* c : methods)
@@ -138,11 +158,8 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
                                           st.method, fmt::join(names, ", ")));
         }
         for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
-            for (const SettingValue& kv : *list) {
-                Options o;
-                o.values.emplace(kv.text.substr(0, kv.text.find('=')), kv);
-                if (Status s = check_knobs(*m, o); !s) return s.error();
-            }
+            for (const SettingValue& kv : *list)
+                if (Status s = check_study_entry(*m, kv, list == &st.sweeps); !s) return s.error();
     }
 
     for (const Method* m : methods) {

@@ -860,6 +860,27 @@ TEST(OpenglSupport, BadKnobIsBadInputAtItsLine) {
     EXPECT_NE(r.error().message.find("toon"), std::string::npos);
 }
 
+// The oracle reads [check.settings.raster] with raster's own declarations (raster_knobs()):
+// the same message as the method for a bad value, and raster's word "scene" for samples, which
+// the oracle's own copy of the range refused while the method took it.
+TEST(OpenglSupport, RasterKnobsAreReadWithRastersDeclarations) {
+    Scratch s;
+    const Scene bad = s.scene(with(with(k_plane_scene, "@I@", "1.0"), "@EXTRA@",
+                                   "[check.settings.raster]\nsamples = \"x\"\n"),
+                              "bad");
+    Expected<Reference> r = s.draw(bad, {}, "bad");
+    ASSERT_FALSE(r.has_value());
+    EXPECT_EQ(r.error().kind, ErrorKind::bad_input);
+    EXPECT_GT(r.error().loc.line, 0);
+    EXPECT_EQ(r.error().message, "raster knob samples = 'x': expected an integer in 1..256 or 'scene'");
+    const Scene word = s.scene(with(with(k_plane_scene, "@I@", "1.0"), "@EXTRA@",
+                                    "[check.settings.raster]\nsamples = \"scene\"\n"),
+                               "word");
+    Expected<Reference> w = s.draw(word, {}, "word");
+    ASSERT_TRUE(w.has_value()) << w.error().format();
+    EXPECT_EQ(w->provenance.samples, word.image.samples);
+}
+
 TEST(OpenglCache, SecondDrawIsAHitWithItsAovs) {
     Scratch s;
     // The light casts shadows, so the reference carries a shadow:<light> AOV: its ':' must

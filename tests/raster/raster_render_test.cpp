@@ -7,6 +7,7 @@
 #include "tests/raster/raster_test_scene.h"
 
 #include "core/base/parallel.h"
+#include "core/raster/raster.h"
 #include "core/math/transform.h"
 #include "core/raytrace/whitted.h"
 #include "core/scene/tessellate.h"
@@ -14,6 +15,7 @@
 #include "core/shading/lights.h"
 
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 
 #include <cmath>
 #include <cstring>
@@ -104,6 +106,19 @@ TEST(RasterMethod, PhongOnTessellatedPlaneMatchesClosedForm) {
     // Standard depth gives the same colours (visibility only).
     const RenderResult st = render(s, {{"depth", "standard"}});
     EXPECT_LT(max_rel_error(s, s, st, checked), closed_form_rel_tol);
+}
+
+// The settings echo comes from raster's declarations: every declared knob, in its canonical
+// text, with samples as used ("scene" resolved). Cheap: lit_plane is the small closed-form scene.
+TEST(RasterMethod, SettingsEchoEveryDeclaredKnob) {
+    const Scene s = lit_plane();
+    const RenderResult r = render(s, {{"wireframe", "true"}, {"pcf", "3"}});
+    for (const Knob& k : raster_knobs()) EXPECT_EQ(r.settings.count(k.name), 1u) << k.name;
+    EXPECT_EQ(r.settings.at("wireframe"), "on");
+    EXPECT_EQ(r.aovs.count("wireframe"), 1u);
+    EXPECT_EQ(r.settings.at("pcf"), "3");
+    EXPECT_EQ(r.settings.at("shading"), "phong"); // the declared default
+    EXPECT_EQ(r.settings.at("samples"), fmt::format("{}", s.image.samples));
 }
 
 TEST(RasterMethod, ClosedFormCheckFailsForOnePercentBrighterLight) {
