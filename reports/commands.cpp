@@ -441,4 +441,53 @@ int cmd_accept(const CommandArgs& a) {
     return 0;
 }
 
+namespace {
+
+const char* type_name(KnobType t) {
+    switch (t) {
+    case KnobType::integer: return "integer";
+    case KnobType::real: return "real";
+    case KnobType::choice: return "choice";
+    case KnobType::boolean: return "bool";
+    case KnobType::text: break;
+    }
+    return "text";
+}
+
+json knob_json(const Knob& k) {
+    json j = {{"name", k.name}, {"type", type_name(k.type)}, {"default", k.default_value},
+              {"help", k.help}, {"cost_axis", k.cost_axis}};
+    if (k.numeric()) j["range"] = {k.min, k.max};
+    if (k.type == KnobType::choice) j["choices"] = k.choices;
+    if (!k.word.empty()) j["word"] = k.word;
+    if (!k.unit.empty()) j["unit"] = k.unit;
+    if (k.kind == KnobKind::pixel_samples) j["per_pixel"] = true;
+    return j;
+}
+
+} // namespace
+
+int cmd_methods(const Registry& registry, const CommandArgs& a) {
+    std::vector<const Method*> list = registry.method_list();
+    if (!a.method.empty()) {
+        const Method* m = registry.method(a.method);
+        if (!m)
+            return fail_with(make_error(SourceLoc{"<command line>", 0, 0},
+                                        fmt::format("unknown method '{}' (methods: {})", a.method,
+                                                    fmt::join(registry.method_names(), ", "))));
+        list = {m};
+    }
+    json j = json::array();
+    for (const Method* m : list) {
+        json jm = {{"name", m->name()}, {"description", m->description()}, {"knobs", json::array()}};
+        for (const Knob& k : m->knobs()) jm["knobs"].push_back(knob_json(k));
+        j.push_back(jm);
+        if (a.json) continue;
+        std::printf("%s: %s\n", m->name().c_str(), m->description().c_str());
+        for (const Knob& k : m->knobs()) std::printf("  %s\n", describe_knob(k).c_str());
+    }
+    if (a.json) std::printf("%s\n", json{{"methods", j}}.dump(2).c_str());
+    return 0;
+}
+
 } // namespace cl

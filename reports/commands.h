@@ -31,5 +31,7 @@ int cmd_export(const CommandArgs& a);
 int cmd_validate(const Registry& registry, const CommandArgs& a);
 int cmd_study(const Registry& registry, const CommandArgs& a);
 int cmd_accept(const CommandArgs& a);
+/// `crosslight methods [METHOD] [--json]`: every method's knobs from their declarations.
+int cmd_methods(const Registry& registry, const CommandArgs& a);
 
 } // namespace cl

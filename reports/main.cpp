@@ -122,6 +122,10 @@ int main(int argc, char** argv) {
     study->add_option("--out", a.out_dir, "output folder (default: study)");
     study->add_flag("--json", a.json, "print one JSON object on stdout");
 
+    auto* methods = app.add_subcommand("methods", "list our methods and their knobs (type, range, default, help)");
+    methods->add_option("method", a.method, "only this method");
+    methods->add_flag("--json", a.json, "print one JSON object on stdout");
+
     auto* accept = app.add_subcommand("accept", "promote current outputs to regression goldens");
     accept->add_option("scenes", a.inputs, "scene files (default: every scene in the last report)");
     accept->add_flag("--all", a.all, "accept passing ones too, not only failing or missing goldens");
@@ -157,5 +161,6 @@ int main(int argc, char** argv) {
     if (*validate) return cmd_validate(registry, a);
     if (*study) return cmd_study(registry, a);
     if (*accept) return cmd_accept(a);
+    if (*methods) return cmd_methods(registry, a);
     return 2;
 }

@@ -141,6 +141,35 @@ TEST(Cli, UnknownVerbAndBadOptionsExitTwo) {
     EXPECT_FALSE(fs::exists(s / "x.exr"));
 }
 
+// A typed knob's bad value is bad_input at the value, from the declaration (core/scene/knob.h).
+TEST(Cli, BadKnobValueIsBadInputFromItsDeclaration) {
+    Scratch s;
+    const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
+                                  "' --method raster --set samples=x -o x.exr");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(r.err.rfind("<command line>: error: raster knob samples = 'x': expected an integer in 1..256 or "
+                          "'scene'",
+                          0),
+              0u)
+        << r.err;
+    EXPECT_FALSE(fs::exists(s / "x.exr"));
+}
+
+// `crosslight methods` lists every knob from its declaration: type, range, default, unit.
+TEST(Cli, MethodsListsKnobsFromTheirDeclarations) {
+    Scratch s;
+    Result r = s.crosslight("methods raster");
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("samples = scene  (an integer in 1..256 or 'scene')"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("shading = phong  (one of flat, gouraud, phong)"), std::string::npos) << r.out;
+    r = s.crosslight("methods --json");
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("\"cost_axis\": true"), std::string::npos) << r.out;
+    r = s.crosslight("methods nope");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("unknown method 'nope'"), std::string::npos) << r.err;
+}
+
 TEST(Cli, BadKnobIsBadInput) {
     Scratch s;
     const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
