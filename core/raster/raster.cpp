@@ -6,21 +6,13 @@
 /// (the surviving fragment is the same), and shades each visible sample exactly once.
 /// The exact definitions shared with the OpenGL twin are at the top of shading.h.
 ///
-/// Parameter block (knob names are CLI contract, DESIGN.md section 3)
-/// | knob       | values                                  | default | meaning |
-/// |------------|-----------------------------------------|---------|---------|
-/// | shading    | flat, gouraud, phong                    | phong   | shading.h |
-/// | visibility | zbuffer, painter                        | zbuffer | depth test, or depth sort
-/// without test | | depth      | standard, reversed                      | reversed| z-buffer
-/// format, shading.h | | filter     | scene, nearest, bilinear, trilinear     | scene   | texture
-/// filter (scene: each material's) | | samples    | N                                       | scene
-/// | ordered nx x ny grid per pixel, box resolve | | wireframe  | off, on | off     | adds the
-/// wireframe AOV (Bresenham lines) |
-///
-/// Shadows (shadow_pass.h has the definitions): shadows = none, map, volume, planar (map) ·
-/// map_size (2048) · bias = constant, slope, normal, receiver (slope) · pcf (1) · soft = off, pcss
-/// (off) · volume_mode = zfail, zpass (zfail). Settings record the technique used per light
-/// ("shadows:<light>", with the reason of any fallback).
+/// Knobs: declared once, typed, in raster_knobs() below (names are CLI contract; `crosslight
+/// methods raster` lists them with ranges and defaults): shading, visibility, depth, filter,
+/// samples, wireframe, the shadow knobs of core/shadows/shadows.h and volume_mode.
+/// render() runs the stages named after passes(): decode_knobs, load_geometry, shadow_passes,
+/// transform_vertices, set_up_triangles, bin_triangles, rasterize_and_shade, assemble. Settings
+/// echo every knob as used, and the technique used per light ("shadows:<light>", with the reason
+/// of any fallback).
 ///
 /// Counters: triangles_in, triangles_outside (all vertices outside one plane), triangles_clipped
 /// (went through the clipper), triangles_culled_backface, triangles_culled_degenerate (snapped

@@ -2,12 +2,13 @@
 /// CACM 23(6), 1980; area lights by distribution ray tracing, Cook, Porter, Carpenter,
 /// SIGGRAPH 1984).
 ///
-/// Parameter block (knob names are CLI contract, DESIGN.md section 3)
-/// | knob          | type | default | meaning                                                     |
-/// |---------------|------|---------|-------------------------------------------------------------|
-/// | depth         | int  | 8       | max number of specular bounces (reflection/refraction) after the camera ray; a branch that would exceed it contributes 0 and counts in max_depth_reached |
-/// | samples       | int  | scene   | pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter |
-/// | light_samples | int  | 16      | points per area light per shading point: stratified nx x ny grid over the parallelogram, jittered |
+/// Knobs (declared, typed, in RaytraceMethod::knobs(): ranges and defaults there; `crosslight
+/// methods raytrace` lists them). What they mean:
+/// | knob          | meaning |
+/// |---------------|---------|
+/// | depth         | max number of specular bounces (reflection/refraction) after the camera ray; a branch that would exceed it contributes 0 and counts in max_depth_reached |
+/// | samples       | pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter |
+/// | light_samples | points per area light per shading point: stratified nx x ny grid over the parallelogram, jittered |
 ///
 /// Camera (scene-format.md): perspective with full vertical field of view `fov`, pixel (i, j)
 /// (j = 0 top) at image-plane point x = (2(i+sx)/W - 1) tan(fov/2) W/H, y = (1 - 2(j+sy)/H)

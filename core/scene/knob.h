@@ -43,7 +43,7 @@ enum class KnobType {
     boolean, ///< on or off (true / false are accepted as spellings of them)
 };
 
-/// A knob's declaration (DESIGN.md section 3: names are CLI contract). Make one with the
+/// A knob's declaration (its name is CLI contract: --set, [check.settings]). Make one with the
 /// factories; aggregate initialisation {name, default, help, kind} is the legacy `text` knob.
 struct Knob {
     std::string name;

@@ -19,7 +19,7 @@
 /// image store in the fragment shader turns off early depth testing, so it costs speed | | frames
 /// | N (1)                               | draws of the same frame, each timed (the first includes
 /// llvmpipe's shader JIT) | | shadow_knobs | raster's shadows, map_size, bias, pcf, soft,
-/// volume_mode as text | parsed by core/shadows parse_shadow_settings (ShadowPlan below) | |
+/// volume_mode as text | parsed with raster's declarations, raster_knobs() (ShadowPlan below) | |
 /// shadow_lookup | twin, hardware (twin) | texelFetch + shadow_visibility in double, or GL's
 /// compare sampler with GL_LINEAR |
 ///
