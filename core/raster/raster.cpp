@@ -660,7 +660,8 @@ Status load_geometry(Frame& f, const Scene& scene) {
     return Ok{};
 }
 
-/// The homogeneous position of a point or directional light (area lights have none: w = 0, 0).
+/// The homogeneous position of a light for volumes and planar projection (an area light has
+/// none: the zero vector, never used, as area lights always fall back to maps).
 Vec4 light_h(const Light& light) {
     if (const auto* d = std::get_if<DirectionalLight>(&light.shape))
         return shadows::directional_light_h(d->direction);

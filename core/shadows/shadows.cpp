@@ -11,8 +11,8 @@ namespace {
 // float depth at the far plane, enough for the float rounding of stored and receiver depths and
 // no more (SM-3: receiver-plane bias needs only rounding cover).
 constexpr double k_constant_bias_of_far = 0x1p-20;
-constexpr int k_max_map_size = 8192;
-constexpr int k_max_pcf = 64;
+constexpr int k_max_map_size = 8192; // 8192^2 float texels = 256 MiB a face (6 for a cube map)
+constexpr int k_max_pcf = 64;        // 64 x 64 = 4096 depth taps per shaded sample: the cost bound
 } // namespace
 
 std::vector<Knob> shadow_knobs() {

@@ -144,9 +144,11 @@ depth = 3
     EXPECT_EQ(o->values.at("depth").text, "5");
     EXPECT_FALSE(method_options(*s, *m, {"depth"}));
     EXPECT_FALSE(method_options(*s, *m, {"nope=1"}));
+    // A malformed value is an error under the knob's declaration, before any render.
     auto bad = method_options(*s, *m, {"depth=abc"});
-    ASSERT_TRUE(bad);
-    EXPECT_FALSE(bad->get_int("depth", 8, 0, 64)); // malformed value: an error, not a default
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().loc.file, "<command line>");
+    EXPECT_EQ(bad.error().message, "raytrace knob depth = 'abc': expected an integer in 0..1000");
 }
 
 // raster against its OpenGL twin: the default passes the float-shading error measured on the
