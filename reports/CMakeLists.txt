@@ -2,7 +2,7 @@
 # and the crosslight CLI. The top of the dependency arrows: core <- oracles <- reports.
 include(metrics.cmake)
 
-add_library(cl_reports results.cpp evaluate.cpp registry.cpp suite.cpp html.cpp junit.cpp outputs.cpp
+add_library(cl_reports results.cpp evaluate.cpp metamorphic.cpp registry.cpp suite.cpp html.cpp junit.cpp outputs.cpp
                        history.cpp study.cpp commands.cpp statistics.cpp convergence.cpp)
 target_link_libraries(cl_reports PRIVATE cl_fp_strict cl_warnings)
 target_compile_definitions(cl_reports PRIVATE CROSSLIGHT_VERSION="${PROJECT_VERSION}")

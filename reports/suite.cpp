@@ -9,6 +9,7 @@
 #include "reports/history.h"
 #include "reports/html.h"
 #include "reports/junit.h"
+#include "reports/metamorphic.h"
 #include "reports/outputs.h"
 #include "reports/statistics.h"
 #include "reports/study.h"
@@ -21,6 +22,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -216,11 +218,10 @@ void check_coverage(ComparisonRecord& c, const RenderResult& test, const Referen
     }
 }
 
-void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, const Image& ref,
-                  const Image& mask, ImageWriter& images, const std::string& prefix,
-                  std::vector<std::string>& notes, const Image* test_variance = nullptr,
-                  const Image* ref_second = nullptr) {
-    const std::optional<ToleranceSpec> tol = tolerance_for(scene, c.method, c.against);
+void compare_judged(ComparisonRecord& c, const std::optional<ToleranceSpec>& tol, const Image& test, const Image& ref,
+                    const Image& mask, ImageWriter& images, const std::string& prefix,
+                    std::vector<std::string>& notes, const Image* test_variance = nullptr,
+                    const Image* ref_second = nullptr) {
     CompareOptions opts;
     opts.mask = mask;
     if (tol) opts.threshold = tol->threshold;
@@ -258,6 +259,15 @@ void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, co
     const auto flip_map = cmp->maps.find("flip_hdr");
     if (flip_map != cmp->maps.end())
         c.image_flip = images.write(prefix + ".flip.png", heatmap(flip_map->second, 1.0));
+}
+
+/// compare_judged with the scene's tolerance for the pair (c.method, c.against).
+void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, const Image& ref,
+                  const Image& mask, ImageWriter& images, const std::string& prefix,
+                  std::vector<std::string>& notes, const Image* test_variance = nullptr,
+                  const Image* ref_second = nullptr) {
+    compare_judged(c, tolerance_for(scene, c.method, c.against), test, ref, mask, images, prefix, notes,
+                   test_variance, ref_second);
 }
 
 /// One [[check.study]] of a scene, after its cells: the plan's truth reference is reused when
@@ -634,6 +644,82 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
 
 /// Comparisons, probes, regression against goldens, calibration and studies of one scene
 /// (phase 4).
+/// One metamorphic relation for one renderer: the weighted sum of its images of the derived
+/// scenes against base_weight x its image of the scene (the cell's), with the relation's own
+/// tolerance.
+ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec, const MetamorphicCase& mc,
+                                const std::string& subject, const Image& base,
+                                const std::function<Expected<Image>(const Scene&)>& render, ImageWriter& images,
+                                std::vector<std::string>& notes) {
+    ComparisonRecord c;
+    c.kind = "metamorphic";
+    c.method = subject;
+    c.against = spec.relation;
+    const Tolerance& t = spec.tolerance;
+    const ToleranceSpec tol{t.metric, t.max, t.is_min, t.threshold, t.why, true};
+    c.why = mc.expected + ": " + t.why;
+    const Stopwatch sw;
+    Image sum;
+    for (size_t k = 0; k < mc.scenes.size(); ++k) {
+        Expected<Image> im = render(mc.scenes[k]);
+        if (!im) {
+            c.verdict = Verdict::error;
+            c.reason = fmt::format("the derived scene {} of {} did not render: {}", k + 1, mc.scenes.size(),
+                                   im.error().format());
+            return c;
+        }
+        if (sum.empty()) sum = Image(im->width(), im->height(), im->channels());
+        for (size_t i = 0; i < sum.data().size() && i < im->data().size(); ++i)
+            sum.data()[i] += float(mc.weights[k] * im->data()[i]);
+    }
+    c.wall_seconds = sw.wall_seconds();
+    Image expected = base;
+    for (float& v : expected.data()) v = float(mc.base_weight * v);
+    compare_judged(c, tol, sum, expected, Image(), images,
+                   fmt::format("images/{}/{}-{}", w.scene.name, subject, spec.relation), notes);
+    return c;
+}
+
+/// [[check.metamorphic]]: every relation for every method that rendered the scene and for each
+/// oracle the relation lists (phase 4, after the cells, whose images are the bases).
+void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, ImageWriter& images,
+                       std::vector<std::string>& notes) {
+    for (const MetamorphicSpec& spec : w.scene.check.metamorphic) {
+        const MetamorphicCase mc = metamorphic_case(w.scene, spec);
+        for (size_t i = 0; i < w.record.renders.size(); ++i) {
+            const RenderRecord& r = w.record.renders[i];
+            const Method* m = registry.method(r.method);
+            const bool listed = !spec.methods || std::find(spec.methods->begin(), spec.methods->end(), r.method) !=
+                                                     spec.methods->end();
+            if (!r.ok || !m || !listed) continue;
+            auto render = [&](const Scene& s) -> Expected<Image> {
+                Expected<Options> opt = method_options(s, *m, {});
+                if (!opt) return opt.error();
+                Expected<RenderResult> res = m->render(s, *opt);
+                if (!res) return res.error();
+                return std::move(res->image);
+            };
+            w.record.comparisons.push_back(judge_relation(w, spec, mc, r.method, w.results[i].image, render, images,
+                                                          notes));
+        }
+        for (const std::string& name : spec.oracles) {
+            const auto fi = std::find_if(w.record.references.begin(), w.record.references.end(),
+                                         [&](const ReferenceRecord& r) { return r.oracle == name; });
+            const Oracle* o = registry.oracle(name);
+            if (fi == w.record.references.end() || !fi->ok || !o) continue; // not in the plan, or failed (reported)
+            const Reference& base = *w.refs[size_t(fi - w.record.references.begin())];
+            auto render = [&](const Scene& s) -> Expected<Image> {
+                const TempPath work(images.root() / "work" / w.scene.name / (name + "-metamorphic"));
+                if (Status st = make_folders(work.path()); !st) return st.error();
+                Expected<Reference> ref = o->render(s, quality, work.path());
+                if (!ref) return ref.error();
+                return std::move(ref->image);
+            };
+            w.record.comparisons.push_back(judge_relation(w, spec, mc, name, base.image, render, images, notes));
+        }
+    }
+}
+
 /// Whether a [[check.study]] runs: at its quality (or any), when its method or oracle runs in
 /// the plan.
 bool study_runs(const SceneWork& w, const StudySpec& spec, Quality quality) {
@@ -655,6 +741,7 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, 
     }
     for (const PlannedComparison& pc : w.plan.comparisons) w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
     calibrate_oracles(w, images, notes);
+    check_metamorphic(registry, w, quality, images, notes);
     // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
     std::map<std::string, std::shared_ptr<const StudyTruth>> figure_truths;
     for (const StudySpec& spec : w.scene.check.studies) {

@@ -327,6 +327,7 @@ class Loader {
         if (const toml::node* m = root.get("material")) read_materials(*m, scene);
         if (const toml::node* l = root.get("light")) read_lights(*l, scene);
         if (const toml::node* o = root.get("object")) read_objects(*o, scene);
+        m_lights = int(scene.lights.size());
         if (const toml::node* c = root.get("check"))
             scene.check = read_check(table(*c, "check", "[check]"));
         scene.warnings = std::move(m_warnings);
@@ -1253,7 +1254,7 @@ class Loader {
     }
 
     Check read_check(const toml::table& t) {
-        check_keys(t, {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study"},
+        check_keys(t, {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study", "metamorphic"},
                    "[check]");
         Check c;
         c.loc = loc(t.source());
@@ -1311,7 +1312,50 @@ class Loader {
                 c.studies.push_back(std::move(spec));
             }
         }
+        if (const toml::node* mm = t.get("metamorphic")) {
+            const toml::array& relations = table_array(*mm, "check.metamorphic");
+            for (size_t i = 0; i < relations.size(); ++i)
+                c.metamorphic.push_back(read_metamorphic(*relations.get(i)->as_table(),
+                                                         fmt::format("[[check.metamorphic]] #{}", i + 1)));
+        }
         return c;
+    }
+
+    MetamorphicSpec read_metamorphic(const toml::table& t, const std::string& context) const {
+        check_keys(t, {"relation", "factor", "offset", "methods", "oracles", "tolerance"}, context);
+        MetamorphicSpec m;
+        m.loc = loc(t.source());
+        const toml::node& r = required(t, "relation", context);
+        static const KeyList relations = {"light-power", "superposition", "translation",
+                                                           "uniform-scale"};
+        m.relation = choice(r, "relation", relations);
+        if (m.relation == "superposition" && m_lights < 2)
+            fail(r, fmt::format("'superposition' needs at least 2 lights; the scene has {}", m_lights));
+        if (const toml::node* f = t.get("factor")) {
+            if (m.relation != "light-power" && m.relation != "uniform-scale")
+                fail(*f, fmt::format("'factor' is for light-power and uniform-scale, not {}", m.relation));
+            m.factor = number(*f, "factor");
+            // A factor beyond the format's own scale limits would be refused by the loader in
+            // a scene file; the same bounds hold for a derived scene.
+            if (!(m.factor >= k_min_scale && m.factor <= k_max_scale))
+                fail(*f, fmt::format("'factor' must be in [{}, {}], got {}", k_min_scale, k_max_scale,
+                                     number_text(m.factor)));
+        }
+        if (m.relation == "translation") {
+            const toml::node& o = required(t, "offset", context);
+            m.offset = vec3(o, "offset");
+            if (length(m.offset) > k_max_extent)
+                fail(o, fmt::format("'offset' is longer than the format's extent limit {}", k_max_extent));
+        } else if (const toml::node* o = t.get("offset")) {
+            fail(*o, "'offset' is for translation");
+        }
+        std::vector<SourceLoc> locs;
+        if (const toml::node* o = t.get("methods")) m.methods = name_list(*o, "methods", locs);
+        if (const toml::node* o = t.get("oracles")) m.oracles = name_list(*o, "oracles", locs);
+        const toml::node& tol = required(t, "tolerance", context);
+        m.tolerance = read_tolerance_table(table(tol, "tolerance", "{ metric, max, why }"),
+                                           fmt::format("{} tolerance", context));
+        return m;
     }
 
     /// "knob=value" strings (sweep: "knob=v1,v2,..."); the planner checks the knob names and
@@ -1456,11 +1500,16 @@ class Loader {
             fail(key,
                  fmt::format("tolerance key '{}' must be \"method:oracle\" or \"method:golden\"",
                              pair));
-        const std::string context = fmt::format("[check.tolerance] \"{}\"", pair);
-        const toml::table& t = table(value, pair, "{ metric, max, why }");
+        Tolerance tol = read_tolerance_table(table(value, pair, "{ metric, max, why }"),
+                                             fmt::format("[check.tolerance] \"{}\"", pair));
+        tol.key_loc = loc(key.source());
+        return tol;
+    }
+
+    /// { metric, max | min, threshold, why }: one tolerance, wherever it is written.
+    Tolerance read_tolerance_table(const toml::table& t, const std::string& context) const {
         Tolerance tol;
         tol.loc = loc(t.source());
-        tol.key_loc = loc(key.source());
         const toml::node& metric = required(t, "metric", context);
         tol.metric = choice(metric, "metric", k_metrics);
         const bool higher_better = contains(k_higher_is_better, tol.metric);
@@ -1532,6 +1581,7 @@ class Loader {
     fs::path m_folder;     ///< its folder as given
     fs::path m_root;       ///< the folder, canonical (computed when a path first needs it)
     ImageSpec m_image;
+    int m_lights = 0; ///< the scene's light count, for [[check.metamorphic]] superposition
     std::vector<Diagnostic> m_warnings;
     double m_camera_reach = 0;             ///< largest |coordinate| of the camera position
     std::vector<SourceLoc> m_emission_locs; ///< per material: its `emission` value, if given

@@ -182,6 +182,21 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
             }
     }
 
+    // [[check.metamorphic]] names real methods and oracles.
+    for (const MetamorphicSpec& mm : check.metamorphic) {
+        for (const std::string& name : mm.methods.value_or(std::vector<std::string>{}))
+            if (std::none_of(methods.begin(), methods.end(), [&](const Method* m) { return m->name() == name; }) &&
+                !methods.empty())
+                return make_error(mm.loc, fmt::format("[[check.metamorphic]] {}: unknown method '{}'", mm.relation, name));
+        for (const std::string& name : mm.oracles)
+            if (std::none_of(oracles.begin(), oracles.end(), [&](const OracleCandidate& c) { return c.name == name; })) {
+                std::vector<std::string> names;
+                for (const auto& c : oracles) names.push_back(c.name);
+                return make_error(mm.loc, fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
+                                                      mm.relation, name, fmt::join(names, ", ")));
+            }
+    }
+
     for (const Method* m : methods) {
         PlannedMethod pm;
         pm.name = m->name();

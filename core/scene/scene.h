@@ -262,6 +262,27 @@ struct StudySpec {
     SourceLoc expect_loc;
 };
 
+/// One [[check.metamorphic]]: a relation between a renderer's image of the scene and its
+/// images of transformed copies, which every method that runs (and each oracle listed) must
+/// obey whatever the scene's true image is. Judged with its own tolerance.
+///   light-power:   every source (lights, emission, background, ambient) x factor: image x factor
+///   superposition: the sum of the images with one light each (other sources off), plus the
+///                  image with no light (other sources on), is the image with all lights
+///   translation:   the whole scene with its camera moved by offset: the same image
+///   uniform-scale: every length x factor, radiometry compensated (point and spot intensities
+///                  x factor^2): the same image
+struct MetamorphicSpec {
+    std::string relation;
+    double factor = 2.0; ///< light-power, uniform-scale
+    Vec3 offset;         ///< translation
+    /// Methods checked (those that run in the plan); unset: every one that runs. A relation may
+    /// need its own tolerance for some renderer: then it is a second entry naming that one.
+    std::optional<std::vector<std::string>> methods;
+    std::vector<std::string> oracles; ///< oracles checked too (each costs one or more renders)
+    Tolerance tolerance;
+    SourceLoc loc;
+};
+
 struct Check {
     std::optional<std::vector<std::string>> methods; ///< default: every method that supports it
     std::optional<std::vector<std::string>> oracles;
@@ -273,6 +294,7 @@ struct Check {
     std::map<std::string, Tolerance> tolerances; ///< "method:oracle" or "method:golden"
     std::map<std::string, std::map<std::string, SettingValue>> settings; ///< method -> knob -> value
     std::vector<StudySpec> studies; ///< [[check.study]], in file order
+    std::vector<MetamorphicSpec> metamorphic; ///< [[check.metamorphic]], in file order
     SourceLoc loc;
 };
 
