@@ -107,3 +107,40 @@ TEST(CliStability, AProbeMovedByTwiceItsToleranceFailsItsCase) {
 }
 
 } // namespace
+
+namespace {
+
+// [[check.metamorphic]] end to end: on scenes/stress/metamorphic-two-lights every relation holds
+// for raster, raytrace, pathtrace and POV-Ray (14 comparisons of kind metamorphic), and moving
+// the scene 65536 m away breaks the rasterizer's float32 vertex pipeline (3.7% of pixels off by
+// more than 1e-3, bound 1%) while the ray tracers, whose camera rays are double, still pass.
+TEST(CliMetamorphic, RelationsHoldAndAFarTranslationBreaksTheRasterizer) {
+    Scratch s;
+    const fs::path dst = s / "stress";
+    fs::create_directories(dst);
+    const char* const scene = "metamorphic-two-lights.toml";
+    fs::copy_file(k_stress / scene, dst / scene);
+    {
+        const Result r = s.crosslight("validate stress --out good --no-progress");
+        ASSERT_EQ(r.code, 0) << r.err;
+        const auto j = nlohmann::json::parse(slurp(s / "good/results.json"));
+        int relations = 0;
+        for (const auto& c : j["scenes"][0]["comparisons"])
+            if (c["kind"] == "metamorphic") {
+                ++relations;
+                EXPECT_EQ(c["verdict"], "pass") << c.dump(2);
+            }
+        EXPECT_EQ(relations, 14);
+    }
+    std::string text = slurp(dst / scene);
+    const std::string near = "offset = [64.0, 0.0, 32.0]";
+    ASSERT_NE(text.find(near), std::string::npos);
+    text.replace(text.find(near), near.size(), "offset = [65536.0, 0.0, 32768.0]");
+    std::ofstream(dst / scene) << text;
+    const Result r = s.crosslight("validate stress --out far --no-progress");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("raster vs translation"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("raytrace vs translation"), std::string::npos) << r.err;
+}
+
+} // namespace
