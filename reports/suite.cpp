@@ -235,7 +235,10 @@ void compare_judged(ComparisonRecord& c, const std::optional<ToleranceSpec>& tol
         c.reason = cmp.error().message;
         return;
     }
-    // A Monte Carlo reference with a second seed: bias against its measured noise.
+    // A Monte Carlo reference with a second seed: bias against its measured noise. A noisy test
+    // against an exact reference (a closed form) asked for bias_z: the reference given twice
+    // (zero noise), so the image mean is judged against the test's own variance AOV.
+    if (!ref_second && test_variance && tol && tol->metric == "bias_z") ref_second = &ref;
     if (ref_second) {
         NoiseTestOptions no;
         no.mask = mask;
@@ -454,6 +457,7 @@ bool run_render_cell(const Registry& registry, SceneWork& w, size_t index, Image
     r.cpu_seconds = res->cpu_seconds;
     r.counters = res->counters;
     r.settings = res->settings;
+    r.warnings = res->warnings;
     r.nan_values = res->image.nan_count();
     r.inf_values = res->image.inf_count();
     r.image_exr = images.write(fmt::format("images/{}/{}.exr", w.scene.name, r.method), res->image);
