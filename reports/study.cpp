@@ -274,7 +274,8 @@ Expected<StudyTruth> subject_truth(const Subject& subject, const StudyRequest& o
     all.insert(all.end(), o.truth_sets.begin(), o.truth_sets.end());
     const bool seeded = subject.takes_seeds() && !names_knob(all, "seed");
     StudyTruth t;
-    t.name = fmt::format("{} at {} (its own reference)", subject.name(), fmt::join(o.truth_sets, " "));
+    t.name = fmt::format("{} at {} (the {}'s own reference)", subject.name(), fmt::join(o.truth_sets, " "),
+                         o.is_oracle ? "oracle" : "method");
     std::vector<Image> images;
     for (int s = 0; s < (seeded ? 2 : 1); ++s) {
         Expected<SubjectRun> r = subject.render(all, seeded ? k_truth_seed + s : -1);

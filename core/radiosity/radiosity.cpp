@@ -33,7 +33,7 @@
 /// - bounces ("all"): "all" solves the full series (solver knob); an integer k >= 0 stops
 ///   after exactly k indirect bounces (k Jacobi updates from the direct source, the solver
 ///   knob unused; k = 0: direct light only): pathtrace's meaning, bounces = k = direct + k
-///   indirect (pathtrace.h bounces_knob, one parser for both).
+///   indirect (declared in knobs() as in pathtrace: one meaning in both).
 ///
 /// The direct / indirect split (direct = gather). Per patch i (non-light), with E_i the
 /// material exitance pi L_e, H_i the delta-light irradiance of the first gather and L the
@@ -113,6 +113,7 @@
 #include "core/base/timing.h"
 #include "core/math/robust.h"
 #include "core/radiosity/form_factor.h"
+#include "core/scene/knob.h"
 #include "core/radiosity/hemicube.h"
 #include "core/radiosity/solver.h"
 #include "core/raytrace/camera.h"
@@ -1010,30 +1011,46 @@ std::string RadiosityMethod::description() const {
 }
 
 std::vector<Knob> RadiosityMethod::knobs() const {
+    // Ranges: a patch edge within the format's length limits; rays, samples and light samples
+    // capped where one patch's work stays bounded; the hemicube face from 8 texels (coarser is
+    // meaningless) to 8192 (a face's memory); a tolerance above 1e-15 (double's resolution
+    // with a margin) and at most 0.5 (a looser one is no solution).
     return {
-        {"patch_size", "scene",
-         "largest patch edge, metres; scene: the scene's longest side / 8"},
-        {"form_factor", "hemisphere", "hemisphere (default), raycast, analytic, hemicube"},
-        {"rays", fmt::format("{}", default_directions),
-         "hemisphere: cosine-distributed rays per sample point (rounded up to g x g strata)"},
-        {"hemicube_res", fmt::format("{}", default_hemicube_res), "hemicube face resolution"},
-        {"samples", fmt::format("{}", default_samples),
-         "points per patch for form factors and direct light (rounded up to m x m)"},
-        {"solver", "gauss-seidel", "jacobi, gauss-seidel, southwell, direct"},
-        {"tolerance", "1e-6",
-         "relative error bound (residual / (1 - q), solver.h) at which the iterative solvers stop"},
-        {"max_iterations", fmt::format("{}", default_max_iterations),
-         "updates / sweeps / shots before giving up"},
-        {"display", "gouraud", "gouraud (vertex radiosities interpolated) or flat"},
-        {"subdivide", "off", "on: split patches at high radiosity gradients into 4 elements"},
-        {"subdivide_threshold", "0.1", "relative radiosity step between neighbours that splits"},
-        {"direct", "gather",
-         "gather: direct light per displayed sample as raytrace, patches only the indirect; "
-         "patches: all light from the interpolated patches"},
-        {"light_samples", fmt::format("{}", default_light_samples),
-         "area-light points per displayed sample (direct = gather)"},
-        {"bounces", "all",
-         "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)"},
+        Knob::real("patch_size", min_patch_size, max_patch_size, "scene",
+                   "largest patch edge; scene: the scene's longest side / 8")
+            .or_word("scene")
+            .with_unit("m"),
+        Knob::choice("form_factor", {"hemisphere", "raycast", "analytic", "hemicube"}, "hemisphere",
+                     "hemisphere (default: rows sum to 1 in closed scenes), raycast, analytic, hemicube"),
+        Knob::integer("rays", 1, 1 << 16, fmt::format("{}", default_directions),
+                      "hemisphere: cosine-distributed rays per sample point (rounded up to g x g strata)")
+            .costly(),
+        Knob::integer("hemicube_res", 8, 8192, fmt::format("{}", default_hemicube_res), "hemicube face resolution")
+            .costly()
+            .with_unit("texels per side"),
+        Knob::integer("samples", 1, 1 << 12, fmt::format("{}", default_samples),
+                      "points per patch for form factors and direct light (rounded up to m x m)")
+            .costly(),
+        Knob::choice("solver", {"jacobi", "gauss-seidel", "southwell", "direct"}, "gauss-seidel",
+                     "the linear solver (solver.h)"),
+        Knob::real("tolerance", 1e-15, 0.5, fmt::format("{}", default_tolerance),
+                   "relative error bound (residual / (1 - q), solver.h) at which the iterative solvers stop"),
+        Knob::integer("max_iterations", 1, int64_t(1) << 40, fmt::format("{}", default_max_iterations),
+                      "updates / sweeps / shots before giving up"),
+        Knob::choice("display", {"gouraud", "flat"}, "gouraud", "gouraud (vertex radiosities interpolated) or flat"),
+        Knob::choice("subdivide", {"off", "on"}, "off", "on: split patches at high radiosity gradients into 4 elements"),
+        Knob::real("subdivide_threshold", 0.0, 1e6, fmt::format("{}", default_subdivide_threshold),
+                   "relative radiosity step between neighbours that splits"),
+        Knob::choice("direct", {"gather", "patches"}, "gather",
+                     "gather: direct light per displayed sample as raytrace, patches only the indirect; "
+                     "patches: all light from the interpolated patches"),
+        Knob::integer("light_samples", 1, max_light_samples, fmt::format("{}", default_light_samples),
+                      "area-light points per displayed sample (direct = gather)")
+            .costly(),
+        Knob::integer("bounces", 0, 1 << 20, "all",
+                      "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)")
+            .or_word("all")
+            .costly(),
     };
 }
 
@@ -1095,42 +1112,24 @@ std::vector<Pass> RadiosityMethod::passes(const Scene& scene) const {
 Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
-    const bool scene_patch = !options.has("patch_size") ||
-                             options.values.at("patch_size").text == "scene";
-    auto patch_size = scene_patch ? Expected<double>(0.0)
-                                  : options.get_double("patch_size", 0.0, min_patch_size,
-                                                       max_patch_size);
-    if (!patch_size) return patch_size.error();
-    auto ff = options.get_choice("form_factor", "hemisphere",
-                                 {"hemisphere", "raycast", "analytic", "hemicube"});
-    if (!ff) return ff.error();
-    auto directions = options.get_int("rays", default_directions, 1, 1 << 16);
-    if (!directions) return directions.error();
-    auto hemicube_res = options.get_int("hemicube_res", default_hemicube_res, 8, 8192);
-    if (!hemicube_res) return hemicube_res.error();
-    auto samples = options.get_int("samples", default_samples, 1, 1 << 12);
-    if (!samples) return samples.error();
-    auto solver = options.get_choice("solver", "gauss-seidel",
-                                     {"jacobi", "gauss-seidel", "southwell", "direct"});
-    if (!solver) return solver.error();
-    auto tolerance = options.get_double("tolerance", default_tolerance, 1e-15, 0.5);
-    if (!tolerance) return tolerance.error();
-    auto max_it = options.get_int("max_iterations", default_max_iterations, 1, int64_t(1) << 40);
-    if (!max_it) return max_it.error();
-    auto display = options.get_choice("display", "gouraud", {"gouraud", "flat"});
-    if (!display) return display.error();
-    auto subdivide = options.get_choice("subdivide", "off", {"off", "on"});
-    if (!subdivide) return subdivide.error();
-    auto threshold =
-        options.get_double("subdivide_threshold", default_subdivide_threshold, 0.0, 1e6);
-    if (!threshold) return threshold.error();
-    auto direct = options.get_choice("direct", "gather", {"gather", "patches"});
-    if (!direct) return direct.error();
-    auto light_samples =
-        options.get_int("light_samples", default_light_samples, 1, max_light_samples);
-    if (!light_samples) return light_samples.error();
-    auto bounces = bounces_knob(options, all_bounces, 1 << 20);
-    if (!bounces) return bounces.error();
+    const Expected<KnobValues> knob = knob_values(*this, options);
+    if (!knob) return knob.error();
+    // Parsed and checked by the declarations in knobs(); optionals keep the names the stages read.
+    const bool scene_patch = knob->is_word("patch_size");
+    std::optional<double> patch_size = scene_patch ? 0.0 : knob->real("patch_size");
+    const std::optional<std::string> ff = knob->choice("form_factor");
+    const std::optional<int64_t> directions = knob->integer("rays");
+    const std::optional<int64_t> hemicube_res = knob->integer("hemicube_res");
+    const std::optional<int64_t> samples = knob->integer("samples");
+    const std::optional<std::string> solver = knob->choice("solver");
+    const std::optional<double> tolerance = knob->real("tolerance");
+    const std::optional<int64_t> max_it = knob->integer("max_iterations");
+    const std::optional<std::string> display = knob->choice("display");
+    const std::optional<std::string> subdivide = knob->choice("subdivide");
+    const std::optional<double> threshold = knob->real("subdivide_threshold");
+    const std::optional<std::string> direct = knob->choice("direct");
+    const std::optional<int64_t> light_samples = knob->integer("light_samples");
+    const std::optional<int64_t> bounces = knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
     const FormFactorKind kind =
@@ -1583,21 +1582,13 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
         back_patches += f.back ? f.patch_count : 0;
     res.counters["back_patches"] = double(back_patches);
     res.counters["rays_back_side"] = double(back_test_rays);
+    // Every knob as declared and given, then the values resolved here.
+    echo_knobs(*knob, res.settings);
     res.settings["patch_size"] = fmt::format("{}", *patch_size);
-    res.settings["form_factor"] = *ff;
     res.settings["hemicube_res"] = fmt::format("{}{}", *hemicube_res, hemicube ? "" : " (unused)");
     res.settings["samples"] = fmt::format("{}", nsamples);
-    res.settings["solver"] = *solver;
-    res.settings["tolerance"] = fmt::format("{}", *tolerance);
-    res.settings["max_iterations"] = fmt::format("{}", *max_it);
-    res.settings["display"] = *display;
-    res.settings["subdivide"] = *subdivide;
-    res.settings["subdivide_threshold"] = fmt::format("{}", *threshold);
-    res.settings["direct"] = *direct;
     res.settings["light_samples"] =
         fmt::format("{}{}", *light_samples, gather ? "" : " (unused: direct = patches)");
-    res.settings["bounces"] =
-        bounce_cap == all_bounces ? std::string("all") : fmt::format("{}", bounce_cap);
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();

@@ -80,6 +80,7 @@
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
 #include "core/raytrace/texturing.h"
+#include "core/scene/knob.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 #include "core/shading/optics.h"
@@ -441,14 +442,20 @@ std::string PathtraceMethod::description() const {
 
 std::vector<Knob> PathtraceMethod::knobs() const {
     return {
-        {"spp", fmt::format("{}", default_spp), "paths per pixel", KnobKind::pixel_samples},
-        {"bounces", fmt::format("{}", default_bounces),
-         "k: direct + exactly k indirect bounces (0: direct only); all: unbounded, Russian "
-         "roulette"},
-        {"seed", "0", "random seed (streams and Sobol scrambles)"},
-        {"sampler", "sobol", "sobol (Owen-scrambled, shuffled 2-D Sobol) or random (PCG32)"},
-        {"depth", fmt::format("{}", default_depth),
-         "max specular bounces (mirror/glass) along a path; not counted in bounces"},
+        Knob::integer("spp", 1, max_spp_knob, fmt::format("{}", default_spp), "paths per pixel")
+            .per_pixel()
+            .costly()
+            .with_unit("paths per pixel"),
+        Knob::integer("bounces", 0, max_bounces_knob, fmt::format("{}", default_bounces),
+                      "k: direct + exactly k indirect bounces (0: direct only); all: unbounded, Russian roulette")
+            .or_word("all")
+            .costly(),
+        Knob::integer("seed", 0, max_seed_knob, "0", "random seed (streams and Sobol scrambles)"),
+        Knob::choice("sampler", {"sobol", "random"}, "sobol",
+                     "sobol (Owen-scrambled, shuffled 2-D Sobol) or random (PCG32)"),
+        Knob::integer("depth", 0, max_depth_knob, fmt::format("{}", default_depth),
+                      "max specular bounces (mirror/glass) along a path; not counted in bounces")
+            .costly(),
     };
 }
 
@@ -501,16 +508,14 @@ std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
 Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
-    auto spp = options.get_int("spp", default_spp, 1, max_spp_knob);
-    if (!spp) return spp.error();
-    auto bounces = bounces_knob(options, default_bounces, max_bounces_knob);
-    if (!bounces) return bounces.error();
-    auto seed = options.get_int("seed", 0, 0, max_seed_knob);
-    if (!seed) return seed.error();
-    auto sampler = options.get_choice("sampler", "sobol", {"sobol", "random"});
-    if (!sampler) return sampler.error();
-    auto depth = options.get_int("depth", default_depth, 0, max_depth_knob);
-    if (!depth) return depth.error();
+    const Expected<KnobValues> knob = knob_values(*this, options);
+    if (!knob) return knob.error();
+    // Parsed and checked by the declarations in knobs(); optionals keep the names render reads.
+    const std::optional<int64_t> spp = knob->integer("spp");
+    const std::optional<int64_t> bounces = knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
+    const std::optional<int64_t> seed = knob->integer("seed");
+    const std::optional<std::string> sampler = knob->choice("sampler");
+    const std::optional<int64_t> depth = knob->integer("depth");
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
 
@@ -574,21 +579,12 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     res.counters["max_depth_reached"] = double(totals[depth_cap].load());
     res.counters["triangles"] = double((*rt)->triangle_count());
     res.counters["texture_lookups"] = double(totals[tex_lookups].load());
-    res.settings["spp"] = fmt::format("{}", N);
-    res.settings["bounces"] = *bounces == all_bounces ? "all" : fmt::format("{}", *bounces);
-    res.settings["seed"] = fmt::format("{}", *seed);
-    res.settings["sampler"] = *sampler;
-    res.settings["depth"] = fmt::format("{}", *depth);
+    echo_knobs(*knob, res.settings);
+    res.settings["spp"] = fmt::format("{}", N); // as used
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();
     return res;
-}
-
-Expected<int64_t> bounces_knob(const Options& options, int64_t fallback, int64_t max) {
-    const auto it = options.values.find("bounces");
-    if (it != options.values.end() && it->second.text == "all") return all_bounces;
-    return options.get_int("bounces", fallback, 0, max);
 }
 
 std::unique_ptr<Method> make_pathtrace_method() {

@@ -28,14 +28,11 @@ std::unique_ptr<Method> make_pathtrace_method();
 /// on the disc, projected up; pdf cos / pi); cos_theta = the direction's cosine with n.
 Vec3 cosine_direction(const Vec3& n, double u1, double u2, double& cos_theta);
 
-/// The value bounces_knob returns for `bounces = "all"`: no bound on the bounce count.
+/// What the stages read for `bounces = "all"` (the knob's word, core/scene/knob.h): no bound
+/// on the bounce count. The knob means the same in pathtrace and radiosity (issue 11): an
+/// integer k is direct light plus exactly k indirect bounces (0: direct only), "all" the
+/// unbounded, converged series.
 inline constexpr int64_t all_bounces = -1;
-
-/// The `bounces` knob of pathtrace and radiosity, one meaning in both (issue 11): an integer
-/// k in [0, max] is direct light plus exactly k indirect bounces (0: direct only), "all" the
-/// unbounded, converged series (returned as all_bounces). `fallback` when unset (may be
-/// all_bounces). A bad value is a bad_input at its location.
-Expected<int64_t> bounces_knob(const Options& options, int64_t fallback, int64_t max);
 
 /// The 2-D Sobol points the `sobol` sampler is built from, exposed for the tests.
 namespace sobol {

@@ -100,6 +100,11 @@ bool parse_integer(const Knob& k, const std::string& t, KnobValue& out) {
 }
 
 bool parse_real(const Knob& k, const std::string& t, KnobValue& out) {
+    if (!k.word.empty() && t == k.word) {
+        out.is_word = true;
+        out.text = t;
+        return true;
+    }
     double v = 0;
     const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
     if (ec != std::errc() || p != t.data() + t.size() || !std::isfinite(v)) return false;
@@ -207,7 +212,11 @@ int64_t KnobValues::integer(const std::string& name) const {
     return v.integer;
 }
 
-double KnobValues::real(const std::string& name) const { return typed(name, KnobType::real).real; }
+double KnobValues::real(const std::string& name) const {
+    const KnobValue& v = typed(name, KnobType::real);
+    if (v.is_word) throw std::logic_error("knob '" + name + "' is its word: test is_word first");
+    return v.real;
+}
 
 const std::string& KnobValues::choice(const std::string& name) const {
     return typed(name, KnobType::choice).text;
@@ -218,7 +227,10 @@ bool KnobValues::boolean(const std::string& name) const {
 }
 
 bool KnobValues::is_word(const std::string& name) const {
-    return typed(name, KnobType::integer).is_word;
+    const KnobValue& v = at(name);
+    if (v.type != KnobType::integer && v.type != KnobType::real)
+        throw std::logic_error("knob '" + name + "' is not numeric: it has no word");
+    return v.is_word;
 }
 
 const std::string& KnobValues::text(const std::string& name) const { return at(name).text; }

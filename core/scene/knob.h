@@ -56,7 +56,7 @@ struct Knob {
     double min = 0;
     double max = 0;
     std::vector<std::string> choices; ///< choice: the accepted values, in help order
-    /// integer: a word accepted besides numbers, a value of its own (is_word), never a magic
+    /// integer or real: a word accepted besides numbers, a value of its own (is_word), never a magic
     /// number: "all" (bounces: unlimited), "scene" (samples: image.samples). Empty: none.
     std::string word;
     std::string unit;       ///< e.g. "texels", "samples per pixel"; empty when unitless
@@ -87,7 +87,7 @@ struct KnobValue {
     int64_t integer = 0;   ///< integer (not the word)
     double real = 0;       ///< real
     bool boolean = false;  ///< boolean
-    bool is_word = false;  ///< integer: the knob's word was given ("all", "scene")
+    bool is_word = false;  ///< integer or real: the knob's word was given ("all", "scene")
     bool given = false;    ///< set by the options, not the default
 };
 
@@ -100,7 +100,7 @@ class KnobValues {
     double real(const std::string& name) const;
     const std::string& choice(const std::string& name) const;
     bool boolean(const std::string& name) const;
-    bool is_word(const std::string& name) const; ///< integer knob given its word
+    bool is_word(const std::string& name) const; ///< numeric knob given its word
     const std::string& text(const std::string& name) const; ///< any knob's canonical text
     const std::map<std::string, KnobValue>& all() const { return m_values; }
     void set(const std::string& name, KnobValue v) { m_values[name] = std::move(v); }

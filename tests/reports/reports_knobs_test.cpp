@@ -42,7 +42,7 @@ TEST(Knobs, EveryMethodsDefaultsParseUnderItsOwnDeclarations) {
 /// read them without guessing.
 TEST(Knobs, ConvertedMethodsDeclareEveryKnobTyped) {
     const Registry registry = make_registry();
-    for (const std::string name : {"raster", "raytrace"}) {
+    for (const std::string name : {"raster", "raytrace", "pathtrace", "radiosity"}) {
         const Method* m = registry.method(name);
         ASSERT_NE(m, nullptr) << name;
         for (const Knob& k : m->knobs()) EXPECT_NE(k.type, KnobType::text) << name << "." << k.name;
