@@ -108,7 +108,8 @@ TEST(StudyAtlas, SoftShadowOrderFailsWhenTheSamplerLosesItsStratification) {
 }
 
 // The shadow-map figure's order passes with the slope and normal bias models and fails with
-// the constant one (acne at every map size: a flat curve); the anti-aliasing figure passes.
+// the constant one (acne at every map size: a flat curve); the anti-aliasing figure passes, and
+// fails against a truth too coarse for the edges.
 TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
     Scratch s;
     const fs::path dir = copy_scenes(s, "studies");
@@ -124,6 +125,14 @@ TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
     const Result r = s.crosslight("validate --out bad --no-progress scenes/studies/shadow-map.toml");
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("flat"), std::string::npos) << r.err;
+    // The anti-aliasing order fails when its truth is too coarse to resolve the edges it
+    // measures (4 samples): the curve flattens onto the truth's own error.
+    const fs::path aa = dir / "aa-edges.toml";
+    text = slurp(aa);
+    replace_once(text, "truth_set = [\"samples=256\"]", "truth_set = [\"samples=4\"]");
+    std::ofstream(aa) << text;
+    const Result coarse = s.crosslight("validate --out coarse --no-progress scenes/studies/aa-edges.toml");
+    EXPECT_EQ(coarse.code, 1) << coarse.err;
 }
 
 // `study --oracle` sweeps an oracle's settings with fresh renders (never the cache) and says
