@@ -83,12 +83,16 @@ std::string expectation(const Knob& k) {
     return "any text (parsed by the method)";
 }
 
+/// The knob's word ("all", "scene") as a value of its own; false when `t` is not it.
+bool parse_word(const Knob& k, const std::string& t, KnobValue& out) {
+    if (k.word.empty() || t != k.word) return false;
+    out.is_word = true;
+    out.text = t;
+    return true;
+}
+
 bool parse_integer(const Knob& k, const std::string& t, KnobValue& out) {
-    if (!k.word.empty() && t == k.word) {
-        out.is_word = true;
-        out.text = t;
-        return true;
-    }
+    if (parse_word(k, t, out)) return true;
     int64_t v = 0;
     const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
     if (ec != std::errc() || p != t.data() + t.size()) return false;
@@ -100,11 +104,7 @@ bool parse_integer(const Knob& k, const std::string& t, KnobValue& out) {
 }
 
 bool parse_real(const Knob& k, const std::string& t, KnobValue& out) {
-    if (!k.word.empty() && t == k.word) {
-        out.is_word = true;
-        out.text = t;
-        return true;
-    }
+    if (parse_word(k, t, out)) return true;
     double v = 0;
     const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
     if (ec != std::errc() || p != t.data() + t.size() || !std::isfinite(v)) return false;
