@@ -524,8 +524,6 @@ void run_cells(const Registry& registry, const SuiteOptions& options, const RunR
                             : run_reference_cell(registry, w, cell.index, run, options.quality, images, label);
         progress.done(label, sw.wall_seconds(), ok);
     });
-    std::error_code ec;
-    fs::remove_all(images.root() / "work", ec);
 }
 
 /// One comparison the plan asks for: regression against the golden, method against method, or
@@ -890,6 +888,10 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
         if (!images.failed()) compare_scene(registry, w, images, notes, options.quality);
         run.scenes.push_back(std::move(w.record));
     }
+    // The oracles' work folders (cells and metamorphic renders): each render removed its own;
+    // their parents go once both phases are done, inside the staging folder only.
+    std::error_code ec;
+    fs::remove_all(images.root() / "work", ec);
     if (images.failed()) {
         for (const Diagnostic& d : images.errors()) print_error(d.format());
         std::fprintf(stderr, "crosslight: the report could not be written; the previous report and the history "
