@@ -977,13 +977,8 @@ radiosity::SolveResult solve_pass(const radiosity::System& sys, const radiosity:
     feed.assign(n, Rgb(0.0));
     for (int64_t m = 0; m < bounce_cap; ++m) {
         parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                Rgb g(0.0);
-                const double* row = sys.F.data() + size_t(i) * n;
-                for (size_t j = 0; j < n; ++j)
-                    g += cur[j] * row[j];
-                next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * g;
-            }
+            for (int64_t i = b; i < e; ++i)
+                next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * row_product(sys, int(i), cur);
         });
         if (m + 1 == bounce_cap) feed = cur;
         std::swap(cur, next);
@@ -1314,13 +1309,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     std::vector<Rgb> indirect(n, Rgb(0.0));
     if (gather)
         parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i) {
-                Rgb g(0.0);
-                const double* row = sys.F.data() + size_t(i) * n;
-                for (size_t j = 0; j < n; ++j)
-                    g += feed[j] * row[j];
-                indirect[size_t(i)] = sys.rho[size_t(i)] * g + sol.ambient_display[size_t(i)];
-            }
+            for (int64_t i = b; i < e; ++i)
+                indirect[size_t(i)] = sys.rho[size_t(i)] * row_product(sys, int(i), feed) + sol.ambient_display[size_t(i)];
         });
     for (size_t i = 0; i < n; ++i)
         model.elements[size_t(model.patches[i].first_element)].B =

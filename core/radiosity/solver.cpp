@@ -49,15 +49,6 @@ bool all_finite(const std::vector<Rgb>& B) {
     return true;
 }
 
-/// (F B)_i for one row.
-Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
-    const double* row = &s.F[size_t(i) * size_t(s.n)];
-    Rgb acc(0.0);
-    for (int j = 0; j < s.n; ++j)
-        acc += B[size_t(j)] * row[j];
-    return acc;
-}
-
 /// Checks the observed rate every window; returns true to stop (status set in r).
 bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
                     const std::vector<double>& monitored, double target, SolveResult& r) {
@@ -287,6 +278,14 @@ void solve_direct(const System& s, SolveResult& r) {
 }
 
 } // namespace
+
+Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
+    const double* row = &s.F[size_t(i) * size_t(s.n)];
+    Rgb acc(0.0);
+    for (int j = 0; j < s.n; ++j)
+        acc += B[size_t(j)] * row[j];
+    return acc;
+}
 
 double relative_residual(const System& s, const std::vector<Rgb>& B) {
     double res = 0.0;

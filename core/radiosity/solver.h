@@ -86,6 +86,9 @@ struct SolveResult {
     std::string message;               ///< why it did not converge, in words
 };
 
+/// (F B)_i: row i of the form factors applied to B, summed in j order.
+Rgb row_product(const System& sys, int i, const std::vector<Rgb>& B);
+
 /// The relative residual r(B) defined above (0 when E = 0 and B = 0).
 double relative_residual(const System& sys, const std::vector<Rgb>& B);
 
