@@ -30,7 +30,7 @@ class RadiosityMethod final : public Method {
     Expected<RenderResult> render(const Scene& scene, const Options& options) const override;
 };
 
-/// Factory for the method table (reports/registry.cpp).
+/// Factory for the method table (reports/suite/registry.cpp).
 std::unique_ptr<Method> make_radiosity_method();
 
 } // namespace cl

@@ -23,7 +23,7 @@ class RasterMethod final : public Method {
 /// scene's [check.settings.raster] with, so the twins agree on names, ranges and defaults.
 std::vector<Knob> raster_knobs();
 
-/// Factory for the method table (reports/registry.cpp).
+/// Factory for the method table (reports/suite/registry.cpp).
 std::unique_ptr<Method> make_raster_method();
 
 } // namespace cl

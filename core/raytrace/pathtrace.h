@@ -21,7 +21,7 @@ class PathtraceMethod final : public Method {
     Expected<RenderResult> render(const Scene& scene, const Options& options) const override;
 };
 
-/// Factory for the method table (reports/registry.cpp).
+/// Factory for the method table (reports/suite/registry.cpp).
 std::unique_ptr<Method> make_pathtrace_method();
 
 /// Cosine-weighted direction about unit n from (u1, u2) in [0,1)^2 (Malley's method: uniform

@@ -18,7 +18,7 @@ class RaytraceMethod final : public Method {
     Expected<RenderResult> render(const Scene& scene, const Options& options) const override;
 };
 
-/// Factory for the method table (reports/registry.cpp).
+/// Factory for the method table (reports/suite/registry.cpp).
 std::unique_ptr<Method> make_raytrace_method();
 
 } // namespace cl

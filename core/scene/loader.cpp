@@ -255,7 +255,7 @@ const KeyList k_operand_common = {"type", "transform"};
 
 const KeyList k_metrics = {"max_abs", "max_rel", "mean_abs", "mean_rel", "rmse",         "rel_mse",
                            "psnr",    "ssim",    "flip_ldr", "flip_hdr", "fraction_over",
-                           // Monte Carlo references with a second seed (reports/statistics.h):
+                           // Monte Carlo references with a second seed (reports/suite/statistics.h):
                            "bias_z",  "fdr_fraction"};
 const KeyList k_higher_is_better = {"psnr", "ssim"};
 const KeyList k_texture_extensions = {".png", ".exr", ".jpg", ".hdr", ".tif"};

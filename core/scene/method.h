@@ -1,7 +1,7 @@
 #pragma once
 /// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle interfaces". Our
 /// renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of methods lives
-/// in reports/registry.cpp, one explicit list, no static self-registration.
+/// in reports/suite/registry.cpp, one explicit list, no static self-registration.
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"

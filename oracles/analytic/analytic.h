@@ -18,7 +18,7 @@ class AnalyticOracle final : public Oracle {
                                const std::filesystem::path& work_dir) const override;
 };
 
-/// Factory for the oracle table (reports/registry.cpp).
+/// Factory for the oracle table (reports/suite/registry.cpp).
 std::unique_ptr<Oracle> make_analytic_oracle();
 
 } // namespace cl

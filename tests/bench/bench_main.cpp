@@ -33,7 +33,7 @@
 ///   one ray per pixel: RaytraceMethod::render against PovrayOracle (OracleConfig{}: no cache).
 ///   POV's own "Trace Time" (provenance settings["trace_time"]) against our render()'s whole
 ///   wall time (includes our BVH build and AOVs, so it is conservative for us); both the
-///   minimum of 3 runs. Image agreement from reports/metrics.h compare_images(ours, pov).
+///   minimum of 3 runs. Image agreement from reports/metrics/metrics.h compare_images(ours, pov).
 /// - BM_Raster / BM_GL: the raster method against llvmpipe (crosslight-gl), raster_bench.cpp.
 
 #include "core/base/parallel.h"
@@ -43,7 +43,7 @@
 #include "core/raytrace/whitted.h"
 #include "core/scene/tessellate.h"
 #include "oracles/povray/povray.h"
-#include "reports/metrics.h"
+#include "reports/metrics/metrics.h"
 #include "raster_bench.h"
 
 #include <benchmark/benchmark.h>

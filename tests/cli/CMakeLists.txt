@@ -1,13 +1,13 @@
 # End-to-end tests of the crosslight binary: exit codes, diagnostics, outputs, history.
-cl_test(cl_cli_tests SOURCES cli_test.cpp cli_cache_test.cpp cli_stability_test.cpp LIBS cl_reports nlohmann_json::nlohmann_json LABELS cli)
+cl_test(cl_cli_tests SOURCES cli_test.cpp cli_cache_test.cpp cli_stability_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_tests crosslight)
 # Hostile inputs end to end (huge or corrupt textures, overflowing numbers, work limits, EXR
 # windows); OpenImageIO directly to write an EXR with an offset data window.
-cl_test(cl_cli_inputs_tests SOURCES cli_inputs_test.cpp LIBS cl_reports OpenImageIO::OpenImageIO LABELS cli)
+cl_test(cl_cli_inputs_tests SOURCES cli_inputs_test.cpp LIBS cl_suite OpenImageIO::OpenImageIO LABELS cli)
 target_compile_definitions(cl_cli_inputs_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_inputs_tests crosslight)
 # The study atlas (scenes/studies) end to end: method and oracle studies on one figure.
-cl_test(cl_cli_study_tests SOURCES cli_study_test.cpp LIBS cl_reports nlohmann_json::nlohmann_json LABELS cli)
+cl_test(cl_cli_study_tests SOURCES cli_study_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_study_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_study_tests crosslight)

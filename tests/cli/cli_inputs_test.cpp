@@ -5,7 +5,7 @@
 
 #include "core/image/image.h"
 #include "core/image/image_io.h"
-#include "reports/history.h"
+#include "reports/suite/history.h"
 #include "tests/cli/scratch.h"
 
 #include <OpenImageIO/imageio.h>

@@ -3,8 +3,8 @@
 
 #include "core/image/image_io.h"
 #include "oracles/common/process.h"
-#include "reports/history.h"
-#include "reports/results.h"
+#include "reports/suite/history.h"
+#include "reports/suite/results.h"
 #include "tests/cli/scratch.h"
 
 #include <gtest/gtest.h>

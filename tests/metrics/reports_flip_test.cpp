@@ -1,6 +1,6 @@
-// Tests of FLIP and HDR-FLIP (reports/flip.h) against values that follow from the method.
+// Tests of FLIP and HDR-FLIP (reports/metrics/flip.h) against values that follow from the method.
 
-#include "reports/flip.h"
+#include "reports/metrics/flip.h"
 
 #include "core/image/color.h"
 #include "metrics_test_images.h"

@@ -1,13 +1,13 @@
-// Tests of compare_images() and its helpers (reports/metrics.h). Expected values are worked out
+// Tests of compare_images() and its helpers (reports/metrics/metrics.h). Expected values are worked out
 // by hand in the comments; inputs are chosen exactly representable in float so the arithmetic
 // in the comments is the arithmetic the code does.
 
-#include "reports/metrics.h"
+#include "reports/metrics/metrics.h"
 
 #include "core/base/parallel.h"
 #include "core/image/color.h"
 #include "metrics_test_images.h"
-#include "reports/flip.h"
+#include "reports/metrics/flip.h"
 
 #include <gtest/gtest.h>
 

@@ -569,7 +569,7 @@ TEST(OpenglCoverage, CameraInsideASphereSeesItsInnerSideLikeRaster) {
     // the same in both, so the twin check alone did not see it); now neither culls it
     // (core/raster shading.h "Culling"): every pixel is covered, the coverage of GL and raster
     // is identical, and the colours agree within the opengl default (float GLSL against
-    // double: 1e-3, reports/evaluate.cpp).
+    // double: 1e-3, reports/suite/evaluate.cpp).
     Scratch s;
     Expected<Scene> scene =
         load_scene(fs::path(CL_SOURCE_DIR) / "scenes" / "raster" / "camera-inside-sphere.toml");

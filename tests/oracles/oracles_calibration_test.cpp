@@ -3,9 +3,9 @@
 // it; one test shows that a 1% brighter light fails the POV-Ray bound.
 
 #include "core/scene/loader.h"
-#include "reports/metrics.h"
-#include "reports/registry.h"
-#include "reports/statistics.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/registry.h"
+#include "reports/suite/statistics.h"
 #include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>
@@ -128,7 +128,7 @@ TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
 }
 
 // Glass in Cycles is stochastic (reflection or refraction per sample): judged by the bias
-// against its own seed-to-seed noise (reports/statistics.h). Measured 0.74 sigma; an emitter 1%
+// against its own seed-to-seed noise (reports/suite/statistics.h). Measured 0.74 sigma; an emitter 1%
 // brighter must stand out (z ~ 40), so 4 sigma separates the two.
 TEST(CyclesCalibration, GlassIsUnbiasedAgainstItsOwnNoiseAndABrighterEmitterIsNot) {
     Scene s = load("glass-slab-emitter");

@@ -8,9 +8,9 @@
 
 #include "core/scene/loader.h"
 #include "oracles/common/scene_scale.h"
-#include "reports/evaluate.h"
-#include "reports/metrics.h"
-#include "reports/registry.h"
+#include "reports/suite/evaluate.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/registry.h"
 #include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>
@@ -51,7 +51,7 @@ std::optional<Reference> render(const Scene& scene, const std::string& oracle) {
 }
 
 /// The calibration verdict validate gives `oracle` against the closed form: the scene's
-/// tolerance for "oracle:analytic", else the oracle's default (reports/evaluate.cpp).
+/// tolerance for "oracle:analytic", else the oracle's default (reports/suite/evaluate.cpp).
 ComparisonRecord calibrate(const Scene& scene, const std::string& oracle, const Reference& got,
                            const Reference& truth) {
     const auto tol = tolerance_for(scene, oracle, "analytic");

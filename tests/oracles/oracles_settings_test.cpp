@@ -6,8 +6,8 @@
 #include "oracles/blender/blender.h"
 #include "oracles/povray/povray.h"
 #include "oracles/povray/sdl.h"
-#include "reports/metrics.h"
-#include "reports/registry.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/registry.h"
 #include "tests/oracles/oracle_render.h"
 
 #include <gtest/gtest.h>

@@ -248,7 +248,7 @@ TEST_P(PathtraceCalibration, MatchesAnalyticAsExactlyAsRaytrace) {
                         r.counters.at("rays_shadow") + r.counters.at("rays_reflection") +
                         r.counters.at("rays_refraction"));
         EXPECT_LE(err, exact_tol);
-        EXPECT_LE(err, 1e-3); // reports/evaluate.cpp's "analytic" default, used once registered
+        EXPECT_LE(err, 1e-3); // reports/suite/evaluate.cpp's "analytic" default, used once registered
         EXPECT_EQ(r.counters.at("nan_samples"), 0);
         // Zero variance: the AOV says so too.
         double worst = 0;

@@ -1,7 +1,7 @@
 // Convergence fits: the order and its interval are right on known curves, and a fit is
 // refused (with its reason) on curves where a straight line would mislead.
 
-#include "reports/convergence.h"
+#include "reports/suite/convergence.h"
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 // Tolerances, verdicts, probes and knob merging: the rules that turn numbers into verdicts.
 
 #include "core/scene/loader.h"
-#include "reports/evaluate.h"
-#include "reports/registry.h"
+#include "reports/suite/evaluate.h"
+#include "reports/suite/registry.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // A figure's Pareto front over several studies: which points no other point beats on both time
 // and error, with truth-limited and failed points left out.
 
-#include "reports/study.h"
+#include "reports/suite/study.h"
 
 #include <gtest/gtest.h>
 

@@ -3,8 +3,8 @@
 // taken from the declarations rather than from how the swept values look.
 
 #include "core/scene/knob.h"
-#include "reports/registry.h"
-#include "reports/study.h"
+#include "reports/suite/registry.h"
+#include "reports/suite/study.h"
 
 #include <gtest/gtest.h>
 

@@ -1,10 +1,10 @@
 // results.json, JUnit, the SQLite history and the study's fitted order.
 
-#include "reports/history.h"
-#include "reports/html.h"
-#include "reports/junit.h"
-#include "reports/results.h"
-#include "reports/study.h"
+#include "reports/suite/history.h"
+#include "reports/suite/html.h"
+#include "reports/suite/junit.h"
+#include "reports/suite/results.h"
+#include "reports/suite/study.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

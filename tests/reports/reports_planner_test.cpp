@@ -2,7 +2,7 @@
 
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
-#include "reports/registry.h"
+#include "reports/suite/registry.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // The two-sample test against a noisy reference: unbiased noise passes, a 1% bias fails.
 
 #include "core/base/rng.h"
-#include "reports/statistics.h"
+#include "reports/suite/statistics.h"
 
 #include <gtest/gtest.h>
 

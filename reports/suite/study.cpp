@@ -1,12 +1,12 @@
-#include "reports/study.h"
+#include "reports/suite/study.h"
 
 #include "core/image/image_io.h"
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
-#include "reports/evaluate.h"
-#include "reports/junit.h"
-#include "reports/metrics.h"
-#include "reports/outputs.h"
+#include "reports/suite/evaluate.h"
+#include "reports/suite/junit.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/outputs.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

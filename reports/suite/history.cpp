@@ -1,4 +1,4 @@
-#include "reports/history.h"
+#include "reports/suite/history.h"
 
 #include <fmt/format.h>
 #include <sqlite3.h>

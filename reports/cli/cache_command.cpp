@@ -1,4 +1,4 @@
-#include "reports/cache_command.h"
+#include "reports/cli/cache_command.h"
 
 #include "oracles/common/cache.h"
 

@@ -1,4 +1,4 @@
-#include "reports/junit.h"
+#include "reports/suite/junit.h"
 
 #include <fmt/format.h>
 

@@ -3,7 +3,7 @@
 /// fail -> <failure>, error -> <error>, n.a. -> <skipped> with its reason, warn -> passes with
 /// the reason in <system-out> (a warning must be visible without failing the build).
 
-#include "reports/results.h"
+#include "reports/suite/results.h"
 
 #include <string>
 

@@ -1,4 +1,4 @@
-#include "reports/registry.h"
+#include "reports/suite/registry.h"
 
 #include "core/radiosity/radiosity.h"
 #include "core/raster/raster.h"

@@ -4,8 +4,8 @@
 /// run in the SQLite history.
 
 #include "oracles/common/oracle.h"
-#include "reports/registry.h"
-#include "reports/results.h"
+#include "reports/suite/registry.h"
+#include "reports/suite/results.h"
 
 #include <filesystem>
 #include <optional>

@@ -1,4 +1,4 @@
-#include "reports/metamorphic.h"
+#include "reports/suite/metamorphic.h"
 
 #include "core/base/overloaded.h"
 #include "oracles/common/scene_scale.h"

@@ -5,8 +5,8 @@
 #include "core/image/image.h"
 #include "core/scene/method.h"
 #include "core/scene/scene.h"
-#include "reports/metrics.h"
-#include "reports/results.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/results.h"
 
 #include <optional>
 #include <string>

@@ -1,6 +1,6 @@
-#include "reports/results.h"
+#include "reports/suite/results.h"
 
-#include "reports/study.h"
+#include "reports/suite/study.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

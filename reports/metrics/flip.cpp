@@ -38,12 +38,12 @@
 // photographic pairs, LDR and HDR: means agreed to 4e-7, pixels to 3e-5, exposure ranges to the
 // 4 decimals it prints. Flip.MatchesTheReferenceImplementation pins the reference's values.
 
-#include "reports/flip.h"
+#include "reports/metrics/flip.h"
 
 #include "core/base/check.h"
 #include "core/base/parallel.h"
 #include "core/image/color.h"
-#include "reports/metrics_filter.h"
+#include "reports/metrics/metrics_filter.h"
 
 #include <algorithm>
 #include <array>

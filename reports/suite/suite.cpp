@@ -1,18 +1,18 @@
-#include "reports/suite.h"
+#include "reports/suite/suite.h"
 
 #include "core/base/parallel.h"
 #include "core/base/timing.h"
 #include "core/image/image_io.h"
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
-#include "reports/evaluate.h"
-#include "reports/history.h"
-#include "reports/html.h"
-#include "reports/junit.h"
-#include "reports/metamorphic.h"
-#include "reports/outputs.h"
-#include "reports/statistics.h"
-#include "reports/study.h"
+#include "reports/suite/evaluate.h"
+#include "reports/suite/history.h"
+#include "reports/suite/html.h"
+#include "reports/suite/junit.h"
+#include "reports/suite/metamorphic.h"
+#include "reports/suite/outputs.h"
+#include "reports/suite/statistics.h"
+#include "reports/suite/study.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

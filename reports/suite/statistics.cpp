@@ -1,4 +1,4 @@
-#include "reports/statistics.h"
+#include "reports/suite/statistics.h"
 
 #include <fmt/format.h>
 

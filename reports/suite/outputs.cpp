@@ -1,4 +1,4 @@
-#include "reports/outputs.h"
+#include "reports/suite/outputs.h"
 
 #include "core/base/file_io.h"
 

@@ -3,7 +3,7 @@
 /// their verdicts. Everything the HTML report, results.json, JUnit and the history show comes
 /// from here, so the three outputs can never disagree.
 
-#include "reports/convergence.h"
+#include "reports/suite/convergence.h"
 
 #include <nlohmann/json_fwd.hpp>
 

@@ -4,7 +4,7 @@
 /// reason, run time beside error, and the command that reproduces it. One self-contained file
 /// (images beside it), no script or style fetched from anywhere.
 
-#include "reports/results.h"
+#include "reports/suite/results.h"
 
 #include <string>
 #include <vector>

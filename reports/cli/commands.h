@@ -1,7 +1,7 @@
 #pragma once
 /// One function per CLI verb; main.cpp only parses. Each returns the process exit code.
 
-#include "reports/registry.h"
+#include "reports/suite/registry.h"
 
 #include <optional>
 #include <string>

@@ -10,13 +10,13 @@
 ///     two, 0 for a closed form, unknown otherwise, said so), and a point whose error is
 ///     within k_truth_limited_factor of it is marked truth-limited and left out of fits;
 ///   - numeric axes get a fitted order against the knob and against time, each with its 95%
-///     interval (reports/convergence.h), per group of the other axes' settings; categorical
+///     interval (reports/suite/convergence.h), per group of the other axes' settings; categorical
 ///     axes are grouped, never fitted; flat and non-monotone curves are flagged, not fitted.
 /// Writes OUT/study.json (points, fits, one row per point x seed x repeat), OUT/study.csv
 /// (those rows) and OUT/index.html (log-log plots with fitted lines, tables).
 
-#include "reports/registry.h"
-#include "reports/results.h"
+#include "reports/suite/registry.h"
+#include "reports/suite/results.h"
 
 #include <nlohmann/json_fwd.hpp>
 

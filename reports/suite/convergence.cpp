@@ -1,4 +1,4 @@
-#include "reports/convergence.h"
+#include "reports/suite/convergence.h"
 
 #include <fmt/format.h>
 

@@ -31,7 +31,7 @@
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
-#include "reports/flip.h"
+#include "reports/metrics/flip.h"
 
 #include <cstdint>
 #include <map>

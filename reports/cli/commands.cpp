@@ -1,4 +1,4 @@
-#include "reports/commands.h"
+#include "reports/cli/commands.h"
 
 #include "core/base/timing.h"
 #include "core/image/image_io.h"
@@ -8,11 +8,11 @@
 #include "oracles/common/scene_json.h"
 #include "oracles/povray/povray.h"
 #include "oracles/povray/sdl.h"
-#include "reports/evaluate.h"
-#include "reports/metrics.h"
-#include "reports/outputs.h"
-#include "reports/study.h"
-#include "reports/suite.h"
+#include "reports/suite/evaluate.h"
+#include "reports/metrics/metrics.h"
+#include "reports/suite/outputs.h"
+#include "reports/suite/study.h"
+#include "reports/suite/suite.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>

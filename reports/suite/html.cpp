@@ -1,7 +1,7 @@
-#include "reports/html.h"
+#include "reports/suite/html.h"
 
-#include "reports/junit.h"
-#include "reports/study.h"
+#include "reports/suite/junit.h"
+#include "reports/suite/study.h"
 
 #include <fmt/format.h>
 

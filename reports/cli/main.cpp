@@ -5,10 +5,10 @@
 #include "core/base/parallel.h"
 #include "oracles/common/cache.h"
 #include "oracles/common/process.h"
-#include "reports/cache_command.h"
-#include "reports/commands.h"
-#include "reports/outputs.h"
-#include "reports/registry.h"
+#include "reports/cli/cache_command.h"
+#include "reports/cli/commands.h"
+#include "reports/suite/outputs.h"
+#include "reports/suite/registry.h"
 
 #include <CLI/CLI.hpp>
 

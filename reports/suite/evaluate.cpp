@@ -1,4 +1,4 @@
-#include "reports/evaluate.h"
+#include "reports/suite/evaluate.h"
 
 #include <fmt/format.h>
 

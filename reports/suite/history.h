@@ -4,7 +4,7 @@
 /// first use; writes are one transaction, so a crash leaves the file as it was.
 
 #include "core/base/diagnostics.h"
-#include "reports/results.h"
+#include "reports/suite/results.h"
 
 #include <filesystem>
 

@@ -1,8 +1,8 @@
-#include "reports/metrics.h"
+#include "reports/metrics/metrics.h"
 
 #include "core/image/color.h"
-#include "reports/flip.h"
-#include "reports/metrics_filter.h"
+#include "reports/metrics/flip.h"
+#include "reports/metrics/metrics_filter.h"
 
 #include <fmt/format.h>
 
