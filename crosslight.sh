@@ -25,6 +25,8 @@ packages=(
   # The fuzz preset: clang 14, and libclang-rt-14-dev for libFuzzer and clang's ASan/UBSan
   # runtimes (dpkg -S libclang_rt.fuzzer-x86_64.a); the asan preset uses g++'s libasan8/libubsan1.
   clang libclang-rt-14-dev
+  # The formatting check (tests/docs/check_format.sh) is pinned to clang-format 14.
+  clang-format-14
 )
 
 missing_packages() {

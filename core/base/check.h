@@ -13,26 +13,26 @@ namespace cl::detail {
     std::fprintf(stderr, "%s:%d: CHECK failed: %s\n", file, line, what.c_str());
     std::abort();
 }
-template <class A, class B>
-std::string check_operands(const char* expr, const A& a, const B& b) {
+template <class A, class B> std::string check_operands(const char* expr, const A& a, const B& b) {
     std::ostringstream s;
     s << expr << " (" << a << " vs " << b << ")";
     return s.str();
 }
 } // namespace cl::detail
 
-#define CL_CHECK(cond)                                                                            \
-    do {                                                                                          \
-        if (!(cond)) ::cl::detail::check_failed(__FILE__, __LINE__, #cond);                       \
+#define CL_CHECK(cond)                                                                             \
+    do {                                                                                           \
+        if (!(cond)) ::cl::detail::check_failed(__FILE__, __LINE__, #cond);                        \
     } while (0)
 
-#define CL_CHECK_OP(a, op, b)                                                                     \
-    do {                                                                                          \
-        const auto& cl_a_ = (a);                                                                  \
-        const auto& cl_b_ = (b);                                                                  \
-        if (!(cl_a_ op cl_b_))                                                                    \
-            ::cl::detail::check_failed(                                                           \
-                __FILE__, __LINE__, ::cl::detail::check_operands(#a " " #op " " #b, cl_a_, cl_b_)); \
+#define CL_CHECK_OP(a, op, b)                                                                      \
+    do {                                                                                           \
+        const auto& cl_a_ = (a);                                                                   \
+        const auto& cl_b_ = (b);                                                                   \
+        if (!(cl_a_ op cl_b_))                                                                     \
+            ::cl::detail::check_failed(                                                            \
+                __FILE__, __LINE__,                                                                \
+                ::cl::detail::check_operands(#a " " #op " " #b, cl_a_, cl_b_));                    \
     } while (0)
 
 #define CL_CHECK_EQ(a, b) CL_CHECK_OP(a, ==, b)

@@ -26,7 +26,8 @@ std::string read_source_line(const std::string& file, int line) {
 std::string Diagnostic::format() const {
     std::string out;
     if (!loc.file.empty() && loc.known())
-        out = fmt::format("{}:{}:{}: error: {}\n", loc.file, loc.line, std::max(loc.col, 1), message);
+        out =
+            fmt::format("{}:{}:{}: error: {}\n", loc.file, loc.line, std::max(loc.col, 1), message);
     else if (!loc.file.empty())
         out = fmt::format("{}: error: {}\n", loc.file, message);
     else
@@ -41,15 +42,19 @@ std::string Diagnostic::format() const {
             out += fmt::format("    {}\n    {}^\n", src, pad);
         }
     }
-    for (const auto& n : notes) out += fmt::format("  note: {}\n", n);
+    for (const auto& n : notes)
+        out += fmt::format("  note: {}\n", n);
     return out;
 }
 
 int exit_code(ErrorKind kind) {
     switch (kind) {
-    case ErrorKind::bad_input: return 2;
-    case ErrorKind::io: return 2;
-    case ErrorKind::tool: return 3;
+    case ErrorKind::bad_input:
+        return 2;
+    case ErrorKind::io:
+        return 2;
+    case ErrorKind::tool:
+        return 3;
     }
     return 2;
 }

@@ -10,7 +10,8 @@ namespace cl {
 
 Status write_file(const std::filesystem::path& path, std::string_view bytes) {
     const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) return io_error(path.string(), std::string("cannot write: ") + std::strerror(errno));
+    if (fd < 0)
+        return io_error(path.string(), std::string("cannot write: ") + std::strerror(errno));
     for (size_t done = 0; done < bytes.size();) {
         const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
         if (n < 0 && errno == EINTR) continue;
@@ -21,7 +22,8 @@ Status write_file(const std::filesystem::path& path, std::string_view bytes) {
         }
         done += size_t(n);
     }
-    if (::close(fd) != 0) return io_error(path.string(), std::string("cannot write: ") + std::strerror(errno));
+    if (::close(fd) != 0)
+        return io_error(path.string(), std::string("cannot write: ") + std::strerror(errno));
     return Ok{};
 }
 

@@ -4,9 +4,7 @@
 namespace cl {
 
 /// std::visit(Overloaded{[](const A&) {...}, [](const B&) {...}}, v).
-template <class... Ts> struct Overloaded : Ts... {
-    using Ts::operator()...;
-};
+template <class... Ts> struct Overloaded : Ts... { using Ts::operator()...; };
 // clang before 17 has no deduction for aggregates (P1816); the fuzz preset builds with clang 14.
 template <class... Ts> Overloaded(Ts...) -> Overloaded<Ts...>;
 

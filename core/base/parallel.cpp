@@ -31,18 +31,19 @@ int thread_count() {
     return g_threads > 0 ? g_threads : tbb::info::default_concurrency();
 }
 
-void parallel_for(int64_t count, int64_t grain,
-                  const std::function<void(int64_t, int64_t)>& body) {
+void parallel_for(int64_t count, int64_t grain, const std::function<void(int64_t, int64_t)>& body) {
     if (count <= 0) return;
     grain = std::max<int64_t>(grain, 1);
     if (thread_count() == 1) {
-        for (int64_t b = 0; b < count; b += grain) body(b, std::min(count, b + grain));
+        for (int64_t b = 0; b < count; b += grain)
+            body(b, std::min(count, b + grain));
         return;
     }
     // simple_partitioner splits down to the grain, so a chunk never exceeds it (the contract).
-    tbb::parallel_for(tbb::blocked_range<int64_t>(0, count, static_cast<size_t>(grain)),
-                      [&](const tbb::blocked_range<int64_t>& r) { body(r.begin(), r.end()); },
-                      tbb::simple_partitioner());
+    tbb::parallel_for(
+        tbb::blocked_range<int64_t>(0, count, static_cast<size_t>(grain)),
+        [&](const tbb::blocked_range<int64_t>& r) { body(r.begin(), r.end()); },
+        tbb::simple_partitioner());
 }
 
 void parallel_jobs(int64_t count, int jobs, const std::function<void(int64_t)>& body) {
@@ -60,7 +61,8 @@ void parallel_jobs(int64_t count, int jobs, const std::function<void(int64_t)>& 
         return;
     }
     tbb::task_group group;
-    for (int64_t k = 0; k < workers; ++k) group.run(worker);
+    for (int64_t k = 0; k < workers; ++k)
+        group.run(worker);
     group.wait();
 }
 

@@ -24,18 +24,21 @@ Vec3f Image::rgb(int x, int y) const {
 
 void Image::set_rgb(int x, int y, const Vec3f& v) {
     const int n = std::min(m_channels, 3);
-    for (int c = 0; c < n; ++c) at(x, y, c) = v[c];
+    for (int c = 0; c < n; ++c)
+        at(x, y, c) = v[c];
 }
 
 int64_t Image::nan_count() const {
     int64_t n = 0;
-    for (float v : m_data) n += std::isnan(v) ? 1 : 0;
+    for (float v : m_data)
+        n += std::isnan(v) ? 1 : 0;
     return n;
 }
 
 int64_t Image::inf_count() const {
     int64_t n = 0;
-    for (float v : m_data) n += std::isinf(v) ? 1 : 0;
+    for (float v : m_data)
+        n += std::isinf(v) ? 1 : 0;
     return n;
 }
 

@@ -12,12 +12,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <memory>
 #include <string_view>
 #include <tuple>
-#include <filesystem>
-#include <fmt/format.h>
 #include <unistd.h>
 
 namespace cl {
@@ -33,7 +33,8 @@ bool is_float_format(OIIO::TypeDesc t) {
 
 std::string lower_extension(const std::string& path) {
     std::string e = fs::path(path).extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(e.begin(), e.end(), e.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return e;
 }
 
@@ -97,7 +98,9 @@ Expected<std::unique_ptr<OIIO::ImageInput>> open_image(const std::string& path) 
     }
     if (Status header = check_exr_headers(path); !header) return header.error();
     auto in = OIIO::ImageInput::open(path);
-    if (!in) return make_error(SourceLoc{path}, fmt::format("not a readable image: {}", OIIO::geterror()));
+    if (!in)
+        return make_error(SourceLoc{path},
+                          fmt::format("not a readable image: {}", OIIO::geterror()));
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.deep || spec.depth > 1)
         return make_error(SourceLoc{path}, "deep and volume images are not supported");
@@ -140,10 +143,11 @@ Status check_png_chunks(const std::string& path) {
     for (bool first = true;; first = false) {
         unsigned char head[8];
         if (!in.read(reinterpret_cast<char*>(head), 8))
-            return make_error(SourceLoc{path},
-                              fmt::format("PNG is truncated: it ends at byte {} without its IEND "
-                                          "chunk",
-                                          offset + uint64_t(std::max<std::streamsize>(in.gcount(), 0))));
+            return make_error(
+                SourceLoc{path},
+                fmt::format("PNG is truncated: it ends at byte {} without its IEND "
+                            "chunk",
+                            offset + uint64_t(std::max<std::streamsize>(in.gcount(), 0))));
         const uint32_t length = big_endian(head);
         const std::string type(reinterpret_cast<const char*>(head + 4), 4);
         if (first && type != "IHDR")
@@ -163,9 +167,9 @@ Status check_png_chunks(const std::string& path) {
         }
         unsigned char stored[4];
         if (!in.read(reinterpret_cast<char*>(stored), 4))
-            return make_error(SourceLoc{path},
-                              fmt::format("PNG is truncated: chunk '{}' at byte {} has no CRC", type,
-                                          offset));
+            return make_error(
+                SourceLoc{path},
+                fmt::format("PNG is truncated: chunk '{}' at byte {} has no CRC", type, offset));
         if (big_endian(stored) != crc)
             return make_error(SourceLoc{path},
                               fmt::format("PNG chunk '{}' at byte {} is damaged (its CRC does not "
@@ -252,7 +256,8 @@ Expected<Image> read_image(const std::string& path, ReadOptions options) {
     if (options.encoding == Encoding::automatic) {
         const std::string cs = spec.get_string_attribute("oiio:ColorSpace");
         const float gamma = spec.get_float_attribute("oiio:Gamma", 0.0f);
-        srgb = !is_float_format(spec.format) && !(cs == "Linear" || cs == "linear" || gamma == 1.0f);
+        srgb =
+            !is_float_format(spec.format) && !(cs == "Linear" || cs == "linear" || gamma == 1.0f);
     }
     if (srgb) {
         // Alpha (channel 3) is never encoded.
@@ -273,7 +278,8 @@ Status write_image(const std::string& path, const Image& image, WriteOptions opt
     if (ext == ".png") type = OIIO::TypeDesc::UINT8;
     OIIO::ImageSpec spec(image.width(), image.height(), image.channels(), type);
     if (image.channels() == 4) spec.alpha_channel = 3;
-    for (const auto& [k, v] : options.metadata) spec.attribute(k, v);
+    for (const auto& [k, v] : options.metadata)
+        spec.attribute(k, v);
 
     std::vector<float> pixels = image.data();
     const bool encode = !is_exr && options.encoding != Encoding::linear;
@@ -290,8 +296,8 @@ Status write_image(const std::string& path, const Image& image, WriteOptions opt
 
     // Same-folder temporary + rename: atomic on POSIX, never a half-written target.
     const fs::path target(path);
-    const fs::path tmp = target.parent_path() /
-                         fmt::format(".{}.tmp{}{}", target.stem().string(), ::getpid(), ext);
+    const fs::path tmp =
+        target.parent_path() / fmt::format(".{}.tmp{}{}", target.stem().string(), ::getpid(), ext);
     {
         // Encoded in memory, then written by write_file: OIIO's PNG writer reports no error on a
         // full disk (it leaves an empty file), so its own file output cannot be trusted.
@@ -305,7 +311,8 @@ Status write_image(const std::string& path, const Image& image, WriteOptions opt
             return io_error(path, fmt::format("cannot write image: {}", out->geterror()));
         const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
         const bool closed = out->close();
-        if (!ok || !closed) return io_error(path, fmt::format("cannot write image: {}", out->geterror()));
+        if (!ok || !closed)
+            return io_error(path, fmt::format("cannot write image: {}", out->geterror()));
         const std::string_view bytes(reinterpret_cast<const char*>(encoded.data()), encoded.size());
         if (Status s = write_file(tmp, bytes); !s) {
             std::error_code ec;

@@ -51,8 +51,8 @@ Expected<ImageHeader> read_image_header(const std::string& path);
 Expected<Image> read_image(const std::string& path, ReadOptions options = {});
 
 struct WriteOptions {
-    Encoding encoding = Encoding::automatic; ///< for PNG: automatic = sRGB-encode
-    bool half = false;                       ///< EXR: half instead of float
+    Encoding encoding = Encoding::automatic;     ///< for PNG: automatic = sRGB-encode
+    bool half = false;                           ///< EXR: half instead of float
     std::map<std::string, std::string> metadata; ///< stored as string attributes
 };
 

@@ -151,7 +151,8 @@ Expected<Texture> Texture::load(const std::filesystem::path& file, const std::st
     ro.max_channels = 3; // alpha is ignored: never decoded
     auto img = read_image(file.string(), ro);
     if (!img) return prefixed(img.error());
-    if (img->empty()) return make_error({file.string()}, fmt::format("texture '{}' has no pixels", shown));
+    if (img->empty())
+        return make_error({file.string()}, fmt::format("texture '{}' has no pixels", shown));
     const int64_t bad = img->nan_count() + img->inf_count();
     if (bad > 0)
         return make_error({file.string()},

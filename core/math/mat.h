@@ -12,7 +12,8 @@ struct Mat4 {
 
     static constexpr Mat4 identity() {
         Mat4 r;
-        for (int i = 0; i < 4; ++i) r.m[i][i] = 1;
+        for (int i = 0; i < 4; ++i)
+            r.m[i][i] = 1;
         return r;
     }
     constexpr double operator()(int r, int c) const { return m[r][c]; }
@@ -23,14 +24,16 @@ struct Mat4 {
         for (int i = 0; i < 4; ++i)
             for (int j = 0; j < 4; ++j) {
                 double s = 0;
-                for (int k = 0; k < 4; ++k) s += m[i][k] * o.m[k][j];
+                for (int k = 0; k < 4; ++k)
+                    s += m[i][k] * o.m[k][j];
                 r.m[i][j] = s;
             }
         return r;
     }
     constexpr Vec4 operator*(const Vec4& v) const {
         Vec4 r;
-        for (int i = 0; i < 4; ++i) r[i] = m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z + m[i][3] * v.w;
+        for (int i = 0; i < 4; ++i)
+            r[i] = m[i][0] * v.x + m[i][1] * v.y + m[i][2] * v.z + m[i][3] * v.w;
         return r;
     }
     /// Affine point transform (w = 1), divided by w when the matrix is projective.
@@ -44,7 +47,8 @@ struct Mat4 {
     constexpr Mat4 transposed() const {
         Mat4 r;
         for (int i = 0; i < 4; ++i)
-            for (int j = 0; j < 4; ++j) r.m[i][j] = m[j][i];
+            for (int j = 0; j < 4; ++j)
+                r.m[i][j] = m[j][i];
         return r;
     }
     /// Inverse by cofactors; returns false (and leaves out untouched) when singular.

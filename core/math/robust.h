@@ -20,10 +20,18 @@ template <class T = float> constexpr T gamma(int n) {
     return (T(n) * unit_roundoff<T>) / (T(1) - T(n) * unit_roundoff<T>);
 }
 
-inline float next_float_up(float v) { return std::nextafter(v, std::numeric_limits<float>::infinity()); }
-inline float next_float_down(float v) { return std::nextafter(v, -std::numeric_limits<float>::infinity()); }
-inline double next_float_up(double v) { return std::nextafter(v, std::numeric_limits<double>::infinity()); }
-inline double next_float_down(double v) { return std::nextafter(v, -std::numeric_limits<double>::infinity()); }
+inline float next_float_up(float v) {
+    return std::nextafter(v, std::numeric_limits<float>::infinity());
+}
+inline float next_float_down(float v) {
+    return std::nextafter(v, -std::numeric_limits<float>::infinity());
+}
+inline double next_float_up(double v) {
+    return std::nextafter(v, std::numeric_limits<double>::infinity());
+}
+inline double next_float_down(double v) {
+    return std::nextafter(v, -std::numeric_limits<double>::infinity());
+}
 
 /// a*b - c*d with one rounding error of the result (Kahan's algorithm with FMA; PBRT 6.8.5).
 template <class T> T difference_of_products(T a, T b, T c, T d) {

@@ -5,7 +5,9 @@
 namespace cl {
 
 namespace {
-double radians(double d) { return d * (std::numbers::pi / 180.0); }
+double radians(double d) {
+    return d * (std::numbers::pi / 180.0);
+}
 } // namespace
 
 bool Mat4::inverse(Mat4& out) const {
@@ -152,7 +154,8 @@ Mat4 viewport(int width, int height) {
 
 bool normal_matrix(const Mat4& m, Mat4& out) {
     Mat4 upper = m;
-    for (int i = 0; i < 3; ++i) upper(i, 3) = upper(3, i) = 0.0;
+    for (int i = 0; i < 3; ++i)
+        upper(i, 3) = upper(3, i) = 0.0;
     upper(3, 3) = 1.0;
     Mat4 inv;
     if (!upper.inverse(inv)) return false;

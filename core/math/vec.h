@@ -26,7 +26,8 @@ template <class T> struct Vec3T {
     constexpr Vec3T() = default;
     constexpr explicit Vec3T(T s) : x(s), y(s), z(s) {}
     constexpr Vec3T(T x_, T y_, T z_) : x(x_), y(y_), z(z_) {}
-    template <class U> constexpr explicit Vec3T(const Vec3T<U>& o) : x(T(o.x)), y(T(o.y)), z(T(o.z)) {}
+    template <class U>
+    constexpr explicit Vec3T(const Vec3T<U>& o) : x(T(o.x)), y(T(o.y)), z(T(o.z)) {}
     constexpr T operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }
     constexpr T& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
     constexpr Vec3T operator-() const { return {-x, -y, -z}; }
@@ -36,15 +37,42 @@ template <class T> struct Vec3T {
     constexpr Vec3T operator/(const Vec3T& o) const { return {x / o.x, y / o.y, z / o.z}; }
     constexpr Vec3T operator*(T s) const { return {x * s, y * s, z * s}; }
     constexpr Vec3T operator/(T s) const { return {x / s, y / s, z / s}; }
-    constexpr Vec3T& operator+=(const Vec3T& o) { x += o.x; y += o.y; z += o.z; return *this; }
-    constexpr Vec3T& operator-=(const Vec3T& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
-    constexpr Vec3T& operator*=(const Vec3T& o) { x *= o.x; y *= o.y; z *= o.z; return *this; }
-    constexpr Vec3T& operator*=(T s) { x *= s; y *= s; z *= s; return *this; }
-    constexpr Vec3T& operator/=(T s) { x /= s; y /= s; z /= s; return *this; }
+    constexpr Vec3T& operator+=(const Vec3T& o) {
+        x += o.x;
+        y += o.y;
+        z += o.z;
+        return *this;
+    }
+    constexpr Vec3T& operator-=(const Vec3T& o) {
+        x -= o.x;
+        y -= o.y;
+        z -= o.z;
+        return *this;
+    }
+    constexpr Vec3T& operator*=(const Vec3T& o) {
+        x *= o.x;
+        y *= o.y;
+        z *= o.z;
+        return *this;
+    }
+    constexpr Vec3T& operator*=(T s) {
+        x *= s;
+        y *= s;
+        z *= s;
+        return *this;
+    }
+    constexpr Vec3T& operator/=(T s) {
+        x /= s;
+        y /= s;
+        z /= s;
+        return *this;
+    }
     constexpr bool operator==(const Vec3T&) const = default;
 };
 
-template <class T> constexpr Vec3T<T> operator*(T s, const Vec3T<T>& v) { return v * s; }
+template <class T> constexpr Vec3T<T> operator*(T s, const Vec3T<T>& v) {
+    return v * s;
+}
 
 template <class T> struct Vec4T {
     T x = 0, y = 0, z = 0, w = 0;
@@ -77,18 +105,30 @@ template <class T> constexpr T dot(const Vec4T<T>& a, const Vec4T<T>& b) {
 template <class T> constexpr Vec3T<T> cross(const Vec3T<T>& a, const Vec3T<T>& b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
-template <class T> T length(const Vec3T<T>& v) { return std::sqrt(dot(v, v)); }
-template <class T> constexpr T length_squared(const Vec3T<T>& v) { return dot(v, v); }
-template <class T> Vec3T<T> normalize(const Vec3T<T>& v) { return v / length(v); }
-template <class T> constexpr T max_component(const Vec3T<T>& v) { return std::max({v.x, v.y, v.z}); }
-template <class T> constexpr T min_component(const Vec3T<T>& v) { return std::min({v.x, v.y, v.z}); }
+template <class T> T length(const Vec3T<T>& v) {
+    return std::sqrt(dot(v, v));
+}
+template <class T> constexpr T length_squared(const Vec3T<T>& v) {
+    return dot(v, v);
+}
+template <class T> Vec3T<T> normalize(const Vec3T<T>& v) {
+    return v / length(v);
+}
+template <class T> constexpr T max_component(const Vec3T<T>& v) {
+    return std::max({v.x, v.y, v.z});
+}
+template <class T> constexpr T min_component(const Vec3T<T>& v) {
+    return std::min({v.x, v.y, v.z});
+}
 template <class T> constexpr Vec3T<T> vmin(const Vec3T<T>& a, const Vec3T<T>& b) {
     return {std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)};
 }
 template <class T> constexpr Vec3T<T> vmax(const Vec3T<T>& a, const Vec3T<T>& b) {
     return {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)};
 }
-template <class T> Vec3T<T> vabs(const Vec3T<T>& v) { return {std::abs(v.x), std::abs(v.y), std::abs(v.z)}; }
+template <class T> Vec3T<T> vabs(const Vec3T<T>& v) {
+    return {std::abs(v.x), std::abs(v.y), std::abs(v.z)};
+}
 template <class T> bool is_finite(const Vec3T<T>& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }

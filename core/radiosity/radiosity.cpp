@@ -1,8 +1,8 @@
 /// The `radiosity` method (Goral, Torrance, Greenberg, Battaile, SIGGRAPH 1984; Cohen &
 /// Wallace, "Radiosity and Realistic Image Synthesis", 1993).
 ///
-/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; samples, subdivide,
-/// subdivide_threshold, direct, light_samples and bounces are added here):
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; samples,
+/// subdivide, subdivide_threshold, direct, light_samples and bounces are added here):
 /// - patch_size (metres, "scene"): largest patch edge; a face edge of length l gets
 ///   ceil(l / patch_size) cells along it. "scene" (the default) is the longest side of the
 ///   bounding box of every face (objects and area lights) / patches_per_extent, so the mesh
@@ -113,12 +113,12 @@
 #include "core/base/timing.h"
 #include "core/math/robust.h"
 #include "core/radiosity/form_factor.h"
-#include "core/scene/knob.h"
 #include "core/radiosity/hemicube.h"
 #include "core/radiosity/solver.h"
 #include "core/raytrace/camera.h"
 #include "core/raytrace/embree_scene.h"
 #include "core/raytrace/pathtrace.h"
+#include "core/scene/knob.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 
@@ -172,8 +172,8 @@ constexpr double vertex_merge_quantum = 1e-7;
 // triangles of a planar quad agree to rounding (~1e-16); a crease of 1e-6 rad stays apart.
 constexpr double normal_merge_quantum = 1e-6;
 constexpr int max_light_samples = 1 << 16;
-// 1 GiB of matrix: 11585 patches in double, the ARCHITECTURE.md "Performance" budget (2 GiB at 20k patches)
-// with room for the LU copy of the direct solver at half that count.
+// 1 GiB of matrix: 11585 patches in double, the ARCHITECTURE.md "Performance" budget (2 GiB at 20k
+// patches) with room for the LU copy of the direct solver at half that count.
 constexpr double max_matrix_bytes = double(1u << 30);
 constexpr int tile_size = 16;
 // Near pairs (centroids closer than 2 patch diameters, RAD-5's "r < ~2x the patch size") get
@@ -784,8 +784,7 @@ EnergyBalance energy_balance(const Model& model, const radiosity::System& sys,
     const size_t n = size_t(sys.n);
     double area = 0.0, var = 0.0;
     for (size_t i = 0; i < n; ++i) {
-        if (model.faces[size_t(model.patches[i].face)].object < 0 || closure[i].rays == 0)
-            continue;
+        if (model.faces[size_t(model.patches[i].face)].object < 0 || closure[i].rays == 0) continue;
         double sum = 0.0;
         for (size_t j = 0; j < n; ++j)
             if (model.faces[size_t(model.patches[j].face)].object >= 0) sum += sys.F[i * n + j];
@@ -803,10 +802,10 @@ EnergyBalance energy_balance(const Model& model, const radiosity::System& sys,
     e.escaped /= area;
     e.rho /= area;
     e.sigma = std::sqrt(var) / area;
-    const double amplification =
-        !(q < 1.0) ? std::numeric_limits<double>::infinity()
-        : bounces == all_bounces ? 1.0 / (1.0 - q)
-                                 : (1.0 - std::pow(q, double(bounces))) / (1.0 - q);
+    const double amplification = !(q < 1.0) ? std::numeric_limits<double>::infinity()
+                                 : bounces == all_bounces
+                                     ? 1.0 / (1.0 - q)
+                                     : (1.0 - std::pow(q, double(bounces))) / (1.0 - q);
     e.predicted = -e.rho * e.mean * amplification;
     return e;
 }
@@ -978,7 +977,8 @@ radiosity::SolveResult solve_pass(const radiosity::System& sys, const radiosity:
     for (int64_t m = 0; m < bounce_cap; ++m) {
         parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
             for (int64_t i = b; i < e; ++i)
-                next[size_t(i)] = sys.emission[size_t(i)] + sys.rho[size_t(i)] * row_product(sys, int(i), cur);
+                next[size_t(i)] =
+                    sys.emission[size_t(i)] + sys.rho[size_t(i)] * row_product(sys, int(i), cur);
         });
         if (m + 1 == bounce_cap) feed = cur;
         std::swap(cur, next);
@@ -1015,12 +1015,15 @@ std::vector<Knob> RadiosityMethod::knobs() const {
                    "largest patch edge; scene: the scene's longest side / 8")
             .or_word("scene")
             .with_unit("m"),
-        Knob::choice("form_factor", {"hemisphere", "raycast", "analytic", "hemicube"}, "hemisphere",
-                     "hemisphere (default: rows sum to 1 in closed scenes), raycast, analytic, hemicube"),
-        Knob::integer("rays", 1, 1 << 16, fmt::format("{}", default_directions),
-                      "hemisphere: cosine-distributed rays per sample point (rounded up to g x g strata)")
+        Knob::choice(
+            "form_factor", {"hemisphere", "raycast", "analytic", "hemicube"}, "hemisphere",
+            "hemisphere (default: rows sum to 1 in closed scenes), raycast, analytic, hemicube"),
+        Knob::integer(
+            "rays", 1, 1 << 16, fmt::format("{}", default_directions),
+            "hemisphere: cosine-distributed rays per sample point (rounded up to g x g strata)")
             .costly(),
-        Knob::integer("hemicube_res", 8, 8192, fmt::format("{}", default_hemicube_res), "hemicube face resolution")
+        Knob::integer("hemicube_res", 8, 8192, fmt::format("{}", default_hemicube_res),
+                      "hemicube face resolution")
             .costly()
             .with_unit("texels per side"),
         Knob::integer("samples", 1, 1 << 12, fmt::format("{}", default_samples),
@@ -1029,21 +1032,28 @@ std::vector<Knob> RadiosityMethod::knobs() const {
         Knob::choice("solver", {"jacobi", "gauss-seidel", "southwell", "direct"}, "gauss-seidel",
                      "the linear solver (solver.h)"),
         Knob::real("tolerance", 1e-15, 0.5, fmt::format("{}", default_tolerance),
-                   "relative error bound (residual / (1 - q), solver.h) at which the iterative solvers stop"),
-        Knob::integer("max_iterations", 1, int64_t(1) << 40, fmt::format("{}", default_max_iterations),
+                   "relative error bound (residual / (1 - q), solver.h) at which the iterative "
+                   "solvers stop"),
+        Knob::integer("max_iterations", 1, int64_t(1) << 40,
+                      fmt::format("{}", default_max_iterations),
                       "updates / sweeps / shots before giving up"),
-        Knob::choice("display", {"gouraud", "flat"}, "gouraud", "gouraud (vertex radiosities interpolated) or flat"),
-        Knob::choice("subdivide", {"off", "on"}, "off", "on: split patches at high radiosity gradients into 4 elements"),
+        Knob::choice("display", {"gouraud", "flat"}, "gouraud",
+                     "gouraud (vertex radiosities interpolated) or flat"),
+        Knob::choice("subdivide", {"off", "on"}, "off",
+                     "on: split patches at high radiosity gradients into 4 elements"),
         Knob::real("subdivide_threshold", 0.0, 1e6, fmt::format("{}", default_subdivide_threshold),
                    "relative radiosity step between neighbours that splits"),
-        Knob::choice("direct", {"gather", "patches"}, "gather",
-                     "gather: direct light per displayed sample as raytrace, patches only the indirect; "
-                     "patches: all light from the interpolated patches"),
-        Knob::integer("light_samples", 1, max_light_samples, fmt::format("{}", default_light_samples),
+        Knob::choice(
+            "direct", {"gather", "patches"}, "gather",
+            "gather: direct light per displayed sample as raytrace, patches only the indirect; "
+            "patches: all light from the interpolated patches"),
+        Knob::integer("light_samples", 1, max_light_samples,
+                      fmt::format("{}", default_light_samples),
                       "area-light points per displayed sample (direct = gather)")
             .costly(),
-        Knob::integer("bounces", 0, 1 << 20, "all",
-                      "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)")
+        Knob::integer(
+            "bounces", 0, 1 << 20, "all",
+            "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)")
             .or_word("all")
             .costly(),
     };
@@ -1124,7 +1134,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     const std::optional<double> threshold = knob->real("subdivide_threshold");
     const std::optional<std::string> direct = knob->choice("direct");
     const std::optional<int64_t> light_samples = knob->integer("light_samples");
-    const std::optional<int64_t> bounces = knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
+    const std::optional<int64_t> bounces =
+        knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
     const FormFactorKind kind =
@@ -1310,7 +1321,8 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     if (gather)
         parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
             for (int64_t i = b; i < e; ++i)
-                indirect[size_t(i)] = sys.rho[size_t(i)] * row_product(sys, int(i), feed) + sol.ambient_display[size_t(i)];
+                indirect[size_t(i)] = sys.rho[size_t(i)] * row_product(sys, int(i), feed) +
+                                      sol.ambient_display[size_t(i)];
         });
     for (size_t i = 0; i < n; ++i)
         model.elements[size_t(model.patches[i].first_element)].B =
@@ -1553,11 +1565,11 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     res.counters["solver_iterations"] = double(sol.iterations);
     res.counters["final_residual"] = sol.residual;
     if (bounce_cap == all_bounces) { // k bounces: truncated on purpose, no solver bound
-        res.counters["error_bound"] = sol.error_bound;     // solver.h: residual / (1 - q)
+        res.counters["error_bound"] = sol.error_bound;      // solver.h: residual / (1 - q)
         res.counters["stop_contraction"] = sol.contraction; // q of that bound
     }
     res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
-    res.counters["bounces"] = double(bounce_cap); // -1: "all"
+    res.counters["bounces"] = double(bounce_cap);                      // -1: "all"
     res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
     res.counters["spectral_radius_estimate"] = radius;
     res.counters["convergence_rate"] = sol.rate;

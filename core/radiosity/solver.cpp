@@ -207,8 +207,7 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
             break;
         }
         // The power sum is relative to its start: its target is the residual's, relative.
-        if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0],
-                           r))
+        if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0], r))
             break;
         // The shooter: most unshot power (sum over channels of A |dB|).
         size_t shooter = 0;

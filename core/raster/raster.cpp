@@ -466,7 +466,9 @@ std::vector<Knob> raster_knobs() {
     return k;
 }
 
-std::vector<Knob> RasterMethod::knobs() const { return raster_knobs(); }
+std::vector<Knob> RasterMethod::knobs() const {
+    return raster_knobs();
+}
 
 /// The scene's [check.settings.raster] value of a knob, or "".
 std::string scene_setting(const Scene& scene, const std::string& knob) {
@@ -692,8 +694,7 @@ void fill_planar_slot(const Frame& f, const std::vector<int>& receivers, const V
         const TriangleMesh& rm = f.meshes[size_t(r)];
         const Vec3 r0(rm.positions[rm.indices[0]]), r1(rm.positions[rm.indices[1]]),
             r2(rm.positions[rm.indices[2]]);
-        const shadows::Plane plane =
-            shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
+        const shadows::Plane plane = shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
         std::vector<uint8_t> mask(size_t(f.sw) * size_t(f.sh), 0);
         for (size_t o = 0; o < f.meshes.size(); ++o) {
             if (int(o) == r) continue;
@@ -762,8 +763,8 @@ Status shadow_passes(Frame& f, const Scene& scene) {
                 inf.view_proj = shadows::infinite_perspective(cam.fov, f.aspect, cam.near) * f.view;
                 inf.depth = render_depth(f.meshes, inf.view_proj, f.sw, f.sh, DepthMode::standard);
             }
-            slot->stencil = stencil_shadow_pass(f.meshes, lh, inf.view_proj, f.sw, f.sh,
-                                                inf.depth, f.volume_mode, &f.open_meshes);
+            slot->stencil = stencil_shadow_pass(f.meshes, lh, inf.view_proj, f.sw, f.sh, inf.depth,
+                                                f.volume_mode, &f.open_meshes);
         } else {
             fill_planar_slot(f, receivers, lh, *slot);
         }
@@ -842,7 +843,6 @@ void transform_vertices(Frame& f, const Scene& scene) {
             }
         });
     }
-
 }
 
 /// "transform and clip" and "back-face culling", triangle stage: clipping, culling and fixed-point
@@ -1042,16 +1042,14 @@ Image wireframe_aov(const Frame& f) {
             px.clear();
             bresenham(a.x / f.nx, a.y / f.ny, b.x / f.nx, b.y / f.ny, px);
             for (const auto& q : px)
-                if (q[0] >= 0 && q[0] < W && q[1] >= 0 && q[1] < H)
-                    wire.at(q[0], q[1], 0) = 1.0f;
+                if (q[0] >= 0 && q[0] < W && q[1] >= 0 && q[1] < H) wire.at(q[0], q[1], 0) = 1.0f;
         }
     return wire;
 }
 
 /// Every knob as it was used: the declarations' echo, samples as the grid's count (a "scene"
 /// resolved), and the technique each shadow-casting light got.
-void echo_settings(const Frame& f, const Scene& scene, const KnobValues& knobs,
-                   RenderResult& res) {
+void echo_settings(const Frame& f, const Scene& scene, const KnobValues& knobs, RenderResult& res) {
     echo_knobs(knobs, res.settings);
     res.settings["samples"] = fmt::format("{}", f.nx * f.ny);
     const char* const tech_names[] = {"none", "map", "volume", "planar"};

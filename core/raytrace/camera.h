@@ -12,10 +12,10 @@
 
 #include <cmath>
 #include <functional>
-#include <string>
-#include <vector>
 #include <limits>
 #include <numbers>
+#include <string>
+#include <vector>
 
 namespace cl::rt {
 
@@ -58,7 +58,8 @@ struct CameraSetup {
         far = s.camera.far;
     }
 
-    /// The ray through image point (px, py) in pixel units (pixel (i, j) spans [i, i+1) x [j, j+1)).
+    /// The ray through image point (px, py) in pixel units (pixel (i, j) spans [i, i+1) x [j,
+    /// j+1)).
     Ray ray(double px, double py) const {
         const double x = (2.0 * px / width - 1.0) * half_h * aspect;
         const double y = (1.0 - 2.0 * py / height) * half_h;
@@ -131,13 +132,13 @@ inline std::vector<std::string> unsupported_common(
         const Material& m = scene.materials[size_t(mi)];
         if (!reported[size_t(mi)]) {
             reported[size_t(mi)] = true;
-            if (m.texture && (std::holds_alternative<Mirror>(m.model) ||
-                              std::holds_alternative<Glass>(m.model)))
-                why.push_back(fmt::format("material '{}' is textured ('{}') but a {} material has "
-                                          "no albedo for the texture to multiply ({})",
-                                          m.name, m.texture->file,
-                                          std::holds_alternative<Mirror>(m.model) ? "mirror" : "glass",
-                                          method));
+            if (m.texture &&
+                (std::holds_alternative<Mirror>(m.model) || std::holds_alternative<Glass>(m.model)))
+                why.push_back(fmt::format(
+                    "material '{}' is textured ('{}') but a {} material has "
+                    "no albedo for the texture to multiply ({})",
+                    m.name, m.texture->file,
+                    std::holds_alternative<Mirror>(m.model) ? "mirror" : "glass", method));
             if (per_material) per_material(m, why);
         }
         if (m.texture && !shape_has_uv(o) &&
@@ -145,7 +146,8 @@ inline std::vector<std::string> unsupported_common(
             why.push_back(fmt::format(
                 "object {} has textured material '{}' but {} has no texture coordinates ({})", i,
                 m.name,
-                std::holds_alternative<Csg>(o.shape) ? "a CSG object" : "its mesh (no vt in the OBJ)",
+                std::holds_alternative<Csg>(o.shape) ? "a CSG object"
+                                                     : "its mesh (no vt in the OBJ)",
                 method));
         if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
             why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));

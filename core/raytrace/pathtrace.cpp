@@ -1,14 +1,25 @@
 /// The `pathtrace` method: unbiased Monte Carlo path tracing (Kajiya, "The Rendering
 /// Equation", SIGGRAPH 1986) with next-event estimation, for diffuse global illumination.
 ///
-/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; `depth` is added here)
-/// | knob     | type   | default | meaning                                                      |
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; `depth` is
+/// added here) | knob     | type   | default | meaning |
 /// |----------|--------|---------|--------------------------------------------------------------|
 /// | spp      | int    | 64      | paths per pixel (1 .. 65536); the pixel value is their mean    |
-/// | bounces  | int or "all" | 4 | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000, or "all": unbounded, paths ended by Russian roulette (below). The same meaning as radiosity's knob (issue 11): k = direct light + exactly k indirect bounces, 0 = direct only. With point lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k, oracles/CONVENTIONS.md "Diffuse GI and bounce counting"); with emissive SURFACES the path sees emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV recursion_limit k and Cycles max_bounces k-1 in the furnace measurements of oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles adds NEE to emitters at the last vertex, we do not); "all" gives E / (1 - rho) |
-/// | seed     | int    | 0       | decorrelates renders: enters every random stream and every Sobol scramble |
-/// | sampler  | choice | sobol   | sobol: shuffled Owen-scrambled 2-D Sobol (0,2)-sequence per sample dimension pair (Burley, "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020); random: PCG32 Rng::for_sample(x, y, sample, seed) |
-/// | depth    | int    | 8       | specular (mirror / glass) bounces allowed along a path, as raytrace's `depth`; they do NOT consume `bounces`. A branch past it contributes 0 and counts in max_depth_reached |
+/// | bounces  | int or "all" | 4 | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000,
+/// or "all": unbounded, paths ended by Russian roulette (below). The same meaning as radiosity's
+/// knob (issue 11): k = direct light + exactly k indirect bounces, 0 = direct only. With point
+/// lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k,
+/// oracles/CONVENTIONS.md "Diffuse GI and bounce counting"); with emissive SURFACES the path sees
+/// emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV
+/// recursion_limit k and Cycles max_bounces k-1 in the furnace measurements of
+/// oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles adds NEE to emitters at the last
+/// vertex, we do not); "all" gives E / (1 - rho) | | seed     | int    | 0       | decorrelates
+/// renders: enters every random stream and every Sobol scramble | | sampler  | choice | sobol   |
+/// sobol: shuffled Owen-scrambled 2-D Sobol (0,2)-sequence per sample dimension pair (Burley,
+/// "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020); random: PCG32 Rng::for_sample(x, y,
+/// sample, seed) | | depth    | int    | 8       | specular (mirror / glass) bounces allowed along
+/// a path, as raytrace's `depth`; they do NOT consume `bounces`. A branch past it contributes 0 and
+/// counts in max_depth_reached |
 ///
 /// Estimator, per path vertex on a BRDF surface (lambert, oren-nayar, cook-torrance, phong,
 /// blinn-phong):
@@ -229,7 +240,6 @@ using rt::CameraSetup;
 using rt::Ray;
 using rt::uses_material;
 
-
 /// The 2-D sample source of one path (see "Random numbers" in the header comment).
 class PathSampler {
   public:
@@ -294,13 +304,14 @@ class Tracer {
             const Vec3 wo = -d;
             MaterialModel textured;
             bool looked_up = false;
-            const MaterialModel* model = &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
+            const MaterialModel* model =
+                &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
             if (looked_up) ++c.n[tex_lookups];
 
             if (const auto* m = std::get_if<Mirror>(&mat.model)) {
-                L += m->reflectance *
-                     specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c, reflection,
-                              rt::reflected_differential(ray.diff, d, s.t, ns));
+                L += m->reflectance * specular(s.p, ng, reflect(d, ns), bounce, spec, smp, c,
+                                               reflection,
+                                               rt::reflected_differential(ray.diff, d, s.t, ns));
             } else if (const auto* g = std::get_if<Glass>(&mat.model)) {
                 const double eta = front ? g->ior : 1.0 / g->ior; // n_t / n_i
                 const double f = fresnel_dielectric(dot(wo, ns), eta);
@@ -339,8 +350,7 @@ class Tracer {
 
   private:
     Rgb specular(const Vec3& p, const Vec3& ng, const Vec3& dir, int bounce, int spec,
-                 PathSampler& smp, Counts& c, Counter kind,
-                 const rt::RayDifferential& diff) const {
+                 PathSampler& smp, Counts& c, Counter kind, const rt::RayDifferential& diff) const {
         if (spec >= m_depth) {
             ++c.n[depth_cap];
             return Rgb(0.0);
@@ -374,9 +384,7 @@ class Tracer {
     }
 
     /// Whether a vertex after `bounce` continuation rays may spawn another.
-    bool continues(int bounce) const {
-        return m_bounces == int(all_bounces) || bounce < m_bounces;
-    }
+    bool continues(int bounce) const { return m_bounces == int(all_bounces) || bounce < m_bounces; }
 
     /// One cosine-weighted direction wi about ns and its weight f cos / pdf; false for a zero
     /// weight (a path with zero throughput is not continued). The pair is drawn even then, so
@@ -422,8 +430,6 @@ class Tracer {
     std::vector<int> m_material;
 };
 
-
-
 bool is_empirical(const Material& m) {
     return std::holds_alternative<Phong>(m.model) || std::holds_alternative<BlinnPhong>(m.model);
 }
@@ -436,7 +442,8 @@ bool is_nonfinite(const Rgb& L, bool (*pred)(double)) {
 
 std::string PathtraceMethod::description() const {
     return "unbiased path tracer on Embree 3 (robust): next-event estimation to every light, "
-           "cosine-sampled diffuse bounces (exact count, or unbounded with Russian roulette), specular "
+           "cosine-sampled diffuse bounces (exact count, or unbounded with Russian roulette), "
+           "specular "
            "mirror/glass splitting, Owen-scrambled Sobol or random sampling";
 }
 
@@ -447,7 +454,8 @@ std::vector<Knob> PathtraceMethod::knobs() const {
             .costly()
             .with_unit("paths per pixel"),
         Knob::integer("bounces", 0, max_bounces_knob, fmt::format("{}", default_bounces),
-                      "k: direct + exactly k indirect bounces (0: direct only); all: unbounded, Russian roulette")
+                      "k: direct + exactly k indirect bounces (0: direct only); all: unbounded, "
+                      "Russian roulette")
             .or_word("all")
             .costly(),
         Knob::integer("seed", 0, max_seed_knob, "0", "random seed (streams and Sobol scrambles)"),
@@ -460,14 +468,15 @@ std::vector<Knob> PathtraceMethod::knobs() const {
 }
 
 std::vector<std::string> PathtraceMethod::unsupported(const Scene& scene) const {
-    return rt::unsupported_common(scene, "pathtrace", [&](const Material& m, std::vector<std::string>& why) {
-        if (is_empirical(m) && !(scene.world.ambient == Rgb(0.0)))
-            why.push_back(fmt::format(
-                "material '{}' is phong/blinn-phong and world.ambient is not 0: the ambient "
-                "term stands in for the indirect light a path tracer computes, adding both "
-                "would count it twice",
-                m.name));
-    });
+    return rt::unsupported_common(
+        scene, "pathtrace", [&](const Material& m, std::vector<std::string>& why) {
+            if (is_empirical(m) && !(scene.world.ambient == Rgb(0.0)))
+                why.push_back(fmt::format(
+                    "material '{}' is phong/blinn-phong and world.ambient is not 0: the ambient "
+                    "term stands in for the indirect light a path tracer computes, adding both "
+                    "would count it twice",
+                    m.name));
+        });
 }
 
 std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
@@ -512,7 +521,8 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     if (!knob) return knob.error();
     // Parsed and checked by the declarations in knobs(); optionals keep the names render reads.
     const std::optional<int64_t> spp = knob->integer("spp");
-    const std::optional<int64_t> bounces = knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
+    const std::optional<int64_t> bounces =
+        knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
     const std::optional<int64_t> seed = knob->integer("seed");
     const std::optional<std::string> sampler = knob->choice("sampler");
     const std::optional<int64_t> depth = knob->integer("depth");

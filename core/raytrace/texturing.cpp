@@ -129,7 +129,8 @@ const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene&
 }
 
 Pass texture_pass(const Scene& scene) {
-    const bool textured = uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
+    const bool textured =
+        uses_material(scene, [](const Material& m) { return m.texture.has_value(); });
     return {"texture sampling", textured,
             textured ? "an object uses a textured material" : "no object uses a textured material"};
 }

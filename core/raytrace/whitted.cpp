@@ -6,9 +6,12 @@
 /// methods raytrace` lists them). What they mean:
 /// | knob          | meaning |
 /// |---------------|---------|
-/// | depth         | max number of specular bounces (reflection/refraction) after the camera ray; a branch that would exceed it contributes 0 and counts in max_depth_reached |
-/// | samples       | pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter |
-/// | light_samples | points per area light per shading point: stratified nx x ny grid over the parallelogram, jittered |
+/// | depth         | max number of specular bounces (reflection/refraction) after the camera ray; a
+/// branch that would exceed it contributes 0 and counts in max_depth_reached | | samples       |
+/// pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a
+/// stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter | |
+/// light_samples | points per area light per shading point: stratified nx x ny grid over the
+/// parallelogram, jittered |
 ///
 /// Camera (scenes/FORMAT.md): perspective with full vertical field of view `fov`, pixel (i, j)
 /// (j = 0 top) at image-plane point x = (2(i+sx)/W - 1) tan(fov/2) W/H, y = (1 - 2(j+sy)/H)
@@ -25,7 +28,8 @@
 /// - Lights are not geometry: camera and specular rays never see a light, only emissive
 ///   objects. Emissive objects light nothing directly (Whitted: no diffuse interreflection).
 /// - Shadow rays are binary: every object, glass included, blocks them (as Cycles does for
-///   delta lights through sharp glass, oracles/CONVENTIONS.md "POV-Ray finishes"; POV-Ray lets light through).
+///   delta lights through sharp glass, oracles/CONVENTIONS.md "POV-Ray finishes"; POV-Ray lets
+///   light through).
 /// - Glass: both Fresnel branches are traced (reflection weight F, refraction weight
 ///   (1 - F) tint); under TIR the reflection has weight 1. No 1/eta^2 radiance scaling (it
 ///   cancels on any path that enters and leaves, and POV-Ray does not apply it either).
@@ -188,7 +192,8 @@ class Tracer {
         const Vec3 wo = -d;
         MaterialModel textured;
         bool looked_up = false;
-        const MaterialModel* model = &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
+        const MaterialModel* model =
+            &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
         if (looked_up) ++c.n[tex_lookups];
         if (first) {
             first->hit = true;
@@ -290,8 +295,6 @@ class Tracer {
     std::vector<int> m_material;
     std::vector<int> m_shadow_slot; ///< light index of each shadow AOV
 };
-
-
 
 } // namespace
 
@@ -445,8 +448,8 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
                         first.hit = false; // keeps the shadow vector's storage
                         first.shadow.clear();
                         ++c.n[camera];
-                        const Rgb L = tracer.trace(rays[i], 0, rngs[size_t(i)], c, &first,
-                                                   &primary[i]);
+                        const Rgb L =
+                            tracer.trace(rays[i], 0, rngs[size_t(i)], c, &first, &primary[i]);
                         if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
                             ++c.n[nan_s];
                         else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))

@@ -75,10 +75,14 @@ std::string expectation(const Knob& k) {
         std::string s = fmt::format("an integer in {}..{}", int64_t(k.min), int64_t(k.max));
         return k.word.empty() ? s : s + " or '" + k.word + "'";
     }
-    case KnobType::real: return fmt::format("a number in {}..{}", k.min, k.max);
-    case KnobType::choice: return fmt::format("one of {}", fmt::join(k.choices, ", "));
-    case KnobType::boolean: return "on or off";
-    case KnobType::text: break;
+    case KnobType::real:
+        return fmt::format("a number in {}..{}", k.min, k.max);
+    case KnobType::choice:
+        return fmt::format("one of {}", fmt::join(k.choices, ", "));
+    case KnobType::boolean:
+        return "on or off";
+    case KnobType::text:
+        break;
     }
     return "any text (parsed by the method)";
 }
@@ -123,8 +127,10 @@ bool parse_boolean(const std::string& t, KnobValue& out) {
 
 bool parse_value(const Knob& k, const std::string& t, KnobValue& out) {
     switch (k.type) {
-    case KnobType::integer: return parse_integer(k, t, out);
-    case KnobType::real: return parse_real(k, t, out);
+    case KnobType::integer:
+        return parse_integer(k, t, out);
+    case KnobType::real:
+        return parse_real(k, t, out);
     case KnobType::choice:
         for (const auto& c : k.choices)
             if (c == t) {
@@ -132,8 +138,11 @@ bool parse_value(const Knob& k, const std::string& t, KnobValue& out) {
                 return true;
             }
         return false;
-    case KnobType::boolean: return parse_boolean(t, out);
-    case KnobType::text: out.text = t; return true;
+    case KnobType::boolean:
+        return parse_boolean(t, out);
+    case KnobType::text:
+        out.text = t;
+        return true;
     }
     return false;
 }
@@ -160,9 +169,10 @@ Expected<KnobValues> parse_knobs(const std::string& method, const std::vector<Kn
     for (const auto& [name, v] : options.values)
         if (!find_knob(knobs, name)) {
             std::vector<std::string> names;
-            for (const auto& k : knobs) names.push_back(k.name);
-            return make_error(v.loc, fmt::format("method '{}' has no knob '{}' (knobs: {})",
-                                                 method, name, fmt::join(names, ", ")));
+            for (const auto& k : knobs)
+                names.push_back(k.name);
+            return make_error(v.loc, fmt::format("method '{}' has no knob '{}' (knobs: {})", method,
+                                                 name, fmt::join(names, ", ")));
         }
     KnobValues out;
     for (const Knob& k : knobs) {
@@ -182,7 +192,8 @@ Expected<KnobValues> knob_values(const Method& method, const Options& options) {
 }
 
 void echo_knobs(const KnobValues& values, std::map<std::string, std::string>& settings) {
-    for (const auto& [name, v] : values.all()) settings[name] = v.text;
+    for (const auto& [name, v] : values.all())
+        settings[name] = v.text;
 }
 
 std::string describe_knob(const Knob& k) {
@@ -233,6 +244,8 @@ bool KnobValues::is_word(const std::string& name) const {
     return v.is_word;
 }
 
-const std::string& KnobValues::text(const std::string& name) const { return at(name).text; }
+const std::string& KnobValues::text(const std::string& name) const {
+    return at(name).text;
+}
 
 } // namespace cl

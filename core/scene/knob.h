@@ -56,8 +56,8 @@ struct Knob {
     double min = 0;
     double max = 0;
     std::vector<std::string> choices; ///< choice: the accepted values, in help order
-    /// integer or real: a word accepted besides numbers, a value of its own (is_word), never a magic
-    /// number: "all" (bounces: unlimited), "scene" (samples: image.samples). Empty: none.
+    /// integer or real: a word accepted besides numbers, a value of its own (is_word), never a
+    /// magic number: "all" (bounces: unlimited), "scene" (samples: image.samples). Empty: none.
     std::string word;
     std::string unit;       ///< e.g. "texels", "samples per pixel"; empty when unitless
     bool cost_axis = false; ///< numeric: raising it buys accuracy at a cost (study's axes)
@@ -83,12 +83,12 @@ struct Knob {
 /// One knob's parsed, validated value.
 struct KnobValue {
     KnobType type = KnobType::text;
-    std::string text;      ///< canonical text: what the settings echo shows
-    int64_t integer = 0;   ///< integer (not the word)
-    double real = 0;       ///< real
-    bool boolean = false;  ///< boolean
-    bool is_word = false;  ///< integer or real: the knob's word was given ("all", "scene")
-    bool given = false;    ///< set by the options, not the default
+    std::string text;     ///< canonical text: what the settings echo shows
+    int64_t integer = 0;  ///< integer (not the word)
+    double real = 0;      ///< real
+    bool boolean = false; ///< boolean
+    bool is_word = false; ///< integer or real: the knob's word was given ("all", "scene")
+    bool given = false;   ///< set by the options, not the default
 };
 
 /// Every knob of a method, parsed. Reading a knob under the wrong type or an undeclared name is
@@ -100,7 +100,7 @@ class KnobValues {
     double real(const std::string& name) const;
     const std::string& choice(const std::string& name) const;
     bool boolean(const std::string& name) const;
-    bool is_word(const std::string& name) const; ///< numeric knob given its word
+    bool is_word(const std::string& name) const;            ///< numeric knob given its word
     const std::string& text(const std::string& name) const; ///< any knob's canonical text
     const std::map<std::string, KnobValue>& all() const { return m_values; }
     void set(const std::string& name, KnobValue v) { m_values[name] = std::move(v); }

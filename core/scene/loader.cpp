@@ -32,7 +32,8 @@
 //   [material.N] per type; keys with a default in the table are optional, the others required
 //   [[object]]   type, material required; name, transform optional; per-type keys
 //   [check]      methods, oracles, truth, [[check.probe]], [check.tolerance], [check.settings.M],
-//                [[check.study]] (method | oracle, figure, quality, sweep, set, truth_set, why, ...)
+//                [[check.study]] (method | oracle, figure, quality, sweep, set, truth_set, why,
+//                ...)
 // and the limits of core/scene/limits.h: extent, scale, radiometric values and powers,
 // triangles, texture sizes (each reported at the value that crosses it).
 
@@ -253,10 +254,11 @@ const std::vector<TypeKeys> k_operand_types = {
 };
 const KeyList k_operand_common = {"type", "transform"};
 
-const KeyList k_metrics = {"max_abs", "max_rel", "mean_abs", "mean_rel", "rmse",         "rel_mse",
-                           "psnr",    "ssim",    "flip_ldr", "flip_hdr", "fraction_over",
-                           // Monte Carlo references with a second seed (reports/suite/statistics.h):
-                           "bias_z",  "fdr_fraction"};
+const KeyList k_metrics = {
+    "max_abs", "max_rel", "mean_abs", "mean_rel", "rmse", "rel_mse", "psnr", "ssim", "flip_ldr",
+    "flip_hdr", "fraction_over",
+    // Monte Carlo references with a second seed (reports/suite/statistics.h):
+    "bias_z", "fdr_fraction"};
 const KeyList k_higher_is_better = {"psnr", "ssim"};
 const KeyList k_texture_extensions = {".png", ".exr", ".jpg", ".hdr", ".tif"};
 
@@ -510,7 +512,8 @@ class Loader {
 
     void within_radiometric(const toml::node& at, std::string_view what, double v) const {
         if (v > k_max_radiometric)
-            fail(at, fmt::format("'{}' is {}: over {}", what, number_text(v), radiometric_reason()));
+            fail(at,
+                 fmt::format("'{}' is {}: over {}", what, number_text(v), radiometric_reason()));
     }
 
     /// A light's radiant power (or an emitter's), from its value and the geometry it covers.
@@ -1201,11 +1204,12 @@ class Loader {
         const double steps = e.size / step;
         if (steps < k_min_float_steps)
             m_warnings.push_back(make_error(
-                at, fmt::format("{} is {:.3g} m across at {:.3g} m from the origin (or the camera): "
-                                "float32, as Embree and OpenGL use, resolves {:.3g} m there, {:.0f} "
-                                "steps across it (fewer than {:.0f}); shapes, hit points and "
-                                "shadow offsets will be quantised",
-                                name, e.size, reach, step, steps, k_min_float_steps)));
+                at,
+                fmt::format("{} is {:.3g} m across at {:.3g} m from the origin (or the camera): "
+                            "float32, as Embree and OpenGL use, resolves {:.3g} m there, {:.0f} "
+                            "steps across it (fewer than {:.0f}); shapes, hit points and "
+                            "shadow offsets will be quantised",
+                            name, e.size, reach, step, steps, k_min_float_steps)));
     }
 
     /// An OBJ error is reported at the scene's `file` value, so that every scene error is
@@ -1254,7 +1258,9 @@ class Loader {
     }
 
     Check read_check(const toml::table& t) {
-        check_keys(t, {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study", "metamorphic"},
+        check_keys(t,
+                   {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study",
+                    "metamorphic"},
                    "[check]");
         Check c;
         c.loc = loc(t.source());
@@ -1300,13 +1306,16 @@ class Loader {
                 // One figure, one truth: its points are only comparable against the same image
                 // (members of other qualities never run together, so they may have their own).
                 const bool later_member =
-                    !spec.figure.empty() && std::any_of(c.studies.begin(), c.studies.end(), [&](const StudySpec& o) {
-                        const bool run_together = o.quality.empty() || spec.quality.empty() || o.quality == spec.quality;
+                    !spec.figure.empty() &&
+                    std::any_of(c.studies.begin(), c.studies.end(), [&](const StudySpec& o) {
+                        const bool run_together =
+                            o.quality.empty() || spec.quality.empty() || o.quality == spec.quality;
                         return o.figure == spec.figure && run_together;
                     });
                 if (later_member && !spec.truth_sets.empty())
                     fail(*st_table.get("truth_set"),
-                         fmt::format("'truth_set' of figure '{}' is its first study's: the studies of one figure "
+                         fmt::format("'truth_set' of figure '{}' is its first study's: the studies "
+                                     "of one figure "
                                      "are measured against one truth",
                                      spec.figure));
                 c.studies.push_back(std::move(spec));
@@ -1315,8 +1324,9 @@ class Loader {
         if (const toml::node* mm = t.get("metamorphic")) {
             const toml::array& relations = table_array(*mm, "check.metamorphic");
             for (size_t i = 0; i < relations.size(); ++i)
-                c.metamorphic.push_back(read_metamorphic(*relations.get(i)->as_table(),
-                                                         fmt::format("[[check.metamorphic]] #{}", i + 1)));
+                c.metamorphic.push_back(
+                    read_metamorphic(*relations.get(i)->as_table(),
+                                     fmt::format("[[check.metamorphic]] #{}", i + 1)));
         }
         return c;
     }
@@ -1327,25 +1337,28 @@ class Loader {
         m.loc = loc(t.source());
         const toml::node& r = required(t, "relation", context);
         static const KeyList relations = {"light-power", "superposition", "translation",
-                                                           "uniform-scale"};
+                                          "uniform-scale"};
         m.relation = choice(r, "relation", relations);
         if (m.relation == "superposition" && m_lights < 2)
-            fail(r, fmt::format("'superposition' needs at least 2 lights; the scene has {}", m_lights));
+            fail(r, fmt::format("'superposition' needs at least 2 lights; the scene has {}",
+                                m_lights));
         if (const toml::node* f = t.get("factor")) {
             if (m.relation != "light-power" && m.relation != "uniform-scale")
-                fail(*f, fmt::format("'factor' is for light-power and uniform-scale, not {}", m.relation));
+                fail(*f, fmt::format("'factor' is for light-power and uniform-scale, not {}",
+                                     m.relation));
             m.factor = number(*f, "factor");
             // A factor beyond the format's own scale limits would be refused by the loader in
             // a scene file; the same bounds hold for a derived scene.
             if (!(m.factor >= k_min_scale && m.factor <= k_max_scale))
-                fail(*f, fmt::format("'factor' must be in [{}, {}], got {}", k_min_scale, k_max_scale,
-                                     number_text(m.factor)));
+                fail(*f, fmt::format("'factor' must be in [{}, {}], got {}", k_min_scale,
+                                     k_max_scale, number_text(m.factor)));
         }
         if (m.relation == "translation") {
             const toml::node& o = required(t, "offset", context);
             m.offset = vec3(o, "offset");
             if (length(m.offset) > k_max_extent)
-                fail(o, fmt::format("'offset' is longer than the format's extent limit {}", k_max_extent));
+                fail(o, fmt::format("'offset' is longer than the format's extent limit {}",
+                                    k_max_extent));
         } else if (const toml::node* o = t.get("offset")) {
             fail(*o, "'offset' is for translation");
         }
@@ -1389,33 +1402,40 @@ class Loader {
     }
 
     StudySpec read_study(const toml::table& t, const std::string& context) const {
-        check_keys(t, {"method", "oracle", "figure", "quality", "sweep", "set", "truth_set", "why", "repeat",
-                       "seeds", "expect_order", "expect_axis", "expect_against"},
+        check_keys(t,
+                   {"method", "oracle", "figure", "quality", "sweep", "set", "truth_set", "why",
+                    "repeat", "seeds", "expect_order", "expect_axis", "expect_against"},
                    context);
         StudySpec s;
         s.loc = loc(t.source());
         const toml::node* method = t.get("method");
         const toml::node* oracle = t.get("oracle");
         if (method && oracle)
-            fail(*oracle, fmt::format("{} names both 'method' and 'oracle': a study measures one of them", context));
+            fail(*oracle,
+                 fmt::format("{} names both 'method' and 'oracle': a study measures one of them",
+                             context));
         if (!method && !oracle)
-            fail(loc(t.source()), fmt::format("missing required key 'method' (or 'oracle') in {}", context));
+            fail(loc(t.source()),
+                 fmt::format("missing required key 'method' (or 'oracle') in {}", context));
         const toml::node& m = method ? *method : *oracle;
         const char* what = method ? "method" : "oracle";
         s.is_oracle = oracle != nullptr;
         s.method = string(m, what);
         if (!valid_name(s.method, true))
-            fail(m, fmt::format("'{}' '{}' is not a valid name ({})", what, s.method, element_name_pattern));
+            fail(m, fmt::format("'{}' '{}' is not a valid name ({})", what, s.method,
+                                element_name_pattern));
         s.method_loc = loc(m);
         if (const toml::node* n = t.get("figure")) {
             s.figure = string(*n, "figure");
             if (!valid_name(s.figure, true))
-                fail(*n, fmt::format("'figure' '{}' is not a valid name ({})", s.figure, element_name_pattern));
+                fail(*n, fmt::format("'figure' '{}' is not a valid name ({})", s.figure,
+                                     element_name_pattern));
         }
         if (const toml::node* n = t.get("quality")) {
             s.quality = string(*n, "quality");
             if (s.quality != "ci" && s.quality != "full")
-                fail(*n, fmt::format("'quality' must be \"ci\" or \"full\", got \"{}\"", s.quality));
+                fail(*n,
+                     fmt::format("'quality' must be \"ci\" or \"full\", got \"{}\"", s.quality));
         }
         const toml::node& sw = required(t, "sweep", context);
         s.sweeps = knob_strings(sw, "sweep", true);
@@ -1431,11 +1451,13 @@ class Loader {
         if (const toml::node* n = t.get("expect_order")) {
             const toml::array* a = n->as_array();
             if (!a || a->size() != 2)
-                fail(*n, fmt::format("'expect_order' must be an array [lo, hi] of 2 numbers, got {}",
-                                     a ? fmt::format("{} elements", a->size()) : type_name(*n)));
+                fail(*n,
+                     fmt::format("'expect_order' must be an array [lo, hi] of 2 numbers, got {}",
+                                 a ? fmt::format("{} elements", a->size()) : type_name(*n)));
             const double lo = number(*a->get(0), "expect_order[0]");
             const double hi = number(*a->get(1), "expect_order[1]");
-            if (!(lo <= hi)) fail(*n, fmt::format("'expect_order' [{}, {}]: lo must be <= hi", lo, hi));
+            if (!(lo <= hi))
+                fail(*n, fmt::format("'expect_order' [{}, {}]: lo must be <= hi", lo, hi));
             s.expect_order = std::array<double, 2>{lo, hi};
             s.expect_loc = loc(*n);
             if (!t.get("why"))
@@ -1583,11 +1605,11 @@ class Loader {
     ImageSpec m_image;
     int m_lights = 0; ///< the scene's light count, for [[check.metamorphic]] superposition
     std::vector<Diagnostic> m_warnings;
-    double m_camera_reach = 0;             ///< largest |coordinate| of the camera position
+    double m_camera_reach = 0;              ///< largest |coordinate| of the camera position
     std::vector<SourceLoc> m_emission_locs; ///< per material: its `emission` value, if given
     std::map<fs::path, std::shared_ptr<const Texture>> m_textures; ///< one decode per file
-    int64_t m_texture_bytes = 0;           ///< decoded so far, against the scene's budget
-    int64_t m_triangles = 0;               ///< tessellated so far, against the scene's limit
+    int64_t m_texture_bytes = 0; ///< decoded so far, against the scene's budget
+    int64_t m_triangles = 0;     ///< tessellated so far, against the scene's limit
 };
 
 /// "Error while parsing key-value pair: expected value" -> "TOML syntax error in key-value

@@ -91,7 +91,8 @@ Status check_renderable(const Method& method, const Scene& scene, const Options&
     if (why.empty()) return Ok{};
     Diagnostic d = make_error(SourceLoc{scene.file.string(), 0, 0},
                               method.name() + " cannot render this scene: " + why.front());
-    for (size_t i = 1; i < why.size(); ++i) d.notes.push_back(why[i]);
+    for (size_t i = 1; i < why.size(); ++i)
+        d.notes.push_back(why[i]);
     return d;
 }
 

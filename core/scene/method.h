@@ -1,7 +1,7 @@
 #pragma once
-/// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle interfaces". Our
-/// renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of methods lives
-/// in reports/suite/registry.cpp, one explicit list, no static self-registration.
+/// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle
+/// interfaces". Our renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of
+/// methods lives in reports/suite/registry.cpp, one explicit list, no static self-registration.
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
@@ -17,7 +17,7 @@ namespace cl {
 
 /// One stage of a method's work on a scene, and whether the scene needs it, with the reason.
 struct Pass {
-    std::string name;   ///< e.g. "shadow rays", "texture sampling", "recursion"
+    std::string name; ///< e.g. "shadow rays", "texture sampling", "recursion"
     bool needed = true;
     std::string reason; ///< why it runs, or why it is left out
 };
@@ -32,19 +32,21 @@ class Options {
     /// and the POV-Ray/Blender adapters: typed access with the range and default repeated here.
     /// A converted method reads knob_values() (core/scene/knob.h) instead. A malformed value is
     /// a bad_input Diagnostic at the value's location.
-    Expected<int64_t> get_int(const std::string& k, int64_t fallback, int64_t min, int64_t max) const;
-    Expected<double> get_double(const std::string& k, double fallback, double min, double max) const;
+    Expected<int64_t> get_int(const std::string& k, int64_t fallback, int64_t min,
+                              int64_t max) const;
+    Expected<double> get_double(const std::string& k, double fallback, double min,
+                                double max) const;
     /// One of `choices`.
     Expected<std::string> get_choice(const std::string& k, const std::string& fallback,
                                      const std::vector<std::string>& choices) const;
 };
 
 struct RenderResult {
-    Image image;                        ///< linear radiance, RGB
-    std::map<std::string, Image> aovs;  ///< "depth", "normal", "variance", "shadow:NAME", ...
+    Image image;                       ///< linear radiance, RGB
+    std::map<std::string, Image> aovs; ///< "depth", "normal", "variance", "shadow:NAME", ...
     double wall_seconds = 0.0;
     double cpu_seconds = 0.0;
-    std::map<std::string, double> counters; ///< rays by kind, nan_samples, triangles, ...
+    std::map<std::string, double> counters;      ///< rays by kind, nan_samples, triangles, ...
     std::map<std::string, std::string> settings; ///< every knob as it was used
     /// What the method predicts is wrong with its own answer (e.g. radiosity's energy
     /// balance), in words and numbers; shown in the report's render cell and results.json.
@@ -66,9 +68,10 @@ class Method {
 };
 
 /// Checks that every key in options is a knob of `method` and that every typed knob's value
-/// parses under its declaration (bad_input at the value's location if not). With `image`, also that no pixel_samples knob asks for more than k_max_pixel_samples pixel
-/// samples of that image (bad_input at the value; "scene" and non-integers are left to the
-/// method, which parses the value).
+/// parses under its declaration (bad_input at the value's location if not). With `image`, also that
+/// no pixel_samples knob asks for more than k_max_pixel_samples pixel samples of that image
+/// (bad_input at the value; "scene" and non-integers are left to the method, which parses the
+/// value).
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image = nullptr);
 
 /// The guard every render() starts with: the knobs are the method's and within the work limit

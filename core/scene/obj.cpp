@@ -369,9 +369,9 @@ struct CornerHash {
 std::optional<Diagnostic> over_size(uint64_t size, const std::string& display,
                                     const ObjLimits& limits) {
     if (size <= uint64_t(limits.max_bytes)) return std::nullopt;
-    return make_error(SourceLoc{display, 0, 0},
-                      fmt::format("mesh is {} bytes: over the limit of {} bytes", size,
-                                  limits.max_bytes));
+    return make_error(
+        SourceLoc{display, 0, 0},
+        fmt::format("mesh is {} bytes: over the limit of {} bytes", size, limits.max_bytes));
 }
 
 /// parse_obj on text already held in a std::string (tinyobjloader takes one; no extra copy).

@@ -86,10 +86,11 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
                                            [&](const Method* m) { return m->name() == n; });
             if (!known) {
                 std::vector<std::string> names;
-                for (const Method* m : methods) names.push_back(m->name());
-                return make_error(name_loc(check.method_locs, i, check.loc),
-                                  fmt::format("unknown method '{}' (methods: {})", n,
-                                              fmt::join(names, ", ")));
+                for (const Method* m : methods)
+                    names.push_back(m->name());
+                return make_error(
+                    name_loc(check.method_locs, i, check.loc),
+                    fmt::format("unknown method '{}' (methods: {})", n, fmt::join(names, ", ")));
             }
         }
     }
@@ -100,10 +101,11 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
                                            [&](const OracleCandidate& o) { return o.name == n; });
             if (!known) {
                 std::vector<std::string> names;
-                for (const auto& o : oracles) names.push_back(o.name);
-                return make_error(name_loc(check.oracle_locs, i, check.loc),
-                                  fmt::format("unknown oracle '{}' (oracles: {})", n,
-                                              fmt::join(names, ", ")));
+                for (const auto& o : oracles)
+                    names.push_back(o.name);
+                return make_error(
+                    name_loc(check.oracle_locs, i, check.loc),
+                    fmt::format("unknown oracle '{}' (oracles: {})", n, fmt::join(names, ", ")));
             }
         }
     }
@@ -125,17 +127,21 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
             if (oc->check_settings) {
                 if (Status s = oc->check_settings(knobs); !s) return s.error();
             } else if (!knobs.empty()) {
-                return make_error(loc, fmt::format("[check.settings.{}]: unknown setting '{}' (oracle "
-                                                   "'{}' takes no settings)",
-                                                   owner, knobs.begin()->first, owner));
+                return make_error(loc,
+                                  fmt::format("[check.settings.{}]: unknown setting '{}' (oracle "
+                                              "'{}' takes no settings)",
+                                              owner, knobs.begin()->first, owner));
             }
         } else {
             std::vector<std::string> names;
-            for (const Method* c : methods) names.push_back(c->name());
-            for (const auto& c : oracles) names.push_back(c.name);
-            return make_error(loc, fmt::format("[check.settings.{}]: neither a method nor an oracle "
-                                               "(known: {})",
-                                               owner, fmt::join(names, ", ")));
+            for (const Method* c : methods)
+                names.push_back(c->name());
+            for (const auto& c : oracles)
+                names.push_back(c.name);
+            return make_error(loc,
+                              fmt::format("[check.settings.{}]: neither a method nor an oracle "
+                                          "(known: {})",
+                                          owner, fmt::join(names, ", ")));
         }
     }
 
@@ -150,26 +156,31 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
                 if (c.name == st.method) oc = &c;
             if (!oc) {
                 std::vector<std::string> names;
-                for (const auto& c : oracles) names.push_back(c.name);
-                return make_error(st.method_loc, fmt::format("[[check.study]]: unknown oracle '{}' (oracles: {})",
-                                                             st.method, fmt::join(names, ", ")));
+                for (const auto& c : oracles)
+                    names.push_back(c.name);
+                return make_error(st.method_loc,
+                                  fmt::format("[[check.study]]: unknown oracle '{}' (oracles: {})",
+                                              st.method, fmt::join(names, ", ")));
             }
             if (!oc->check_settings) {
                 const auto& lists = {&st.sweeps, &st.sets, &st.truth_sets};
                 for (const auto* list : lists)
                     if (!list->empty())
-                        return make_error(list->front().loc,
-                                          fmt::format("[[check.study]]: unknown setting '{}' (oracle '{}' takes no "
-                                                      "settings, so none can be swept or set)",
-                                                      list->front().text.substr(0, list->front().text.find('=')),
-                                                      st.method));
+                        return make_error(
+                            list->front().loc,
+                            fmt::format(
+                                "[[check.study]]: unknown setting '{}' (oracle '{}' takes no "
+                                "settings, so none can be swept or set)",
+                                list->front().text.substr(0, list->front().text.find('=')),
+                                st.method));
             }
             // Every value the study will use, checked by the oracle as if the scene had set it.
             for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
                 for (const SettingValue& kv : *list) {
                     const size_t eq = kv.text.find('=');
                     const std::string key = kv.text.substr(0, eq);
-                    const std::string values = eq == std::string::npos ? "" : kv.text.substr(eq + 1);
+                    const std::string values =
+                        eq == std::string::npos ? "" : kv.text.substr(eq + 1);
                     for (size_t b = 0; b <= values.size();) {
                         const size_t e = std::min(values.find(',', b), values.size());
                         std::map<std::string, SettingValue> one;
@@ -185,7 +196,8 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
             if (c->name() == st.method) m = c;
         if (!m) {
             std::vector<std::string> names;
-            for (const Method* c : methods) names.push_back(c->name());
+            for (const Method* c : methods)
+                names.push_back(c->name());
             return make_error(st.method_loc,
                               fmt::format("[[check.study]]: unknown method '{}' (methods: {})",
                                           st.method, fmt::join(names, ", ")));
@@ -198,15 +210,22 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
     // [[check.metamorphic]] names real methods and oracles.
     for (const MetamorphicSpec& mm : check.metamorphic) {
         for (const std::string& name : mm.methods.value_or(std::vector<std::string>{}))
-            if (std::none_of(methods.begin(), methods.end(), [&](const Method* m) { return m->name() == name; }) &&
+            if (std::none_of(methods.begin(), methods.end(),
+                             [&](const Method* m) { return m->name() == name; }) &&
                 !methods.empty())
-                return make_error(mm.loc, fmt::format("[[check.metamorphic]] {}: unknown method '{}'", mm.relation, name));
+                return make_error(mm.loc,
+                                  fmt::format("[[check.metamorphic]] {}: unknown method '{}'",
+                                              mm.relation, name));
         for (const std::string& name : mm.oracles)
-            if (std::none_of(oracles.begin(), oracles.end(), [&](const OracleCandidate& c) { return c.name == name; })) {
+            if (std::none_of(oracles.begin(), oracles.end(),
+                             [&](const OracleCandidate& c) { return c.name == name; })) {
                 std::vector<std::string> names;
-                for (const auto& c : oracles) names.push_back(c.name);
-                return make_error(mm.loc, fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
-                                                      mm.relation, name, fmt::join(names, ", ")));
+                for (const auto& c : oracles)
+                    names.push_back(c.name);
+                return make_error(
+                    mm.loc,
+                    fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
+                                mm.relation, name, fmt::join(names, ", ")));
             }
     }
 
@@ -234,25 +253,34 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
     }
     // Tolerance keys name real things: a typo would silently drop the bound otherwise.
     const auto is_method = [&](const std::string& n) {
-        return std::any_of(methods.begin(), methods.end(), [&](const Method* m) { return m->name() == n; });
+        return std::any_of(methods.begin(), methods.end(),
+                           [&](const Method* m) { return m->name() == n; });
     };
     const auto is_oracle = [&](const std::string& n) {
-        return std::any_of(oracles.begin(), oracles.end(), [&](const OracleCandidate& o) { return o.name == n; });
+        return std::any_of(oracles.begin(), oracles.end(),
+                           [&](const OracleCandidate& o) { return o.name == n; });
     };
     for (const auto& [pair, tol] : check.tolerances) {
         const size_t colon = pair.find(':');
         const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
         const SourceLoc at = tol.key_loc.known() ? tol.key_loc : tol.loc;
         if (!is_method(a) && !is_oracle(a))
-            return make_error(at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method nor an oracle", pair, a));
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method nor an oracle",
+                                pair, a));
         if (b != "golden" && !is_method(b) && !is_oracle(b))
-            return make_error(at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method, an oracle nor "
-                                              "\"golden\"", pair, b));
-        if (a == b) return make_error(at, fmt::format("[check.tolerance] \"{}\": a renderer against itself", pair));
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method, an oracle nor "
+                                "\"golden\"",
+                                pair, b));
+        if (a == b)
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": a renderer against itself", pair));
     }
 
     const auto runs = [](const auto& list, const std::string& n) {
-        return std::any_of(list.begin(), list.end(), [&](const auto& x) { return x.name == n && x.runs; });
+        return std::any_of(list.begin(), list.end(),
+                           [&](const auto& x) { return x.name == n && x.runs; });
     };
     for (const auto& pm : plan.methods) {
         if (!pm.runs) continue;
@@ -275,16 +303,19 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
     // Ground truth for error-vs-time: the scene's choice, else the first oracle that runs
     // (the table lists the most exact first: analytic before Monte Carlo references).
     if (check.truth) {
-        const bool runs = std::any_of(plan.oracles.begin(), plan.oracles.end(),
-                                      [&](const PlannedOracle& o) { return o.name == *check.truth && o.runs; });
-        const bool is_method = std::any_of(plan.methods.begin(), plan.methods.end(),
-                                           [&](const PlannedMethod& m) { return m.name == *check.truth; });
-        const bool is_oracle = std::any_of(plan.oracles.begin(), plan.oracles.end(),
-                                           [&](const PlannedOracle& o) { return o.name == *check.truth; });
+        const bool runs =
+            std::any_of(plan.oracles.begin(), plan.oracles.end(),
+                        [&](const PlannedOracle& o) { return o.name == *check.truth && o.runs; });
+        const bool is_method =
+            std::any_of(plan.methods.begin(), plan.methods.end(),
+                        [&](const PlannedMethod& m) { return m.name == *check.truth; });
+        const bool is_oracle =
+            std::any_of(plan.oracles.begin(), plan.oracles.end(),
+                        [&](const PlannedOracle& o) { return o.name == *check.truth; });
         if (!is_method && !is_oracle)
-            return make_error(check.truth_loc.known() ? check.truth_loc : check.loc,
-                              fmt::format("[check].truth '{}' is neither a method nor an oracle",
-                                          *check.truth));
+            return make_error(
+                check.truth_loc.known() ? check.truth_loc : check.loc,
+                fmt::format("[check].truth '{}' is neither a method nor an oracle", *check.truth));
         plan.truth = runs || is_method ? *check.truth : "";
     } else {
         for (const auto& po : plan.oracles)
@@ -327,7 +358,8 @@ std::string format_plan(const Plan& plan) {
     for (const auto& c : plan.comparisons)
         out += fmt::format("    {} vs {} ({})\n", c.method, c.against, c.kind);
     if (plan.probes) out += "    probes: checked on every method that runs\n";
-    out += fmt::format("  truth for error-vs-time: {}\n", plan.truth.empty() ? "(none)" : plan.truth);
+    out +=
+        fmt::format("  truth for error-vs-time: {}\n", plan.truth.empty() ? "(none)" : plan.truth);
     return out;
 }
 

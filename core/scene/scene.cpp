@@ -7,7 +7,9 @@
 
 namespace cl {
 
-Mat4 Transform::matrix() const { return model_matrix(translate, rotate, scale); }
+Mat4 Transform::matrix() const {
+    return model_matrix(translate, rotate, scale);
+}
 
 Expected<std::shared_ptr<const Texture>> texture_of(const TextureRef& ref) {
     if (ref.data) return ref.data;
@@ -27,7 +29,8 @@ int Scene::find_material(const std::string& material_name) const {
 }
 
 int Scene::material_index_of(const Object& o) const {
-    if (o.material_index >= 0 && size_t(o.material_index) < materials.size()) return o.material_index;
+    if (o.material_index >= 0 && size_t(o.material_index) < materials.size())
+        return o.material_index;
     return find_material(o.material);
 }
 

@@ -57,8 +57,8 @@ struct DirectionalLight {
 };
 struct SpotLight {
     Vec3 position;
-    Vec3 direction; ///< unit axis
-    Rgb intensity;  ///< W/sr on the axis
+    Vec3 direction;     ///< unit axis
+    Rgb intensity;      ///< W/sr on the axis
     double cone = 30.0; ///< half-angle, degrees
     double blend = 0.1; ///< (0, 1]
 };
@@ -93,7 +93,7 @@ struct BlinnPhong {
 };
 struct CookTorrance {
     Rgb albedo{0.5, 0.5, 0.5};
-    Rgb specular{1, 1, 1}; ///< scale of the GGX lobe
+    Rgb specular{1, 1, 1};  ///< scale of the GGX lobe
     double roughness = 0.5; ///< alpha = roughness^2
     double ior = 1.5;       ///< Schlick F0 from ior
 };
@@ -108,13 +108,14 @@ struct Glass {
     double ior = 1.5;
     Rgb tint{1, 1, 1};
 };
-using MaterialModel = std::variant<Lambert, Phong, BlinnPhong, CookTorrance, OrenNayar, Mirror, Glass>;
+using MaterialModel =
+    std::variant<Lambert, Phong, BlinnPhong, CookTorrance, OrenNayar, Mirror, Glass>;
 
 class Texture;
 
 struct TextureRef {
-    std::string file;            ///< as written in the scene, relative to the scene's folder
-    std::filesystem::path path;  ///< resolved, checked to exist inside the scene's folder tree
+    std::string file;           ///< as written in the scene, relative to the scene's folder
+    std::filesystem::path path; ///< resolved, checked to exist inside the scene's folder tree
     SourceLoc loc;
     /// Decoded by the scene loader, its size and texels checked (one copy per file, shared by
     /// the materials that name it); null in a TextureRef made by hand.
@@ -128,7 +129,7 @@ Expected<std::shared_ptr<const Texture>> texture_of(const TextureRef& ref);
 struct Material {
     std::string name;
     MaterialModel model;
-    Rgb emission{0, 0, 0}; ///< emitted radiance, one-sided on the front face
+    Rgb emission{0, 0, 0};             ///< emitted radiance, one-sided on the front face
     std::optional<TextureRef> texture; ///< multiplies the albedo
     TextureFilter filter = TextureFilter::bilinear;
     TextureWrap wrap = TextureWrap::repeat;
@@ -141,8 +142,8 @@ struct Material {
 /// Positions and normals in float: that is what Embree, the rasterizer and OpenGL consume.
 struct TriangleMesh {
     std::vector<Vec3f> positions;
-    std::vector<Vec3f> normals; ///< empty or one per position
-    std::vector<Vec2f> uvs;     ///< empty or one per position
+    std::vector<Vec3f> normals;    ///< empty or one per position
+    std::vector<Vec2f> uvs;        ///< empty or one per position
     std::vector<uint32_t> indices; ///< 3 per triangle, counter-clockwise seen from the front
 
     size_t triangle_count() const { return indices.size() / 3; }
@@ -172,9 +173,9 @@ struct Box {
     Vec3 min, max; ///< axis-aligned before the transform
 };
 struct Mesh {
-    std::string file;           ///< as written
-    std::filesystem::path path; ///< resolved
-    bool smooth = true;         ///< false: face normals
+    std::string file;                         ///< as written
+    std::filesystem::path path;               ///< resolved
+    bool smooth = true;                       ///< false: face normals
     std::shared_ptr<const TriangleMesh> data; ///< loaded by the scene loader (object space)
 };
 
@@ -215,9 +216,9 @@ struct Probe {
 };
 
 struct Tolerance {
-    std::string metric; ///< a metric name known to reports/metrics
-    double max = 0.0;       ///< the limit (a minimum when is_min)
-    bool is_min = false;    ///< written as `min = ...`: for higher-is-better metrics (psnr, ssim)
+    std::string metric;      ///< a metric name known to reports/metrics
+    double max = 0.0;        ///< the limit (a minimum when is_min)
+    bool is_min = false;     ///< written as `min = ...`: for higher-is-better metrics (psnr, ssim)
     double threshold = 0.01; ///< fraction_over only: relative error a pixel may have
     std::string why;
     SourceLoc loc;
@@ -290,8 +291,9 @@ struct Check {
     SourceLoc truth_loc;
     std::vector<Probe> probes;
     std::map<std::string, Tolerance> tolerances; ///< "method:oracle" or "method:golden"
-    std::map<std::string, std::map<std::string, SettingValue>> settings; ///< method -> knob -> value
-    std::vector<StudySpec> studies; ///< [[check.study]], in file order
+    std::map<std::string, std::map<std::string, SettingValue>>
+        settings;                             ///< method -> knob -> value
+    std::vector<StudySpec> studies;           ///< [[check.study]], in file order
     std::vector<MetamorphicSpec> metamorphic; ///< [[check.metamorphic]], in file order
     SourceLoc loc;
 };
@@ -318,7 +320,9 @@ struct Scene {
     /// The material of o: its material_index where the loader set it, else the one its name
     /// names (scenes built in code), or -1.
     int material_index_of(const Object& o) const;
-    const Material& material_of(const Object& o) const { return materials.at(size_t(o.material_index)); }
+    const Material& material_of(const Object& o) const {
+        return materials.at(size_t(o.material_index));
+    }
 };
 
 /// The label of light i in AOV names ("shadow:LABEL") and messages: its name, or its index when

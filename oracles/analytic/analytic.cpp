@@ -3,12 +3,15 @@
 /// CMakeLists.txt for why it shares none with the renderers).
 ///
 /// Parameter block
-/// | name            | value                         | meaning                                       |
+/// | name            | value                         | meaning |
 /// |-----------------|-------------------------------|-----------------------------------------------|
-/// | pixel model     | centre (image.samples = 1)    | the radiance along the ray through (i+1/2, j+1/2), as a one-sample renderer computes |
-/// |                 | box filter (image.samples > 1)| the pixel's mean by 8x8 Gauss-Legendre quadrature (exact to ~1e-15 for the smooth integrands inside one region), masked where the pixel straddles two regions |
-/// | series_cutoff   | 1e-12                         | glass slab: paths with m internal reflections are checked geometrically while F^m >= 1e-12; the unchecked tail weighs < 1e-12/(1-F), the oracle's stated error |
-/// | quality         | ignored                       | a closed form has one quality                  |
+/// | pixel model     | centre (image.samples = 1)    | the radiance along the ray through (i+1/2,
+/// j+1/2), as a one-sample renderer computes | |                 | box filter (image.samples > 1)|
+/// the pixel's mean by 8x8 Gauss-Legendre quadrature (exact to ~1e-15 for the smooth integrands
+/// inside one region), masked where the pixel straddles two regions | | series_cutoff   | 1e-12 |
+/// glass slab: paths with m internal reflections are checked geometrically while F^m >= 1e-12; the
+/// unchecked tail weighs < 1e-12/(1-F), the oracle's stated error | | quality         | ignored | a
+/// closed form has one quality                  |
 ///
 /// Recognised scenes (anything else: unsupported() gives each recogniser's reason):
 /// 1. lambert-plane: one quad, lambert (or phong / blinn-phong: see below) material (a
@@ -50,8 +53,10 @@
 ///      L = E / (1 - rho)  per channel, every pixel (infinitely many bounces).
 ///    A method that stops after b bounces gives E (1 - rho^(b+1)) / (1 - rho) (closed_forms.h
 ///    furnace_radiance_truncated): relative deficit rho^(b+1). Source: the furnace test,
-///    scenes/stress/STIFF-CASES.md RAD-6; ARCHITECTURE.md "Calibration". Whitted ray tracing gives E (no GI).
-/// 5. emitter-quads (camera-projection grid, ARCHITECTURE.md "Calibration"): any number of quads, all
+///    scenes/stress/STIFF-CASES.md RAD-6; ARCHITECTURE.md "Calibration". Whitted ray tracing gives
+///    E (no GI).
+/// 5. emitter-quads (camera-projection grid, ARCHITECTURE.md "Calibration"): any number of quads,
+/// all
 ///    lambert with albedo 0 (each may emit), no lights. Per ray: the nearest quad's emission on
 ///    its front face, 0 on its back, background on a miss; albedo 0 makes it exact for GI
 ///    methods too. With samples = 1 this is the point-sampled image, each pixel centre decided
@@ -206,7 +211,8 @@ class LambertPlane final : public Solver {
     }
     std::string model() const override { return "lambert-plane"; }
     std::string formula() const override {
-        return "L = emission(front) [+ rho I_a + k_s E_perp/pi lobe^h for phong/blinn-phong] + sum_lights rho/pi * E_perp * max(0, n.l); E_perp = I/r^2 "
+        return "L = emission(front) [+ rho I_a + k_s E_perp/pi lobe^h for phong/blinn-phong] + "
+               "sum_lights rho/pi * E_perp * max(0, n.l); E_perp = I/r^2 "
                "(point), I*smoothstep(t)/r^2 (spot), E (directional); area: rho L_e F, F the "
                "point-to-parallel-rectangle view factor (Howell B-3, four sub-rectangles)";
     }
@@ -246,7 +252,8 @@ class LambertPlane final : public Solver {
             if (!(c > 0)) continue; // below the horizon: no term at all (brdf.h convention)
             L += rho * e * (c / std::numbers::pi);
             if (m_lobe == Lobe::none) continue;
-            const double x = m_lobe == Lobe::phong ? dot(n * (2.0 * c) - l, v) : dot(n, normalize(l + v));
+            const double x =
+                m_lobe == Lobe::phong ? dot(n * (2.0 * c) - l, v) : dot(n, normalize(l + v));
             if (x > 0) L += m_ks * e * (std::pow(x, m_h) / std::numbers::pi);
         }
         return {L, true, front ? 1 : 2};
@@ -514,8 +521,9 @@ Expected<std::unique_ptr<Solver>> lambert_plane(const Scene& s) {
     if (s.objects.size() != 1 || !std::holds_alternative<Quad>(s.objects[0].shape))
         return make_error({}, "needs exactly one object, a quad");
     const Material* m = material_of(s, s.objects[0]);
-    if (!m || !(std::holds_alternative<Lambert>(m->model) || std::holds_alternative<Phong>(m->model) ||
-                std::holds_alternative<BlinnPhong>(m->model)))
+    if (!m ||
+        !(std::holds_alternative<Lambert>(m->model) || std::holds_alternative<Phong>(m->model) ||
+          std::holds_alternative<BlinnPhong>(m->model)))
         return make_error({}, "the quad's material is not lambert, phong or blinn-phong");
     const bool empirical = !std::holds_alternative<Lambert>(m->model);
     std::shared_ptr<const analytic::PlaneTexture> tex;
@@ -530,9 +538,12 @@ Expected<std::unique_ptr<Solver>> lambert_plane(const Scene& s) {
         if (const auto* a = std::get_if<AreaLight>(&l.shape)) {
             const double lu = length(a->u), lv = length(a->v);
             if (std::fabs(dot(a->u, a->v)) > rectangle_tolerance * lu * lv)
-                return make_error({}, "an area light is not a rectangle (u not perpendicular to v)");
+                return make_error({},
+                                  "an area light is not a rectangle (u not perpendicular to v)");
             if (empirical)
-                return make_error({}, "a phong/blinn-phong highlight under an area light has no closed form here");
+                return make_error(
+                    {},
+                    "a phong/blinn-phong highlight under an area light has no closed form here");
             if (length(cross(normalize(cross(a->u, a->v)), q.n)) > rectangle_tolerance)
                 return make_error({}, "an area light is not parallel to the plane (only the "
                                       "parallel-rectangle view factor is solved here)");
@@ -620,7 +631,8 @@ Expected<std::unique_ptr<Solver>> furnace(const Scene& s) {
     Vec3 lo, hi;
     for (size_t i = 0; i < 6; ++i) {
         const Object& o = s.objects[i];
-        if (!std::holds_alternative<Quad>(o.shape)) return make_error({}, "every object must be a quad");
+        if (!std::holds_alternative<Quad>(o.shape))
+            return make_error({}, "every object must be a quad");
         const Material* m = material_of(s, o);
         if (!m) return make_error({}, "unknown material");
         const auto* l = std::get_if<Lambert>(&m->model);
@@ -675,7 +687,8 @@ Expected<std::unique_ptr<Solver>> furnace(const Scene& s) {
         const double t = std::tan(s.camera.fov * std::numbers::pi / 360.0);
         reach = s.camera.near * std::sqrt(1 + t * t * (1 + aspect * aspect));
     }
-    if (!(reach < clearance)) return make_error({}, "camera rays start outside the box (near plane)");
+    if (!(reach < clearance))
+        return make_error({}, "camera rays start outside the box (near plane)");
     if (!(s.camera.far > length(hi - lo)))
         return make_error({}, "the far plane cuts the box (far < its diagonal)");
     return std::unique_ptr<Solver>(new Furnace(rho, e));
@@ -687,7 +700,8 @@ Expected<std::unique_ptr<Solver>> emitter_quads(const Scene& s) {
     std::vector<WQuad> quads;
     std::vector<Rgb> emission;
     for (const auto& o : s.objects) {
-        if (!std::holds_alternative<Quad>(o.shape)) return make_error({}, "every object must be a quad");
+        if (!std::holds_alternative<Quad>(o.shape))
+            return make_error({}, "every object must be a quad");
         const Material* m = material_of(s, o);
         if (!m) return make_error({}, "unknown material");
         if (auto why = emitter_reason(*m); !why.empty()) return make_error({}, why);
@@ -719,7 +733,8 @@ Expected<std::unique_ptr<Solver>> recognise(const Scene& s, std::vector<std::str
 } // namespace
 
 std::string AnalyticOracle::description() const {
-    return "closed forms: Lambertian plane under point/spot/directional lights and parallel rectangular area lights, mirror in front "
+    return "closed forms: Lambertian plane under point/spot/directional lights and parallel "
+           "rectangular area lights, mirror in front "
            "of an emitter, glass slab (all internal reflections summed) in front of an emitter, "
            "furnace box (L = E / (1 - rho)), emissive quads seen point-sampled (camera grid)";
 }

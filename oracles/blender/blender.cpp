@@ -25,7 +25,9 @@
 namespace cl {
 
 extern const char* const k_blender_loader;
-const char* blender_loader_script() { return k_blender_loader; }
+const char* blender_loader_script() {
+    return k_blender_loader;
+}
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -35,13 +37,18 @@ namespace {
 constexpr double k_pi = std::numbers::pi;
 
 /// Our Y-up frame to Blender's Z-up frame: a rotation of +90 degrees about X.
-Vec3 to_blender(const Vec3& v) { return {v.x, -v.z, v.y}; }
+Vec3 to_blender(const Vec3& v) {
+    return {v.x, -v.z, v.y};
+}
 
-json jvec(const Vec3& v) { return json::array({v.x, v.y, v.z}); }
+json jvec(const Vec3& v) {
+    return json::array({v.x, v.y, v.z});
+}
 
 /// Row-major 4x4 world matrix with the given columns (all in Blender's frame).
 json world_matrix(const Vec3& x, const Vec3& y, const Vec3& z, const Vec3& t) {
-    return json::array({x.x, y.x, z.x, t.x, x.y, y.y, z.y, t.y, x.z, y.z, z.z, t.z, 0.0, 0.0, 0.0, 1.0});
+    return json::array(
+        {x.x, y.x, z.x, t.x, x.y, y.y, z.y, t.y, x.z, y.z, z.z, t.z, 0.0, 0.0, 0.0, 1.0});
 }
 
 /// A frame whose local -Z is `down` (unit): what Blender's sun, spot and area lights emit along.
@@ -52,7 +59,9 @@ json frame_with_minus_z(const Vec3& down, const Vec3& t) {
     return world_matrix(x, cross(z, x), z, t);
 }
 
-double max_channel(const Rgb& c) { return std::max({c.x, c.y, c.z}); }
+double max_channel(const Rgb& c) {
+    return std::max({c.x, c.y, c.z});
+}
 
 /// Blender lights take colour x energy: energy carries the magnitude, colour the ratios.
 void colour_energy(json& j, const Rgb& c, double scale) {
@@ -64,8 +73,8 @@ void colour_energy(json& j, const Rgb& c, double scale) {
 /// EEVEE makes every point and spot light a sphere of radius >= 1 mm (Blender units), which
 /// darkens a surface r away by about (1 mm / r)^2: measured on lambert-point scaled into an
 /// ordinary scene, gain 1.547 at r = 1.25 mm, +6.4e-3 at 12.5 mm, +7e-4 at 37.6 mm. Beyond
-/// 31.6 mm that stays below 1e-3, which with EEVEE's own 5e-4 fit (measured on scenes/calibration) keeps a pixel
-/// within its 2e-3 calibration bound.
+/// 31.6 mm that stays below 1e-3, which with EEVEE's own 5e-4 fit (measured on scenes/calibration)
+/// keeps a pixel within its 2e-3 calibration bound.
 constexpr double k_eevee_min_light_distance = 0.0316;
 
 /// Distance from p to triangle abc: the closest point by Voronoi regions (Ericson, Real-Time
@@ -99,7 +108,8 @@ double distance_to_surfaces(const Scene& scene, const Vec3& p) {
         if (!mesh) continue; // CSG: unsupported() says so on its own
         const auto& v = mesh->positions;
         for (size_t t = 0; t < mesh->triangle_count(); ++t)
-            best = std::min(best, point_triangle_distance(p, Vec3(v[mesh->indices[3 * t]]), Vec3(v[mesh->indices[3 * t + 1]]),
+            best = std::min(best, point_triangle_distance(p, Vec3(v[mesh->indices[3 * t]]),
+                                                          Vec3(v[mesh->indices[3 * t + 1]]),
                                                           Vec3(v[mesh->indices[3 * t + 2]])));
     }
     return best;
@@ -107,35 +117,49 @@ double distance_to_surfaces(const Scene& scene, const Vec3& p) {
 
 /// EEVEE's n.a. reason for a point or spot light nearer a surface than its sphere allows.
 std::optional<std::string> eevee_light_too_near(const Scene& scene, const Light& l, size_t index) {
-    const Vec3* pos = std::holds_alternative<PointLight>(l.shape) ? &std::get<PointLight>(l.shape).position
-                      : std::holds_alternative<SpotLight>(l.shape) ? &std::get<SpotLight>(l.shape).position
-                                                                   : nullptr;
+    const Vec3* pos =
+        std::holds_alternative<PointLight>(l.shape)  ? &std::get<PointLight>(l.shape).position
+        : std::holds_alternative<SpotLight>(l.shape) ? &std::get<SpotLight>(l.shape).position
+                                                     : nullptr;
     if (!pos) return std::nullopt;
     const double k = normalizing_scale(scene);
     const double d = distance_to_surfaces(scene, *pos);
     if (!(d * k < k_eevee_min_light_distance)) return std::nullopt;
-    const std::string who = l.name.empty() ? fmt::format("light {}", index + 1) : fmt::format("light '{}'", l.name);
-    return fmt::format("{} is {:.3g} m from a surface ({:.3g} in the units Blender is given): EEVEE makes every point "
-                       "and spot light a sphere of radius at least 1 mm, which darkens a surface r away by about "
-                       "(1 mm / r)^2, more than 1e-3 below 32 mm (measured: gain 1.547 at 1.25 mm, 1.006 at 12.5 mm)",
-                       who, d, d * k);
+    const std::string who =
+        l.name.empty() ? fmt::format("light {}", index + 1) : fmt::format("light '{}'", l.name);
+    return fmt::format(
+        "{} is {:.3g} m from a surface ({:.3g} in the units Blender is given): EEVEE makes every "
+        "point "
+        "and spot light a sphere of radius at least 1 mm, which darkens a surface r away by about "
+        "(1 mm / r)^2, more than 1e-3 below 32 mm (measured: gain 1.547 at 1.25 mm, 1.006 at 12.5 "
+        "mm)",
+        who, d, d * k);
 }
 
 const char* engine_name(BlenderEngine e) {
-    return e == BlenderEngine::cycles ? "cycles" : e == BlenderEngine::eevee ? "eevee" : "workbench";
+    return e == BlenderEngine::cycles  ? "cycles"
+           : e == BlenderEngine::eevee ? "eevee"
+                                       : "workbench";
 }
 
 } // namespace
 
-std::string blender_version() { return tool_version("blender", R"(Blender\s+([0-9]+\.[0-9]+\.[0-9]+))"); }
+std::string blender_version() {
+    return tool_version("blender", R"(Blender\s+([0-9]+\.[0-9]+\.[0-9]+))");
+}
 
-std::string BlenderOracle::name() const { return engine_name(m_engine); }
+std::string BlenderOracle::name() const {
+    return engine_name(m_engine);
+}
 
 std::string BlenderOracle::description() const {
     switch (m_engine) {
-    case BlenderEngine::cycles: return "Blender 3.4 Cycles path tracer (CPU), Gaussian 0.01 pixel filter, no denoising";
-    case BlenderEngine::eevee: return "Blender 3.4 EEVEE rasterizer with shadow maps, software GL";
-    case BlenderEngine::workbench: return "Blender 3.4 Workbench: flat material colour, no lighting";
+    case BlenderEngine::cycles:
+        return "Blender 3.4 Cycles path tracer (CPU), Gaussian 0.01 pixel filter, no denoising";
+    case BlenderEngine::eevee:
+        return "Blender 3.4 EEVEE rasterizer with shadow maps, software GL";
+    case BlenderEngine::workbench:
+        return "Blender 3.4 Workbench: flat material colour, no lighting";
     }
     return "";
 }
@@ -143,48 +167,58 @@ std::string BlenderOracle::description() const {
 std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     std::vector<std::string> why;
     if (m_engine == BlenderEngine::workbench) {
-        why.push_back("Workbench draws the unlit material colour (FLAT lighting), not the scene's light: no method of "
+        why.push_back("Workbench draws the unlit material colour (FLAT lighting), not the scene's "
+                      "light: no method of "
                       "ours renders unlit colour, so there is nothing to compare it with");
         return why;
     }
     for (const auto& m : scene.materials) {
         const std::string who = fmt::format("material '{}'", m.name);
         if (m.texture) why.push_back(who + ": textures are not translated yet");
-        std::visit(Overloaded{
-                       [&](const Lambert&) {},
-                       [&](const Mirror&) {
-                           if (m_engine == BlenderEngine::eevee)
-                               why.push_back(who + ": EEVEE has no ray-traced reflections (it reflects only the world)");
-                       },
-                       [&](const Glass& g) {
-                           if (m_engine == BlenderEngine::eevee)
-                               why.push_back(who + ": EEVEE refraction is screen-space only");
-                           if (g.tint != Rgb(1, 1, 1))
-                               why.push_back(who + ": Blender's glass colour tints reflection and refraction alike; "
-                                                   "our tint is on the refracted branch only");
-                       },
-                       [&](const auto&) {
-                           why.push_back(who + ": only Lambert, mirror and glass have exact Blender equivalents "
-                                               "(oracles/CONVENTIONS.md 'Blender materials': Phong-like and microfacet lobes differ)");
-                       },
-                   },
-                   m.model);
+        std::visit(
+            Overloaded{
+                [&](const Lambert&) {},
+                [&](const Mirror&) {
+                    if (m_engine == BlenderEngine::eevee)
+                        why.push_back(
+                            who +
+                            ": EEVEE has no ray-traced reflections (it reflects only the world)");
+                },
+                [&](const Glass& g) {
+                    if (m_engine == BlenderEngine::eevee)
+                        why.push_back(who + ": EEVEE refraction is screen-space only");
+                    if (g.tint != Rgb(1, 1, 1))
+                        why.push_back(
+                            who + ": Blender's glass colour tints reflection and refraction alike; "
+                                  "our tint is on the refracted branch only");
+                },
+                [&](const auto&) {
+                    why.push_back(who +
+                                  ": only Lambert, mirror and glass have exact Blender equivalents "
+                                  "(oracles/CONVENTIONS.md 'Blender materials': Phong-like and "
+                                  "microfacet lobes differ)");
+                },
+            },
+            m.model);
     }
     for (size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& l = scene.lights[i];
         if (m_engine == BlenderEngine::eevee)
             if (auto near = eevee_light_too_near(scene, l, i)) why.push_back(*near);
         if (std::holds_alternative<SpotLight>(l.shape) && m_engine == BlenderEngine::cycles)
-            why.push_back("spot light: Cycles 3.4 multiplies spot intensity by cos(angle to the axis), our spot has "
+            why.push_back("spot light: Cycles 3.4 multiplies spot intensity by cos(angle to the "
+                          "axis), our spot has "
                           "no such factor (oracles/CONVENTIONS.md 'Cycles lights')");
         if (const auto* a = std::get_if<AreaLight>(&l.shape)) {
             const double c = std::abs(dot(normalize(a->u), normalize(a->v)));
             if (c > 1e-9) // a rectangle: u and v perpendicular to float-parse accuracy
-                why.push_back("area light with non-perpendicular edges: Blender area lights are rectangles");
+                why.push_back(
+                    "area light with non-perpendicular edges: Blender area lights are rectangles");
         }
     }
     for (const auto& o : scene.objects)
-        if (std::holds_alternative<Csg>(o.shape)) why.push_back("CSG objects: Blender would need boolean modifiers");
+        if (std::holds_alternative<Csg>(o.shape))
+            why.push_back("CSG objects: Blender would need boolean modifiers");
     if (scene.image.samples > 1)
         why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
     return why;
@@ -199,7 +233,9 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     json d;
     d["format"] = 1;
     d["length_scale"] = k;
-    d["engine"] = engine == BlenderEngine::cycles ? "CYCLES" : engine == BlenderEngine::eevee ? "BLENDER_EEVEE" : "BLENDER_WORKBENCH";
+    d["engine"] = engine == BlenderEngine::cycles  ? "CYCLES"
+                  : engine == BlenderEngine::eevee ? "BLENDER_EEVEE"
+                                                   : "BLENDER_WORKBENCH";
     d["width"] = scene.image.width;
     d["height"] = scene.image.height;
     d["threads"] = 2;
@@ -212,48 +248,53 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     cam["ortho_scale"] = c.height;
     cam["clip_start"] = c.near;
     cam["clip_end"] = c.far;
-    cam["matrix"] = world_matrix(to_blender(f.right), to_blender(f.up), to_blender(-f.forward), to_blender(c.position));
+    cam["matrix"] = world_matrix(to_blender(f.right), to_blender(f.up), to_blender(-f.forward),
+                                 to_blender(c.position));
     d["camera"] = cam;
     bool area_lights = false;
     d["lights"] = json::array();
     for (const auto& l : scene.lights) {
         json jl;
         jl["shadows"] = l.shadows;
-        std::visit(Overloaded{
-                       // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (oracles/CONVENTIONS.md "Cycles lights").
-                       [&](const PointLight& p) {
-                           jl["type"] = "POINT";
-                           colour_energy(jl, p.intensity, 4.0 * k_pi);
-                           jl["matrix"] = world_matrix({1, 0, 0}, {0, 1, 0}, {0, 0, 1}, to_blender(p.position));
-                       },
-                       // Sun: strength is the irradiance normal to the sun, W/m^2.
-                       [&](const DirectionalLight& s) {
-                           jl["type"] = "SUN";
-                           colour_energy(jl, s.irradiance, 1.0);
-                           jl["matrix"] = frame_with_minus_z(to_blender(s.direction), {0, 0, 0});
-                       },
-                       // Spot: same units as a point light; size is the full cone angle.
-                       [&](const SpotLight& s) {
-                           jl["type"] = "SPOT";
-                           colour_energy(jl, s.intensity, 4.0 * k_pi);
-                           jl["spot_size"] = 2.0 * s.cone * k_pi / 180.0;
-                           jl["spot_blend"] = s.blend;
-                           jl["matrix"] = frame_with_minus_z(to_blender(s.direction), to_blender(s.position));
-                       },
-                       // Area: Cycles radiance L = P / (4 A), so P = 4 A L; it emits along local -Z,
-                       // so local X = u, local Y = -v, local Z = -(u x v).
-                       [&](const AreaLight& a) {
-                           area_lights = true;
-                           jl["type"] = "AREA";
-                           const double area = length(cross(a.u, a.v));
-                           colour_energy(jl, a.radiance, 4.0 * area);
-                           jl["size_x"] = length(a.u);
-                           jl["size_y"] = length(a.v);
-                           const Vec3 x = to_blender(normalize(a.u)), y = to_blender(-normalize(a.v));
-                           jl["matrix"] = world_matrix(x, y, cross(x, y), to_blender(a.position));
-                       },
-                   },
-                   l.shape);
+        std::visit(
+            Overloaded{
+                // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (oracles/CONVENTIONS.md "Cycles
+                // lights").
+                [&](const PointLight& p) {
+                    jl["type"] = "POINT";
+                    colour_energy(jl, p.intensity, 4.0 * k_pi);
+                    jl["matrix"] =
+                        world_matrix({1, 0, 0}, {0, 1, 0}, {0, 0, 1}, to_blender(p.position));
+                },
+                // Sun: strength is the irradiance normal to the sun, W/m^2.
+                [&](const DirectionalLight& s) {
+                    jl["type"] = "SUN";
+                    colour_energy(jl, s.irradiance, 1.0);
+                    jl["matrix"] = frame_with_minus_z(to_blender(s.direction), {0, 0, 0});
+                },
+                // Spot: same units as a point light; size is the full cone angle.
+                [&](const SpotLight& s) {
+                    jl["type"] = "SPOT";
+                    colour_energy(jl, s.intensity, 4.0 * k_pi);
+                    jl["spot_size"] = 2.0 * s.cone * k_pi / 180.0;
+                    jl["spot_blend"] = s.blend;
+                    jl["matrix"] =
+                        frame_with_minus_z(to_blender(s.direction), to_blender(s.position));
+                },
+                // Area: Cycles radiance L = P / (4 A), so P = 4 A L; it emits along local -Z,
+                // so local X = u, local Y = -v, local Z = -(u x v).
+                [&](const AreaLight& a) {
+                    area_lights = true;
+                    jl["type"] = "AREA";
+                    const double area = length(cross(a.u, a.v));
+                    colour_energy(jl, a.radiance, 4.0 * area);
+                    jl["size_x"] = length(a.u);
+                    jl["size_y"] = length(a.v);
+                    const Vec3 x = to_blender(normalize(a.u)), y = to_blender(-normalize(a.v));
+                    jl["matrix"] = world_matrix(x, y, cross(x, y), to_blender(a.position));
+                },
+            },
+            l.shape);
         d["lights"].push_back(jl);
     }
     d["materials"] = json::array();
@@ -261,10 +302,23 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
         json jm;
         jm["emission"] = jvec(m.emission);
         std::visit(Overloaded{
-                       [&](const Lambert& l) { jm["kind"] = "diffuse"; jm["color"] = jvec(l.albedo); },
-                       [&](const Mirror& r) { jm["kind"] = "mirror"; jm["color"] = jvec(r.reflectance); },
-                       [&](const Glass& g) { jm["kind"] = "glass"; jm["color"] = jvec(g.tint); jm["ior"] = g.ior; },
-                       [&](const auto&) { jm["kind"] = "diffuse"; jm["color"] = jvec(Rgb(0.5)); },
+                       [&](const Lambert& l) {
+                           jm["kind"] = "diffuse";
+                           jm["color"] = jvec(l.albedo);
+                       },
+                       [&](const Mirror& r) {
+                           jm["kind"] = "mirror";
+                           jm["color"] = jvec(r.reflectance);
+                       },
+                       [&](const Glass& g) {
+                           jm["kind"] = "glass";
+                           jm["color"] = jvec(g.tint);
+                           jm["ior"] = g.ior;
+                       },
+                       [&](const auto&) {
+                           jm["kind"] = "diffuse";
+                           jm["color"] = jvec(Rgb(0.5));
+                       },
                    },
                    m.model);
         jm["viewport_color"] = jm["color"];
@@ -276,7 +330,8 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
         if (!mesh) continue; // unsupported() has ruled these out
         json jm;
         jm["material"] = o.material_index;
-        jm["smooth"] = std::holds_alternative<Sphere>(o.shape) || (std::holds_alternative<Mesh>(o.shape) && std::get<Mesh>(o.shape).smooth);
+        jm["smooth"] = std::holds_alternative<Sphere>(o.shape) ||
+                       (std::holds_alternative<Mesh>(o.shape) && std::get<Mesh>(o.shape).smooth);
         std::vector<double> pos;
         for (const auto& p : mesh->positions) {
             const Vec3 b = to_blender(Vec3(p));
@@ -290,13 +345,20 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     // check_settings() has validated the value before any render; a bad one here means 0.
     const auto gi = blender_cycles_bounces(scene);
     const int diffuse = gi ? *gi : 0;
-    const bool gi_given = scene.check.settings.count("cycles") && scene.check.settings.at("cycles").count("bounces");
+    const bool gi_given =
+        scene.check.settings.count("cycles") && scene.check.settings.at("cycles").count("bounces");
     const auto samples = blender_cycles_samples(scene, quality);
-    d["cycles"] = {{"samples", samples ? *samples : (ci ? 64 : 1024)}, {"max_bounces", 16 + diffuse}, {"diffuse_bounces", diffuse},
-                   {"glossy_bounces", 16}, {"transmission_bounces", 16}, {"caustics", false}};
+    d["cycles"] = {{"samples", samples ? *samples : (ci ? 64 : 1024)},
+                   {"max_bounces", 16 + diffuse},
+                   {"diffuse_bounces", diffuse},
+                   {"glossy_bounces", 16},
+                   {"transmission_bounces", 16},
+                   {"caustics", false}};
     if (gi_given) d["cycles"]["emitters_as_lights"] = false;
-    d["eevee"] = {{"samples", area_lights ? (ci ? 16 : 64) : 1}, {"soft_shadows", area_lights},
-                  {"shadow_map", ci ? 2048 : 4096}, {"filter_size", area_lights ? 0.01 : 1.5}};
+    d["eevee"] = {{"samples", area_lights ? (ci ? 16 : 64) : 1},
+                  {"soft_shadows", area_lights},
+                  {"shadow_map", ci ? 2048 : 4096},
+                  {"filter_size", area_lights ? 0.01 : 1.5}};
     d["seeds"] = engine == BlenderEngine::cycles && ci ? json::array({0, 1}) : json::array({0});
     return d;
 }
@@ -307,7 +369,8 @@ double loader_render_seconds(const std::string& log) {
     static const std::regex line(R"(crosslight-loader: rendered seed -?\d+ in ([0-9.eE+-]+) s)");
     double sum = 0;
     int n = 0;
-    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator(); ++it, ++n)
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
+         ++it, ++n)
         sum += std::stod((*it)[1].str());
     return n > 0 ? sum / n : 0.0;
 }
@@ -321,11 +384,15 @@ Expected<int> blender_cycles_bounces(const Scene& scene) {
     o.values = it->second;
     for (const auto& [k, v] : o.values)
         if (k != "bounces" && k != "samples")
-            return make_error(v.loc,
-                              fmt::format("[check.settings.cycles]: unknown setting '{}' (settings: bounces, samples)", k));
+            return make_error(
+                v.loc,
+                fmt::format(
+                    "[check.settings.cycles]: unknown setting '{}' (settings: bounces, samples)",
+                    k));
     // "all" (pathtrace's and radiosity's unbounded setting): Cycles' largest bounce count,
     // 1024; its own Russian roulette ends paths long before in any scene with albedo < 1.
-    if (o.values.count("bounces") && o.values.at("bounces").text == "all") return cycles_all_bounces;
+    if (o.values.count("bounces") && o.values.at("bounces").text == "all")
+        return cycles_all_bounces;
     auto b = o.get_int("bounces", 0, 0, 1000); // pathtrace's own range
     if (!b) return b.error();
     return int(*b);
@@ -352,17 +419,25 @@ Status BlenderOracle::check_settings(const std::map<std::string, SettingValue>& 
     return Ok{};
 }
 
-Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality, const fs::path& work_dir) const {
+Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
+                                          const fs::path& work_dir) const {
     const std::string version = blender_version();
-    if (version.empty()) return make_error(SourceLoc{}, "blender is not installed (Debian package blender)", ErrorKind::tool);
+    if (version.empty())
+        return make_error(SourceLoc{}, "blender is not installed (Debian package blender)",
+                          ErrorKind::tool);
     json d = blender_description(scene, m_engine, quality);
     const std::string input = d.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    std::map<std::string, std::string> settings{{"quality", quality_name(quality)}, {"engine", d["engine"]},
-                                                {"cycles", d["cycles"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}, {"eevee", d["eevee"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
-                                                {"seeds", d["seeds"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
+    std::map<std::string, std::string> settings{
+        {"quality", quality_name(quality)},
+        {"engine", d["engine"]},
+        {"cycles", d["cycles"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
+        {"eevee", d["eevee"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
+        {"seeds", d["seeds"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
     const std::string key = reference_key(input + blender_loader_script(), version, settings);
     const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty() ? std::nullopt : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
+        m_config.cache_root.empty()
+            ? std::nullopt
+            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
     if (cache && !m_config.refresh)
         if (auto hit = cache->load(name(), key)) return std::move(*hit);
 
@@ -377,24 +452,38 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality, c
         if (!f || !l) return io_error(abs_work.string(), "cannot write the Blender inputs");
     }
     ProcessSpec spec;
-    spec.argv = {"blender", "-b", "--factory-startup", "-noaudio", "--python-exit-code", "3",
-                 "--python", (abs_work / "loader.py").string(), "--", (abs_work / "description.json").string()};
+    spec.argv = {"blender",
+                 "-b",
+                 "--factory-startup",
+                 "-noaudio",
+                 "--python-exit-code",
+                 "3",
+                 "--python",
+                 (abs_work / "loader.py").string(),
+                 "--",
+                 (abs_work / "description.json").string()};
     spec.work_dir = abs_work;
-    spec.timeout_seconds = m_config.timeout_seconds > 0 ? m_config.timeout_seconds : (quality == Quality::ci ? 300.0 : 3600.0);
+    spec.timeout_seconds = m_config.timeout_seconds > 0 ? m_config.timeout_seconds
+                                                        : (quality == Quality::ci ? 300.0 : 3600.0);
     Expected<ProcessResult> run = run_process(spec);
     if (!run) return run.error();
     const std::vector<int> seeds = d["seeds"].get<std::vector<int>>();
-    if (run->exit_code != 0 || run->signal != 0 || !fs::exists(abs_work / fmt::format("render_{}.exr", seeds[0])))
+    if (run->exit_code != 0 || run->signal != 0 ||
+        !fs::exists(abs_work / fmt::format("render_{}.exr", seeds[0])))
         return process_failure("blender", *run);
     Reference ref;
     for (size_t i = 0; i < seeds.size(); ++i) {
-        Expected<Image> img = read_image((abs_work / fmt::format("render_{}.exr", seeds[i])).string());
+        Expected<Image> img =
+            read_image((abs_work / fmt::format("render_{}.exr", seeds[i])).string());
         if (!img) return img.error();
         Image rgb(img->width(), img->height(), 3);
         for (int y = 0; y < img->height(); ++y)
-            for (int x = 0; x < img->width(); ++x) rgb.set_rgb(x, y, img->rgb(x, y));
-        if (i == 0) ref.image = std::move(rgb);
-        else ref.second_seed = std::move(rgb);
+            for (int x = 0; x < img->width(); ++x)
+                rgb.set_rgb(x, y, img->rgb(x, y));
+        if (i == 0)
+            ref.image = std::move(rgb);
+        else
+            ref.second_seed = std::move(rgb);
     }
     ref.provenance.render_seconds = loader_render_seconds(run->log);
     Provenance& p = ref.provenance;
@@ -402,21 +491,25 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality, c
     p.version = version;
     p.settings = settings;
     p.seed = uint64_t(seeds[0]);
-    p.samples = m_engine == BlenderEngine::cycles ? d["cycles"]["samples"].get<int>() : d["eevee"]["samples"].get<int>();
+    p.samples = m_engine == BlenderEngine::cycles ? d["cycles"]["samples"].get<int>()
+                                                  : d["eevee"]["samples"].get<int>();
     p.input_hash = sha256_hex(input);
     p.wall_seconds = run->wall_seconds;
     p.log = run->log;
     if (cache)
-        if (Status s = cache->store(name(), key, ref); !s) p.log += "\n[crosslight] cache store failed: " + s.error().message;
+        if (Status s = cache->store(name(), key, ref); !s)
+            p.log += "\n[crosslight] cache store failed: " + s.error().message;
     return ref;
 }
 
-Status save_blend_file(const Scene& scene, BlenderEngine engine, Quality quality, const fs::path& blend_file,
-                       double timeout_seconds) {
+Status save_blend_file(const Scene& scene, BlenderEngine engine, Quality quality,
+                       const fs::path& blend_file, double timeout_seconds) {
     if (blender_version().empty())
-        return make_error(SourceLoc{}, "blender is not installed (Debian package blender)", ErrorKind::tool);
+        return make_error(SourceLoc{}, "blender is not installed (Debian package blender)",
+                          ErrorKind::tool);
     const fs::path target = fs::absolute(blend_file);
-    const TempPath work_guard(target.parent_path() / fmt::format(".crosslight-blend-{}", ::getpid()));
+    const TempPath work_guard(target.parent_path() /
+                              fmt::format(".crosslight-blend-{}", ::getpid()));
     const fs::path& work = work_guard.path(); // removed when done, or by an interrupt
     std::error_code ec;
     fs::create_directories(work, ec);
@@ -431,17 +524,24 @@ Status save_blend_file(const Scene& scene, BlenderEngine engine, Quality quality
         std::ofstream l(work / "loader.py");
         l << blender_loader_script();
     }
-    ProcessSpec spec{{"blender", "-b", "--factory-startup", "-noaudio", "--python-exit-code", "3", "--python",
-                      (work / "loader.py").string(), "--", (work / "description.json").string()},
-                     work, timeout_seconds > 0 ? timeout_seconds : 300.0, work / "blender.log", {}};
+    ProcessSpec spec{{"blender", "-b", "--factory-startup", "-noaudio", "--python-exit-code", "3",
+                      "--python", (work / "loader.py").string(), "--",
+                      (work / "description.json").string()},
+                     work,
+                     timeout_seconds > 0 ? timeout_seconds : 300.0,
+                     work / "blender.log",
+                     {}};
     Expected<ProcessResult> run = run_process(spec);
     Status result = Ok{};
-    if (!run) result = run.error();
+    if (!run)
+        result = run.error();
     else if (run->exit_code != 0 || run->signal != 0 || !fs::exists(work / "scene.blend"))
         result = process_failure("blender", *run);
     else {
         fs::rename(work / "scene.blend", target, ec); // same folder: atomic
-        if (ec) result = io_error(target.string(), "cannot move the .blend into place: " + ec.message());
+        if (ec)
+            result =
+                io_error(target.string(), "cannot move the .blend into place: " + ec.message());
     }
     return result;
 }

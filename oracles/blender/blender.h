@@ -5,15 +5,18 @@
 /// and runs `blender -b --factory-startup --python loader.py -- description.json`.
 ///
 /// Parameter block
-/// | setting            | ci            | full          | meaning                                       |
+/// | setting            | ci            | full          | meaning |
 /// |--------------------|---------------|---------------|-----------------------------------------------|
-/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for the noise floor; [check.settings.cycles] samples = n overrides both |
-/// | cycles bounces     | diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k (blender_cycles_bounces) |
-/// | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within +-0.015 px of the pixel centre |
-/// | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA samples; 1 = the pixel centre      |
-/// | eevee shadow maps  | 2048          | 4096          | cube and cascade size, high bit depth         |
-/// | timeout (s)        | 300           | 3600          | then the process group is killed              |
-/// | threads            | 2             | 2             | Blender render threads                        |
+/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for
+/// the noise floor; [check.settings.cycles] samples = n overrides both | | cycles bounces     |
+/// diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what
+/// Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k
+/// (blender_cycles_bounces) | | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within
+/// +-0.015 px of the pixel centre | | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA
+/// samples; 1 = the pixel centre      | | eevee shadow maps  | 2048          | 4096          | cube
+/// and cascade size, high bit depth         | | timeout (s)        | 300           | 3600 | then
+/// the process group is killed              | | threads            | 2             | 2 | Blender
+/// render threads                        |
 ///
 /// Coordinates: ours are Y-up, Blender's Z-up, both right-handed: (x, y, z) -> (x, -z, y).
 /// Scale: a scene whose extent is outside [0.5, 1024] m is described with every length x 2^n
@@ -32,7 +35,8 @@ enum class BlenderEngine { cycles, eevee, workbench };
 
 class BlenderOracle final : public Oracle {
   public:
-    BlenderOracle(BlenderEngine engine, OracleConfig config) : m_engine(engine), m_config(std::move(config)) {}
+    BlenderOracle(BlenderEngine engine, OracleConfig config)
+        : m_engine(engine), m_config(std::move(config)) {}
     std::string name() const override;
     std::string description() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
@@ -52,20 +56,22 @@ std::unique_ptr<Oracle> make_blender_oracle(BlenderEngine engine, const OracleCo
 /// [check.settings.cycles] bounces = k (0..1000, default 0): Cycles diffuse_bounces = k and
 /// max_bounces = k + 16 (room for the 16 glossy/transmission bounces), so that k means what
 /// pathtrace `bounces` means: direct light plus k diffuse inter-reflections from light sources
-/// (oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles max = diffuse = k equals POV recursion_limit k). Cycles also samples
-/// emissive meshes as lights (NEE), which adds one more reflection at a path's last vertex
-/// than pathtrace sees (oracles/CONVENTIONS.md "Diffuse GI and bounce counting", the furnace: Cycles k-1 = POV k); with bounces given, the
-/// materials' "multiple importance" (sample_as_light) is therefore switched off, so emissive
-/// surfaces are reached by BSDF rays only, as in pathtrace, and k counts the same for both.
-/// bounces = "all" (the unbounded setting of pathtrace and radiosity) gives k = 1024, Cycles'
-/// maximum; Cycles ends its paths by Russian roulette, so that is the converged series.
-/// Unknown keys and bad values: bad_input at the value's location.
+/// (oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles max = diffuse = k equals POV
+/// recursion_limit k). Cycles also samples emissive meshes as lights (NEE), which adds one more
+/// reflection at a path's last vertex than pathtrace sees (oracles/CONVENTIONS.md "Diffuse GI and
+/// bounce counting", the furnace: Cycles k-1 = POV k); with bounces given, the materials' "multiple
+/// importance" (sample_as_light) is therefore switched off, so emissive surfaces are reached by
+/// BSDF rays only, as in pathtrace, and k counts the same for both. bounces = "all" (the unbounded
+/// setting of pathtrace and radiosity) gives k = 1024, Cycles' maximum; Cycles ends its paths by
+/// Russian roulette, so that is the converged series. Unknown keys and bad values: bad_input at the
+/// value's location.
 Expected<int> blender_cycles_bounces(const Scene& scene);
 /// [check.settings.cycles] samples: Cycles' samples per pixel (1..65536), else 64 at ci and
 /// 1024 at full quality. Studies sweep it to put Cycles on the same error-against-time axes.
 Expected<int> blender_cycles_samples(const Scene& scene, Quality quality);
 
-/// The JSON the loader reads (without output_dir and save_blend), for `crosslight export --to blender`.
+/// The JSON the loader reads (without output_dir and save_blend), for `crosslight export --to
+/// blender`.
 nlohmann::json blender_description(const Scene& scene, BlenderEngine engine, Quality quality);
 
 /// Builds the scene in Blender and saves it as `blend_file` (no render), so a user can open

@@ -12,8 +12,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <fcntl.h>
+#include <fstream>
 #include <sys/stat.h>
 #include <thread>
 #include <unistd.h>
@@ -60,21 +60,26 @@ bool is_hex64(const std::string& s) {
 
 /// "aov_" + the AOV's file name (store() allows [a-z0-9_-], ':' written as '@') + ".exr".
 bool is_aov_file_name(const std::string& name) {
-    if (name.size() <= 8 || name.rfind("aov_", 0) != 0 || name.substr(name.size() - 4) != ".exr") return false;
-    return name.substr(4, name.size() - 8).find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-@") ==
-           std::string::npos;
+    if (name.size() <= 8 || name.rfind("aov_", 0) != 0 || name.substr(name.size() - 4) != ".exr")
+        return false;
+    return name.substr(4, name.size() - 8)
+               .find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-@") == std::string::npos;
 }
 
 /// An image file name store() writes (and so the only names provenance.json may list).
 bool is_entry_file_name(const std::string& name) {
-    return name == "image.exr" || name == "mask.exr" || name == "second_seed.exr" || is_aov_file_name(name);
+    return name == "image.exr" || name == "mask.exr" || name == "second_seed.exr" ||
+           is_aov_file_name(name);
 }
 
-bool is_our_file_name(const std::string& name) { return name == k_provenance || is_entry_file_name(name); }
+bool is_our_file_name(const std::string& name) {
+    return name == k_provenance || is_entry_file_name(name);
+}
 
 /// ".KEY.tmp...": store()'s folder while writing, and the old entry it swaps out.
 bool is_temporary_name(const std::string& name) {
-    return name.size() > 69 && name[0] == '.' && is_hex64(name.substr(1, 64)) && name.compare(65, 4, ".tmp") == 0;
+    return name.size() > 69 && name[0] == '.' && is_hex64(name.substr(1, 64)) &&
+           name.compare(65, 4, ".tmp") == 0;
 }
 
 Expected<std::string> file_sha256(const fs::path& p) {
@@ -90,7 +95,9 @@ Expected<std::string> file_sha256(const fs::path& p) {
     return h.hex_digest();
 }
 
-Diagnostic entry_error(std::string reason) { return make_error(SourceLoc{}, std::move(reason), ErrorKind::io); }
+Diagnostic entry_error(std::string reason) {
+    return make_error(SourceLoc{}, std::move(reason), ErrorKind::io);
+}
 
 /// provenance.json of an entry folder as a JSON object; the error message is the reason.
 Expected<json> read_provenance(const fs::path& dir) {
@@ -99,9 +106,11 @@ Expected<json> read_provenance(const fs::path& dir) {
     const fs::file_status st = fs::symlink_status(p, ec);
     if (!fs::exists(st)) return entry_error("provenance.json: missing");
     if (!fs::is_regular_file(st)) return entry_error("provenance.json: not a regular file");
-    if (fs::file_size(p, ec) > k_max_provenance_bytes) return entry_error("provenance.json: too large to be ours");
+    if (fs::file_size(p, ec) > k_max_provenance_bytes)
+        return entry_error("provenance.json: too large to be ours");
     std::ifstream f(p, std::ios::binary);
-    if (!f) return entry_error(fmt::format("provenance.json: cannot read: {}", std::strerror(errno)));
+    if (!f)
+        return entry_error(fmt::format("provenance.json: cannot read: {}", std::strerror(errno)));
     try {
         json j = json::parse(f);
         if (!j.is_object()) return entry_error("provenance.json: not a JSON object");
@@ -128,10 +137,13 @@ Expected<std::map<std::string, FileRecord>> listed_files(const json& j) {
     if (!files.is_object()) return entry_error("provenance.json: \"files\" is not an object");
     std::map<std::string, FileRecord> out;
     for (const auto& [name, v] : files.items()) {
-        if (!is_entry_file_name(name)) return entry_error(fmt::format("provenance.json: lists '{}', not a cache file name", name));
-        if (!v.is_object() || !v.contains("sha256") || !v["sha256"].is_string() || !is_hex64(v["sha256"]) ||
-            !v.contains("bytes") || !v["bytes"].is_number_unsigned())
-            return entry_error(fmt::format("provenance.json: the record of {} is not {{sha256, bytes}}", name));
+        if (!is_entry_file_name(name))
+            return entry_error(
+                fmt::format("provenance.json: lists '{}', not a cache file name", name));
+        if (!v.is_object() || !v.contains("sha256") || !v["sha256"].is_string() ||
+            !is_hex64(v["sha256"]) || !v.contains("bytes") || !v["bytes"].is_number_unsigned())
+            return entry_error(
+                fmt::format("provenance.json: the record of {} is not {{sha256, bytes}}", name));
         out[name] = FileRecord{v["sha256"], v["bytes"]};
     }
     if (!out.count("image.exr")) return entry_error("provenance.json: lists no image.exr");
@@ -155,18 +167,21 @@ Status matches_record(const fs::path& dir, const std::string& name, const FileRe
     const fs::path p = dir / name;
     std::error_code ec;
     const fs::file_status st = fs::symlink_status(p, ec);
-    if (!fs::exists(st)) return entry_error(fmt::format("{}: missing (listed in provenance.json)", name));
+    if (!fs::exists(st))
+        return entry_error(fmt::format("{}: missing (listed in provenance.json)", name));
     if (!fs::is_regular_file(st)) return entry_error(fmt::format("{}: not a regular file", name));
     const uintmax_t size = fs::file_size(p, ec);
     if (ec) return entry_error(fmt::format("{}: {}", name, ec.message()));
     // The size first: a truncated file is said as such, without reading it.
     if (size != rec.bytes)
-        return entry_error(fmt::format("{}: does not match provenance.json ({} bytes, {} listed: truncated or replaced)",
-                                       name, size, rec.bytes));
+        return entry_error(fmt::format(
+            "{}: does not match provenance.json ({} bytes, {} listed: truncated or replaced)", name,
+            size, rec.bytes));
     Expected<std::string> h = file_sha256(p);
     if (!h) return entry_error(fmt::format("{}: {}", name, h.error().message));
     if (*h != rec.sha256)
-        return entry_error(fmt::format("{}: does not match provenance.json (SHA-256 differs: modified or damaged)", name));
+        return entry_error(fmt::format(
+            "{}: does not match provenance.json (SHA-256 differs: modified or damaged)", name));
     return Ok{};
 }
 
@@ -187,13 +202,17 @@ Provenance provenance_of(const json& j) {
 
 /// check_cache_entry() plus the parsed provenance for load().
 EntryCheck check_entry(const fs::path& dir, json* provenance) {
-    auto bad = [](std::string reason) { return EntryCheck{EntryCheck::State::bad, std::move(reason)}; };
+    auto bad = [](std::string reason) {
+        return EntryCheck{EntryCheck::State::bad, std::move(reason)};
+    };
     Expected<json> j = read_provenance(dir);
     if (!j) return bad(j.error().message);
     if (!j->contains("key") || !(*j)["key"].is_string()) return bad("provenance.json: no key");
     if ((*j)["key"] != dir.filename().string())
-        return bad(fmt::format("provenance.json: key {} is not the folder's name", (*j)["key"].get<std::string>()));
-    if (!j->contains("files")) return EntryCheck{EntryCheck::State::legacy, "entry predates integrity hashes"};
+        return bad(fmt::format("provenance.json: key {} is not the folder's name",
+                               (*j)["key"].get<std::string>()));
+    if (!j->contains("files"))
+        return EntryCheck{EntryCheck::State::legacy, "entry predates integrity hashes"};
     auto files = listed_files(*j);
     if (!files) return bad(files.error().message);
     try {
@@ -219,13 +238,18 @@ Expected<Reference> decode_entry(const fs::path& dir, const json& j) {
     for (const auto& file : j.at("files").items()) {
         const std::string& name = file.key();
         Expected<Image> img = read_image((dir / name).string());
-        if (!img) return entry_error(fmt::format("{}: does not decode ({})", name, img.error().message));
-        if (name == "image.exr") ref.image = std::move(*img);
-        else if (name == "mask.exr") ref.mask = std::move(*img);
-        else if (name == "second_seed.exr") ref.second_seed = std::move(*img);
+        if (!img)
+            return entry_error(fmt::format("{}: does not decode ({})", name, img.error().message));
+        if (name == "image.exr")
+            ref.image = std::move(*img);
+        else if (name == "mask.exr")
+            ref.mask = std::move(*img);
+        else if (name == "second_seed.exr")
+            ref.second_seed = std::move(*img);
         else {
             std::string aov = name.substr(4, name.size() - 8);
-            std::replace(aov.begin(), aov.end(), '@', ':'); // "shadow@key" is the file of "shadow:key"
+            std::replace(aov.begin(), aov.end(), '@',
+                         ':'); // "shadow@key" is the file of "shadow:key"
             ref.aovs[aov] = std::move(*img);
         }
     }
@@ -235,8 +259,10 @@ Expected<Reference> decode_entry(const fs::path& dir, const json& j) {
 void warn_unusable(const fs::path& dir, const EntryCheck& c) {
     std::error_code ec;
     const fs::path where = fs::absolute(dir, ec); // a CI log names the folder to look at
-    std::fprintf(stderr, "%s: reference cache entry %s: %s; not used: rendering anew to replace it\n",
-                 c.state == EntryCheck::State::legacy ? "note" : "warning", (ec ? dir : where).c_str(), c.reason.c_str());
+    std::fprintf(stderr,
+                 "%s: reference cache entry %s: %s; not used: rendering anew to replace it\n",
+                 c.state == EntryCheck::State::legacy ? "note" : "warning",
+                 (ec ? dir : where).c_str(), c.reason.c_str());
 }
 
 /// Writes the images of `ref` into `dir`; returns the file names written.
@@ -247,7 +273,8 @@ Expected<std::vector<std::string>> write_entry_images(const fs::path& dir, const
     for (const auto& [aov, image] : ref.aovs) {
         // The name becomes a file name: only [a-z0-9_-] and ':' (no path separators, no dots);
         // ':' (as in "shadow:key") is written as '@', which names never contain.
-        if (aov.empty() || aov.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-:") != std::string::npos)
+        if (aov.empty() ||
+            aov.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-:") != std::string::npos)
             return make_error(SourceLoc{}, fmt::format("AOV name '{}' is not [a-z0-9_-:]+", aov));
         std::string file = aov;
         std::replace(file.begin(), file.end(), ':', '@');
@@ -297,8 +324,8 @@ void discard_old_entry(const fs::path& old) {
     item.path = old;
     item.foreign_content = first_foreign_content(old);
     if (Expected<uint64_t> r = remove_cache_item(item); !r)
-        std::fprintf(stderr, "warning: reference cache: left the replaced entry %s: %s\n", old.c_str(),
-                     r.error().message.c_str());
+        std::fprintf(stderr, "warning: reference cache: left the replaced entry %s: %s\n",
+                     old.c_str(), r.error().message.c_str());
 }
 
 /// Moves the complete entry `tmp` to `final_dir`, swapping out whatever is there: the old
@@ -326,7 +353,8 @@ Status install_entry(const fs::path& tmp, const fs::path& final_dir, const fs::p
         }
     }
     if (moved_aside) discard_old_entry(aside);
-    if (fs::exists(tmp, ec)) return io_error(final_dir.string(), "cannot move the cache entry into place");
+    if (fs::exists(tmp, ec))
+        return io_error(final_dir.string(), "cannot move the cache entry into place");
     return Ok{};
 }
 
@@ -369,7 +397,8 @@ void write_tag(const fs::path& root) {
 /// freed and given to a newer folder while we compare: a renamed-in entry is another folder.
 class PinnedFolder {
   public:
-    explicit PinnedFolder(const fs::path& dir) : m_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC)) {
+    explicit PinnedFolder(const fs::path& dir)
+        : m_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC)) {
         struct stat st {};
         if (m_fd >= 0 && ::fstat(m_fd, &st) == 0) m_id = {st.st_dev, st.st_ino};
     }
@@ -399,7 +428,8 @@ CacheItem classify(const fs::path& oracle_dir, const fs::directory_entry& f) {
     std::error_code ec;
     const fs::file_status st = f.symlink_status(ec);
     if (!fs::is_directory(st)) {
-        item.check.reason = fs::is_symlink(st) ? "a symbolic link, not a crosslight entry" : "not a crosslight entry";
+        item.check.reason = fs::is_symlink(st) ? "a symbolic link, not a crosslight entry"
+                                               : "not a crosslight entry";
         return item;
     }
     item.foreign_content = first_foreign_content(item.path);
@@ -410,7 +440,8 @@ CacheItem classify(const fs::path& oracle_dir, const fs::directory_entry& f) {
     } else if (is_hex64(item.name) || has_our_provenance(item.path)) {
         item.kind = CacheItem::Kind::entry;
         item.check = check_cache_entry(item.path);
-        item.age_seconds = age_seconds(fs::exists(item.path / k_provenance) ? item.path / k_provenance : item.path);
+        item.age_seconds = age_seconds(
+            fs::exists(item.path / k_provenance) ? item.path / k_provenance : item.path);
     } else {
         item.check.reason = "not a crosslight entry";
     }
@@ -419,16 +450,20 @@ CacheItem classify(const fs::path& oracle_dir, const fs::directory_entry& f) {
 
 } // namespace
 
-EntryCheck check_cache_entry(const fs::path& dir) { return check_entry(dir, nullptr); }
+EntryCheck check_cache_entry(const fs::path& dir) {
+    return check_entry(dir, nullptr);
+}
 
 fs::path ReferenceCache::default_root() {
     if (const char* c = std::getenv("CROSSLIGHT_CACHE"); c && *c) return c;
     if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return fs::path(x) / "crosslight";
-    if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache" / "crosslight";
+    if (const char* home = std::getenv("HOME"); home && *home)
+        return fs::path(home) / ".cache" / "crosslight";
     return fs::temp_directory_path() / "crosslight-cache";
 }
 
-std::optional<Reference> ReferenceCache::load(const std::string& oracle, const std::string& key) const {
+std::optional<Reference> ReferenceCache::load(const std::string& oracle,
+                                              const std::string& key) const {
     const fs::path dir = entry(oracle, key);
     // A store() of the same key may swap the entry while we read it (renamed aside, then
     // removed): the folder's identity before and after tells, and then the new one is read.
@@ -440,12 +475,14 @@ std::optional<Reference> ReferenceCache::load(const std::string& oracle, const s
             const fs::file_status st = fs::symlink_status(dir, ec);
             if (!fs::exists(st)) return std::nullopt; // a plain miss
             if (fs::is_directory(st)) continue;       // renamed in just after the open: pin it
-            warn_unusable(dir, EntryCheck{EntryCheck::State::bad, "not a folder (a file or a symbolic link)"});
+            warn_unusable(dir, EntryCheck{EntryCheck::State::bad,
+                                          "not a folder (a file or a symbolic link)"});
             return std::nullopt;
         }
         json provenance;
         EntryCheck c = check_entry(dir, &provenance);
-        Expected<Reference> ref = c.good() ? decode_entry(dir, provenance) : Expected<Reference>(entry_error(c.reason));
+        Expected<Reference> ref =
+            c.good() ? decode_entry(dir, provenance) : Expected<Reference>(entry_error(c.reason));
         if (!pin.still_at(dir)) continue;
         if (ref) return std::move(*ref);
         if (c.good()) c = EntryCheck{EntryCheck::State::bad, ref.error().message};
@@ -455,11 +492,13 @@ std::optional<Reference> ReferenceCache::load(const std::string& oracle, const s
     return std::nullopt;
 }
 
-Status ReferenceCache::store(const std::string& oracle, const std::string& key, const Reference& ref) const {
+Status ReferenceCache::store(const std::string& oracle, const std::string& key,
+                             const Reference& ref) const {
     const bool tag = !has_our_tag(m_root) && looks_like_cache();
     const fs::path final_dir = entry(oracle, key);
     // Per process and thread: two runs (or two cells of one run) never share a temporary.
-    const std::string unique = fmt::format("{}-{}", ::getpid(), std::hash<std::thread::id>{}(std::this_thread::get_id()));
+    const std::string unique =
+        fmt::format("{}-{}", ::getpid(), std::hash<std::thread::id>{}(std::this_thread::get_id()));
     const fs::path tmp = m_root / oracle / fmt::format(".{}.tmp{}", key, unique);
     const fs::path aside = m_root / oracle / fmt::format(".{}.tmp{}.old", key, unique);
     std::error_code ec;
@@ -476,10 +515,17 @@ Status ReferenceCache::store(const std::string& oracle, const std::string& key, 
     Expected<json> files = file_records(tmp, *names);
     if (!files) return fail(files.error());
     const Provenance& p = ref.provenance;
-    json j{{"tool", p.tool}, {"version", p.version}, {"settings", p.settings}, {"seed", p.seed},
-           {"samples", p.samples}, {"input_hash", p.input_hash}, {"wall_seconds", p.wall_seconds},
-           {"render_seconds", p.render_seconds}, {"log", p.log},
-           {"key", key}, {"files", *files}};
+    json j{{"tool", p.tool},
+           {"version", p.version},
+           {"settings", p.settings},
+           {"seed", p.seed},
+           {"samples", p.samples},
+           {"input_hash", p.input_hash},
+           {"wall_seconds", p.wall_seconds},
+           {"render_seconds", p.render_seconds},
+           {"log", p.log},
+           {"key", key},
+           {"files", *files}};
     {
         std::ofstream f(tmp / k_provenance);
         f << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
@@ -498,18 +544,22 @@ bool ReferenceCache::looks_like_cache() const {
     bool any_child = false, any_entry = false;
     for (const auto& oracle : fs::directory_iterator(m_root, ec)) {
         any_child = true;
-        if (!fs::is_directory(oracle.symlink_status(ec))) return false; // e.g. a home folder's dot files
+        if (!fs::is_directory(oracle.symlink_status(ec)))
+            return false; // e.g. a home folder's dot files
         for (const auto& e : fs::directory_iterator(oracle.path(), ec))
-            if (!any_entry && fs::is_directory(e.symlink_status(ec)) && has_our_provenance(e.path())) any_entry = true;
+            if (!any_entry && fs::is_directory(e.symlink_status(ec)) &&
+                has_our_provenance(e.path()))
+                any_entry = true;
     }
     return !any_child || any_entry;
 }
 
 Expected<std::vector<CacheItem>> ReferenceCache::scan() const {
     if (!looks_like_cache())
-        return make_error(SourceLoc{m_root.string(), 0, 0},
-                          "does not look like a crosslight cache (no CACHEDIR.TAG of ours, and not only oracle "
-                          "folders holding entries); refusing to touch it");
+        return make_error(
+            SourceLoc{m_root.string(), 0, 0},
+            "does not look like a crosslight cache (no CACHEDIR.TAG of ours, and not only oracle "
+            "folders holding entries); refusing to touch it");
     std::vector<CacheItem> items;
     std::error_code ec;
     if (!fs::exists(m_root, ec)) return items;
@@ -524,22 +574,29 @@ Expected<std::vector<CacheItem>> ReferenceCache::scan() const {
             items.push_back(std::move(item));
             continue;
         }
-        for (const auto& f : fs::directory_iterator(top.path(), ec)) items.push_back(classify(top.path(), f));
+        for (const auto& f : fs::directory_iterator(top.path(), ec))
+            items.push_back(classify(top.path(), f));
     }
     if (ec) return io_error(m_root.string(), "cannot list the cache: " + ec.message());
-    std::sort(items.begin(), items.end(), [](const CacheItem& a, const CacheItem& b) { return a.path < b.path; });
+    std::sort(items.begin(), items.end(),
+              [](const CacheItem& a, const CacheItem& b) { return a.path < b.path; });
     return items;
 }
 
 Expected<uint64_t> remove_cache_item(const CacheItem& item) {
-    if (item.kind == CacheItem::Kind::foreign) return io_error(item.path.string(), "not a crosslight entry: left alone");
+    if (item.kind == CacheItem::Kind::foreign)
+        return io_error(item.path.string(), "not a crosslight entry: left alone");
     // Checked again now: files may have appeared since the scan.
     const std::string foreign = first_foreign_content(item.path);
     if (!foreign.empty())
-        return io_error(item.path.string(), fmt::format("holds {}, which crosslight does not write: left alone", foreign));
+        return io_error(
+            item.path.string(),
+            fmt::format("holds {}, which crosslight does not write: left alone", foreign));
     std::error_code ec;
-    std::vector<std::pair<fs::path, uintmax_t>> files; // listed first: removing while listing is unspecified
-    for (const auto& f : fs::directory_iterator(item.path, ec)) files.emplace_back(f.path(), f.file_size(ec));
+    std::vector<std::pair<fs::path, uintmax_t>>
+        files; // listed first: removing while listing is unspecified
+    for (const auto& f : fs::directory_iterator(item.path, ec))
+        files.emplace_back(f.path(), f.file_size(ec));
     if (ec) return io_error(item.path.string(), "cannot list: " + ec.message());
     uint64_t freed = 0;
     for (const auto& [path, size] : files) {

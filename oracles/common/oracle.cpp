@@ -4,14 +4,17 @@
 
 namespace cl {
 
-const char* quality_name(Quality q) { return q == Quality::ci ? "ci" : "full"; }
+const char* quality_name(Quality q) {
+    return q == Quality::ci ? "ci" : "full";
+}
 
 Status Oracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
     if (settings.empty()) return Ok{};
     const auto& [key, value] = *settings.begin();
-    return make_error(value.loc, fmt::format("[check.settings.{}]: unknown setting '{}' (oracle '{}' "
-                                             "takes no settings)",
-                                             name(), key, name()));
+    return make_error(value.loc,
+                      fmt::format("[check.settings.{}]: unknown setting '{}' (oracle '{}' "
+                                  "takes no settings)",
+                                  name(), key, name()));
 }
 
 OracleCandidate oracle_candidate(const Oracle& oracle, const Scene& scene) {

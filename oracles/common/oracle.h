@@ -24,17 +24,17 @@ enum class Quality {
 const char* quality_name(Quality q);
 
 struct Provenance {
-    std::string tool;    ///< "povray", "blender", "analytic", ...
-    std::string version; ///< as the tool reports it
+    std::string tool;                            ///< "povray", "blender", "analytic", ...
+    std::string version;                         ///< as the tool reports it
     std::map<std::string, std::string> settings; ///< every setting that affects the pixels
     uint64_t seed = 0;
-    int samples = 0;            ///< per pixel; 0 when not sampled
-    std::string input_hash;     ///< hash of the exported input
-    double wall_seconds = 0.0;  ///< the whole run, start-up included
+    int samples = 0;           ///< per pixel; 0 when not sampled
+    std::string input_hash;    ///< hash of the exported input
+    double wall_seconds = 0.0; ///< the whole run, start-up included
     /// The tool's own render clock per image (the mean over its seeds), without start-up, parse
     /// and scene build; 0 when the tool does not report one. What a study plots as its time.
     double render_seconds = 0.0;
-    std::string log;            ///< the tool's output, or the formulas used
+    std::string log; ///< the tool's output, or the formulas used
     bool cache_hit = false;
 };
 
@@ -54,10 +54,10 @@ struct Reference {
 
 /// How external oracles run, fixed when the table is built (the CLI sets it from its flags).
 struct OracleConfig {
-    std::filesystem::path cache_root;  ///< empty: no cache
-    bool refresh = false;              ///< re-render even when the cache has the key
-    double timeout_seconds = 0.0;      ///< 0: the quality's default
-    bool keep_inputs = false;          ///< also keep the exported input (e.g. a .blend) in the cache entry
+    std::filesystem::path cache_root; ///< empty: no cache
+    bool refresh = false;             ///< re-render even when the cache has the key
+    double timeout_seconds = 0.0;     ///< 0: the quality's default
+    bool keep_inputs = false; ///< also keep the exported input (e.g. a .blend) in the cache entry
 };
 
 class Oracle {

@@ -6,8 +6,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdio>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
@@ -53,12 +53,18 @@ std::recursive_mutex& deferral_mutex() { // recursive: a deferring caller may ca
     std::lock_guard defer(deferral_mutex()); // a history commit + report swap finishes first
     Cleanup& c = cleanup();
     c.mutex.lock(); // never unlocked: no tool starts and no guard lets go from now on
-    for (pid_t g : c.groups) ::kill(-g, SIGKILL);
+    for (pid_t g : c.groups)
+        ::kill(-g, SIGKILL);
     std::error_code ec;
-    for (const auto& p : c.paths) fs::remove_all(p, ec);
-    std::fprintf(stderr, "\ncrosslight: interrupted by %s: %zu tool process group(s) killed, %zu temporary "
-                         "path(s) removed\n",
-                 sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal", c.groups.size(), c.paths.size());
+    for (const auto& p : c.paths)
+        fs::remove_all(p, ec);
+    std::fprintf(stderr,
+                 "\ncrosslight: interrupted by %s: %zu tool process group(s) killed, %zu temporary "
+                 "path(s) removed\n",
+                 sig == SIGINT    ? "SIGINT"
+                 : sig == SIGTERM ? "SIGTERM"
+                                  : "a signal",
+                 c.groups.size(), c.paths.size());
     std::fflush(stderr);
     // _exit, not exit: the other threads are still running, static destructors must not.
     ::_exit(128 + sig);
@@ -110,8 +116,12 @@ void TempPath::release() {
     if (auto it = paths.find(m_path.string()); it != paths.end()) paths.erase(it);
 }
 
-InterruptDeferral::InterruptDeferral() { deferral_mutex().lock(); }
-InterruptDeferral::~InterruptDeferral() { deferral_mutex().unlock(); }
+InterruptDeferral::InterruptDeferral() {
+    deferral_mutex().lock();
+}
+InterruptDeferral::~InterruptDeferral() {
+    deferral_mutex().unlock();
+}
 
 std::string find_executable(const std::string& name) {
     if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0 ? name : "";
@@ -121,7 +131,8 @@ std::string find_executable(const std::string& name) {
         if (dir.empty()) continue;
         const std::string candidate = dir + "/" + name;
         struct stat st {};
-        if (::stat(candidate.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(candidate.c_str(), X_OK) == 0)
+        if (::stat(candidate.c_str(), &st) == 0 && S_ISREG(st.st_mode) &&
+            ::access(candidate.c_str(), X_OK) == 0)
             return candidate;
     }
     return "";
@@ -130,7 +141,8 @@ std::string find_executable(const std::string& name) {
 std::string log_tail(const std::string& log, int lines) {
     // Walk back over `lines` line breaks (a trailing newline does not count as a line).
     size_t end = log.size();
-    while (end > 0 && log[end - 1] == '\n') --end;
+    while (end > 0 && log[end - 1] == '\n')
+        --end;
     size_t pos = end;
     for (int n = 0; n < lines && pos > 0; ++n) {
         const size_t nl = log.rfind('\n', pos - 1);
@@ -147,10 +159,15 @@ std::string tool_version(const std::string& tool, const std::string& pattern) {
     if (auto it = known.find(tool); it != known.end()) return it->second;
     std::string version;
     if (!find_executable(tool).empty()) {
-        const TempPath dir(fs::temp_directory_path() / fmt::format("crosslight-version-{}-{}", tool, ::getpid()));
+        const TempPath dir(fs::temp_directory_path() /
+                           fmt::format("crosslight-version-{}-{}", tool, ::getpid()));
         std::error_code ec;
         fs::create_directories(dir.path(), ec);
-        ProcessSpec spec{{tool, "--version"}, dir.path(), 60.0, dir.path() / "version.log", {"HOME=" + dir.path().string()}};
+        ProcessSpec spec{{tool, "--version"},
+                         dir.path(),
+                         60.0,
+                         dir.path() / "version.log",
+                         {"HOME=" + dir.path().string()}};
         if (auto r = run_process(spec)) {
             std::smatch m;
             if (std::regex_search(r->log, m, std::regex(pattern))) version = m[1];
@@ -161,8 +178,10 @@ std::string tool_version(const std::string& tool, const std::string& pattern) {
 }
 
 Diagnostic process_failure(const std::string& tool, const ProcessResult& r) {
-    Diagnostic d = make_error(SourceLoc{}, r.signal ? fmt::format("{} was killed by signal {} ({})", tool, r.signal, strsignal(r.signal))
-                                                    : fmt::format("{} exited with code {}", tool, r.exit_code),
+    Diagnostic d = make_error(SourceLoc{},
+                              r.signal ? fmt::format("{} was killed by signal {} ({})", tool,
+                                                     r.signal, strsignal(r.signal))
+                                       : fmt::format("{} exited with code {}", tool, r.exit_code),
                               ErrorKind::tool);
     d.notes.push_back("last lines of its log:\n" + log_tail(r.log));
     return d;
@@ -172,25 +191,32 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
     if (spec.argv.empty()) return make_error(SourceLoc{}, "no command to run", ErrorKind::tool);
     const std::string exe = find_executable(spec.argv[0]);
     if (exe.empty())
-        return make_error(SourceLoc{}, fmt::format("'{}' not found on PATH (is it installed?)", spec.argv[0]), ErrorKind::tool);
+        return make_error(SourceLoc{},
+                          fmt::format("'{}' not found on PATH (is it installed?)", spec.argv[0]),
+                          ErrorKind::tool);
     const fs::path log_path = spec.log_file.empty() ? spec.work_dir / "tool.log" : spec.log_file;
     const int log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
     if (log_fd < 0)
-        return make_error(SourceLoc{log_path.string(), 0, 0}, fmt::format("cannot create the log: {}", std::strerror(errno)),
+        return make_error(SourceLoc{log_path.string(), 0, 0},
+                          fmt::format("cannot create the log: {}", std::strerror(errno)),
                           ErrorKind::tool);
 
     std::vector<std::string> env_storage;
-    for (char** e = environ; *e; ++e) env_storage.emplace_back(*e);
+    for (char** e = environ; *e; ++e)
+        env_storage.emplace_back(*e);
     env_storage.insert(env_storage.end(), spec.env.begin(), spec.env.end());
     // A tool's own temporary files go in its work folder, so they go with it (a killed Blender
     // leaves its session folder behind).
-    if (std::none_of(spec.env.begin(), spec.env.end(), [](const std::string& e) { return e.rfind("TMPDIR=", 0) == 0; }))
+    if (std::none_of(spec.env.begin(), spec.env.end(),
+                     [](const std::string& e) { return e.rfind("TMPDIR=", 0) == 0; }))
         env_storage.push_back("TMPDIR=" + fs::absolute(spec.work_dir).string());
     std::vector<char*> envp, argv;
-    for (auto& e : env_storage) envp.push_back(e.data());
+    for (auto& e : env_storage)
+        envp.push_back(e.data());
     envp.push_back(nullptr);
     std::vector<std::string> args = spec.argv;
-    for (auto& a : args) argv.push_back(a.data());
+    for (auto& a : args)
+        argv.push_back(a.data());
     argv.push_back(nullptr);
 
     Stopwatch sw;
@@ -199,7 +225,8 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
     if (pid < 0) {
         registry.unlock();
         ::close(log_fd);
-        return make_error(SourceLoc{}, fmt::format("fork failed: {}", std::strerror(errno)), ErrorKind::tool);
+        return make_error(SourceLoc{}, fmt::format("fork failed: {}", std::strerror(errno)),
+                          ErrorKind::tool);
     }
     if (pid == 0) {
         // Child: own process group (so the timeout kills everything it spawns), stdin from
@@ -249,8 +276,9 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
         r.log = ss.str();
     }
     if (r.timed_out) {
-        Diagnostic d = make_error(SourceLoc{}, fmt::format("{} timed out after {:.1f} s and was killed", spec.argv[0],
-                                                           spec.timeout_seconds),
+        Diagnostic d = make_error(SourceLoc{},
+                                  fmt::format("{} timed out after {:.1f} s and was killed",
+                                              spec.argv[0], spec.timeout_seconds),
                                   ErrorKind::tool);
         d.notes.push_back("last lines of its log:\n" + log_tail(r.log));
         return d;
@@ -258,7 +286,8 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
     if (WIFEXITED(status)) {
         r.exit_code = WEXITSTATUS(status);
         if (r.exit_code == 127 && r.log.empty())
-            return make_error(SourceLoc{}, fmt::format("'{}' could not be executed", exe), ErrorKind::tool);
+            return make_error(SourceLoc{}, fmt::format("'{}' could not be executed", exe),
+                              ErrorKind::tool);
     } else if (WIFSIGNALED(status)) {
         r.signal = WTERMSIG(status);
     }

@@ -13,19 +13,19 @@
 namespace cl {
 
 struct ProcessSpec {
-    std::vector<std::string> argv;     ///< argv[0] is looked up on PATH when it has no '/'
-    std::filesystem::path work_dir;    ///< the child's current folder
+    std::vector<std::string> argv;  ///< argv[0] is looked up on PATH when it has no '/'
+    std::filesystem::path work_dir; ///< the child's current folder
     double timeout_seconds = 600.0;
-    std::filesystem::path log_file;    ///< stdout and stderr, interleaved; default work_dir/tool.log
-    std::vector<std::string> env;      ///< extra NAME=VALUE entries for the child's environment
+    std::filesystem::path log_file; ///< stdout and stderr, interleaved; default work_dir/tool.log
+    std::vector<std::string> env;   ///< extra NAME=VALUE entries for the child's environment
 };
 
 struct ProcessResult {
-    int exit_code = -1;     ///< when exited normally
-    int signal = 0;         ///< when killed by a signal
+    int exit_code = -1; ///< when exited normally
+    int signal = 0;     ///< when killed by a signal
     bool timed_out = false;
     double wall_seconds = 0.0;
-    std::string log;        ///< the captured output (whole)
+    std::string log; ///< the captured output (whole)
 };
 
 /// Runs the process to completion. Returns the result when the tool could be started and

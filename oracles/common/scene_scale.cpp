@@ -33,15 +33,19 @@ void add_csg_node(Extent& e, const CsgNode& n, const Mat4& m) {
 
 void add_shape(Extent& e, const Shape& shape, const Mat4& m) {
     std::visit(Overloaded{
-                   [&](const Sphere& s) { e.add_box(s.center - Vec3(s.radius), s.center + Vec3(s.radius), m); },
+                   [&](const Sphere& s) {
+                       e.add_box(s.center - Vec3(s.radius), s.center + Vec3(s.radius), m);
+                   },
                    [&](const Quad& q) {
                        for (double a : {-0.5, 0.5})
-                           for (double b : {-0.5, 0.5}) e.add((m * Vec4(q.position + q.u * a + q.v * b, 1.0)).xyz());
+                           for (double b : {-0.5, 0.5})
+                               e.add((m * Vec4(q.position + q.u * a + q.v * b, 1.0)).xyz());
                    },
                    [&](const Box& b) { e.add_box(b.min, b.max, m); },
                    [&](const Mesh& mesh) {
                        if (mesh.data)
-                           for (const Vec3f& p : mesh.data->positions) e.add((m * Vec4(Vec3(p), 1.0)).xyz());
+                           for (const Vec3f& p : mesh.data->positions)
+                               e.add((m * Vec4(Vec3(p), 1.0)).xyz());
                    },
                    [&](const Csg& c) {
                        add_csg_node(e, *c.a, m);
@@ -79,46 +83,47 @@ Transform scaled(Transform t, double k) {
 CsgNode scaled_node(const CsgNode& n, double k);
 
 Shape scaled_shape(const Shape& shape, double k) {
-    return std::visit(
-        Overloaded{
-            [&](Sphere s) -> Shape {
-                s.center *= k;
-                s.radius *= k;
-                return s;
-            },
-            [&](Quad q) -> Shape {
-                q.position *= k;
-                q.u *= k;
-                q.v *= k;
-                return q;
-            },
-            [&](Box b) -> Shape {
-                b.min *= k;
-                b.max *= k;
-                return b;
-            },
-            [&](Mesh m) -> Shape {
-                if (m.data) {
-                    auto copy = std::make_shared<TriangleMesh>(*m.data);
-                    for (Vec3f& p : copy->positions) p *= float(k);
-                    m.data = std::move(copy);
-                }
-                return m;
-            },
-            [&](Csg c) -> Shape {
-                c.a = std::make_shared<const CsgNode>(scaled_node(*c.a, k));
-                c.b = std::make_shared<const CsgNode>(scaled_node(*c.b, k));
-                return c;
-            },
-        },
-        shape);
+    return std::visit(Overloaded{
+                          [&](Sphere s) -> Shape {
+                              s.center *= k;
+                              s.radius *= k;
+                              return s;
+                          },
+                          [&](Quad q) -> Shape {
+                              q.position *= k;
+                              q.u *= k;
+                              q.v *= k;
+                              return q;
+                          },
+                          [&](Box b) -> Shape {
+                              b.min *= k;
+                              b.max *= k;
+                              return b;
+                          },
+                          [&](Mesh m) -> Shape {
+                              if (m.data) {
+                                  auto copy = std::make_shared<TriangleMesh>(*m.data);
+                                  for (Vec3f& p : copy->positions)
+                                      p *= float(k);
+                                  m.data = std::move(copy);
+                              }
+                              return m;
+                          },
+                          [&](Csg c) -> Shape {
+                              c.a = std::make_shared<const CsgNode>(scaled_node(*c.a, k));
+                              c.b = std::make_shared<const CsgNode>(scaled_node(*c.b, k));
+                              return c;
+                          },
+                      },
+                      shape);
 }
 
 CsgNode scaled_node(const CsgNode& n, double k) {
     CsgNode out = n;
     out.transform = scaled(n.transform, k);
     // scaled_shape keeps the alternative: a sphere stays a sphere, a box a box, a CSG a CSG.
-    std::visit([&](auto& s) { s = std::get<std::decay_t<decltype(s)>>(scaled_shape(Shape(s), k)); }, out.shape);
+    std::visit([&](auto& s) { s = std::get<std::decay_t<decltype(s)>>(scaled_shape(Shape(s), k)); },
+               out.shape);
     return out;
 }
 
@@ -154,11 +159,13 @@ double scene_extent(const Scene& scene) {
                        [&](const SpotLight& s) { e.add(s.position); },
                        [&](const AreaLight& a) {
                            for (double x : {-0.5, 0.5})
-                               for (double y : {-0.5, 0.5}) e.add(a.position + a.u * x + a.v * y);
+                               for (double y : {-0.5, 0.5})
+                                   e.add(a.position + a.u * x + a.v * y);
                        },
                    },
                    l.shape);
-    for (const Object& o : scene.objects) add_shape(e, o.shape, o.transform.matrix());
+    for (const Object& o : scene.objects)
+        add_shape(e, o.shape, o.transform.matrix());
     const Vec3 d = e.hi - e.lo;
     return max_component(d);
 }
@@ -180,7 +187,8 @@ Scene scaled_scene(const Scene& scene, double k) {
     c.height *= k;
     c.near *= k;
     c.far *= k;
-    for (Light& l : s.lights) scale_light(l, k);
+    for (Light& l : s.lights)
+        scale_light(l, k);
     for (Object& o : s.objects) {
         o.shape = scaled_shape(o.shape, k);
         o.transform = scaled(o.transform, k);

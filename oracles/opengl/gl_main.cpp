@@ -39,8 +39,8 @@
 /// shadow_<slot> = V of each shadow-casting light (core/raster/shadow_pass.h; the passes are
 /// render_maps, render_volumes and render_planar below, run once before the frames).
 
-#include "core/base/timing.h"
 #include "core/base/overloaded.h"
+#include "core/base/timing.h"
 #include "core/image/image_io.h"
 #include "core/image/texture.h"
 #include "core/math/transform.h"
@@ -990,7 +990,9 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
     // What is drawn must be what the cache key names (the parent's export of its scene).
     // "-" skips the check: for runs by hand (benchmarks), never used by the oracle.
     if (scene_json_file != "-" &&
-        scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) != nlohmann::json::parse(read_file(scene_json_file)).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
+        scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) !=
+            nlohmann::json::parse(read_file(scene_json_file))
+                .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
         fail(gl::exit_bad_input,
              "the scene file no longer matches the scene the oracle was given (edited "
              "since it was loaded, or changed in memory)");

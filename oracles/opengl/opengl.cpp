@@ -68,8 +68,7 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
     s.depth = knobs->choice("depth");
     s.filter = knobs->choice("filter");
     // Raster's range (1..256) also keeps a frame within GL_MAX_TEXTURE_SIZE.
-    const int64_t n =
-        knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
+    const int64_t n = knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
     // Shadow knobs: validated above with raster's declarations, passed on as given for the
     // child to parse the same way (and for the cache key).
     for (const auto& [knob, v] : knobs->all())
@@ -134,7 +133,8 @@ Expected<std::string> opengl_version(const fs::path& helper, double timeout_seco
     std::lock_guard lock(version_mutex);
     if (auto it = known_versions.find(helper.string()); it != known_versions.end())
         return it->second;
-    const TempPath probe(fs::temp_directory_path() / fmt::format("crosslight-gl-version-{}", ::getpid()));
+    const TempPath probe(fs::temp_directory_path() /
+                         fmt::format("crosslight-gl-version-{}", ::getpid()));
     const fs::path& dir = probe.path(); // removed when done, or by an interrupt
     std::error_code ec;
     fs::create_directories(dir, ec);
@@ -210,9 +210,10 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     for (size_t i = 0; i < scene.lights.size(); ++i)
         if (technique != "none" && soft && soft->text == "pcss" && scene.lights[i].shadows &&
             std::holds_alternative<AreaLight>(scene.lights[i].shape))
-            why.push_back(fmt::format("light '{}': soft = pcss (percentage-closer soft shadows of an "
-                                      "area light) has no GL transcription",
-                                      light_label(scene, i)));
+            why.push_back(
+                fmt::format("light '{}': soft = pcss (percentage-closer soft shadows of an "
+                            "area light) has no GL transcription",
+                            light_label(scene, i)));
     if (technique != "none" && casters > size_t(gl::max_shadow_lights))
         why.push_back(fmt::format("{} lights cast shadows: one GL draw holds at most {} shadow "
                                   "slots (two RGBA32F shadow targets)",
@@ -246,7 +247,8 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
     Expected<std::string> version = opengl_version(*helper, timeout);
     if (!version) return version.error();
 
-    const std::string exported = scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    const std::string exported =
+        scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     std::map<std::string, std::string> settings{
         {"shading", st->shading},
         {"depth", st->depth},
@@ -354,7 +356,8 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
                                "{} s, total {:.4f} s "
                                "(process {:.4f} s)\n",
                                info.value("upload_seconds", 0.0), info.value("shadow_seconds", 0.0),
-                               info.value("frame_seconds", nlohmann::json::array()).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                               info.value("frame_seconds", nlohmann::json::array())
+                                   .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                                info.value("total_seconds", 0.0), run->wall_seconds);
     if (cache)
         if (Status s = cache->store(name(), key, ref); !s)

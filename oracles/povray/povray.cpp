@@ -17,20 +17,53 @@ namespace cl {
 
 namespace fs = std::filesystem;
 
-std::string povray_version() { return tool_version("povray", R"(POV-Ray\s+([0-9][^\s]*))"); }
+std::string povray_version() {
+    return tool_version("povray", R"(POV-Ray\s+([0-9][^\s]*))");
+}
 
-std::vector<std::string> povray_command(const fs::path& work_dir, const std::vector<std::string>& args,
-                                        bool& sandboxed) {
+std::vector<std::string> povray_command(const fs::path& work_dir,
+                                        const std::vector<std::string>& args, bool& sandboxed) {
     const std::string wd = fs::absolute(work_dir).string();
     std::vector<std::string> argv;
     sandboxed = !find_executable("bwrap").empty();
     if (sandboxed) {
         // Only what POV-Ray needs to run, read-only; its work folder is the one place it may
         // read or write of ours; no network, no other processes.
-        argv = {"bwrap", "--ro-bind", "/usr", "/usr", "--symlink", "usr/lib", "/lib", "--symlink", "usr/lib64",
-                "/lib64", "--symlink", "usr/bin", "/bin", "--ro-bind", "/etc/povray", "/etc/povray", "--ro-bind",
-                "/etc/ld.so.cache", "/etc/ld.so.cache", "--dev", "/dev", "--proc", "/proc", "--tmpfs", "/tmp",
-                "--bind", wd, wd, "--chdir", wd, "--setenv", "HOME", wd, "--unshare-all", "--die-with-parent"};
+        argv = {"bwrap",
+                "--ro-bind",
+                "/usr",
+                "/usr",
+                "--symlink",
+                "usr/lib",
+                "/lib",
+                "--symlink",
+                "usr/lib64",
+                "/lib64",
+                "--symlink",
+                "usr/bin",
+                "/bin",
+                "--ro-bind",
+                "/etc/povray",
+                "/etc/povray",
+                "--ro-bind",
+                "/etc/ld.so.cache",
+                "/etc/ld.so.cache",
+                "--dev",
+                "/dev",
+                "--proc",
+                "/proc",
+                "--tmpfs",
+                "/tmp",
+                "--bind",
+                wd,
+                wd,
+                "--chdir",
+                wd,
+                "--setenv",
+                "HOME",
+                wd,
+                "--unshare-all",
+                "--die-with-parent"};
     }
     argv.push_back("povray");
     argv.insert(argv.end(), args.begin(), args.end());
@@ -38,7 +71,8 @@ std::vector<std::string> povray_command(const fs::path& work_dir, const std::vec
 }
 
 std::string PovrayOracle::description() const {
-    return "POV-Ray 3.7 ray tracer: exact camera, fade-based inverse-square lights, Lambert/phong/specular "
+    return "POV-Ray 3.7 ray tracer: exact camera, fade-based inverse-square lights, "
+           "Lambert/phong/specular "
            "finishes, mirror, Fresnel glass, area lights by the midpoint rule";
 }
 
@@ -55,7 +89,8 @@ namespace {
 double povray_render_seconds(const std::string& log) {
     static const std::regex line(R"((Photon|Radiosity|Trace) Time:[^\n(]*\(([0-9.]+) seconds\))");
     double sum = 0;
-    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator(); ++it)
+    for (auto it = std::sregex_iterator(log.begin(), log.end(), line); it != std::sregex_iterator();
+         ++it)
         sum += std::stod((*it)[2].str());
     return sum;
 }
@@ -77,32 +112,45 @@ Diagnostic parse_failure(const Scene& scene, const Sdl& sdl, const std::string& 
 
 } // namespace
 
-Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, const fs::path& work_dir) const {
+Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
+                                         const fs::path& work_dir) const {
     const std::string version = povray_version();
-    if (version.empty()) return make_error(SourceLoc{}, "povray is not installed (Debian package povray)", ErrorKind::tool);
+    if (version.empty())
+        return make_error(SourceLoc{}, "povray is not installed (Debian package povray)",
+                          ErrorKind::tool);
     auto sdl_options = povray_sdl_options(scene, quality);
     if (!sdl_options) return sdl_options.error();
     const SdlOptions so = *sdl_options;
     const bool radiosity = so.radiosity.recursion_limit > 0;
-    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and determinism"); +WT1 is.
+    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and
+    // determinism"); +WT1 is.
     const std::string threads = radiosity ? "+WT1" : "+WT2";
     const Sdl sdl = write_sdl(scene, so);
     const int w = scene.image.width, h = scene.image.height;
     std::map<std::string, std::string> settings{
-        {"quality", quality_name(quality)}, {"width", std::to_string(w)}, {"height", std::to_string(h)},
-        {"area_light_grid", std::to_string(so.area_light_grid)}, {"max_trace_level", std::to_string(so.max_trace_level)},
-        {"adc_bailout", fmt::format("{}", so.adc_bailout)}, {"fade_distance", fmt::format("{}", so.fade_distance)},
-        {"output", "+FE (half EXR)"}, {"antialias", "-A"}, {"threads", threads}};
+        {"quality", quality_name(quality)},
+        {"width", std::to_string(w)},
+        {"height", std::to_string(h)},
+        {"area_light_grid", std::to_string(so.area_light_grid)},
+        {"max_trace_level", std::to_string(so.max_trace_level)},
+        {"adc_bailout", fmt::format("{}", so.adc_bailout)},
+        {"fade_distance", fmt::format("{}", so.fade_distance)},
+        {"output", "+FE (half EXR)"},
+        {"antialias", "-A"},
+        {"threads", threads}};
     if (radiosity) {
         const SdlRadiosity& r = so.radiosity;
-        settings["radiosity"] = fmt::format("recursion_limit {} count {} nearest_count {} error_bound {} "
-                                            "pretrace_end {} low_error_factor {} adc_bailout {}",
-                                            r.recursion_limit, r.count, r.nearest_count, r.error_bound,
-                                            r.pretrace_end, r.low_error_factor, r.adc_bailout);
+        settings["radiosity"] =
+            fmt::format("recursion_limit {} count {} nearest_count {} error_bound {} "
+                        "pretrace_end {} low_error_factor {} adc_bailout {}",
+                        r.recursion_limit, r.count, r.nearest_count, r.error_bound, r.pretrace_end,
+                        r.low_error_factor, r.adc_bailout);
     }
     const std::string key = reference_key(sdl.text, version, settings);
     const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty() ? std::nullopt : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
+        m_config.cache_root.empty()
+            ? std::nullopt
+            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
     if (cache && !m_config.refresh)
         if (auto hit = cache->load(name(), key)) return std::move(*hit);
 
@@ -111,24 +159,28 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     {
         // File I/O restricted to the work folder; no shell-outs (POV's own security model).
         std::ofstream conf(work_dir / ".povray" / "3.7" / "povray.conf");
-        conf << "[File I/O Security]\nrestricted\n[Shellout Security]\nforbidden\n[Permitted Paths]\nread+write = .\n";
+        conf << "[File I/O Security]\nrestricted\n[Shellout Security]\nforbidden\n[Permitted "
+                "Paths]\nread+write = .\n";
     }
     {
         std::ofstream f(work_dir / "scene.pov");
         f << sdl.text;
         if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
     }
-    const double timeout = m_config.timeout_seconds > 0 ? m_config.timeout_seconds : (quality == Quality::ci ? 120.0 : 1800.0);
+    const double timeout = m_config.timeout_seconds > 0 ? m_config.timeout_seconds
+                                                        : (quality == Quality::ci ? 120.0 : 1800.0);
     ProcessSpec spec;
     bool sandboxed = false;
-    spec.argv = povray_command(work_dir, {"-D", "+Iscene.pov", "+Oout.exr", "+FE", fmt::format("+W{}", w),
-                                          fmt::format("+H{}", h), "-A", "-UA", threads, "-P"},
+    spec.argv = povray_command(work_dir,
+                               {"-D", "+Iscene.pov", "+Oout.exr", "+FE", fmt::format("+W{}", w),
+                                fmt::format("+H{}", h), "-A", "-UA", threads, "-P"},
                                sandboxed);
     // POV-Ray parses SDL made from a scene file anyone may have written: it runs sandboxed or
     // not at all (a line in the provenance would not stop a nightly run).
     if (!sandboxed)
         return make_error(SourceLoc{},
-                          "bwrap (bubblewrap) is not on PATH: POV-Ray runs only in its sandbox; install the Debian "
+                          "bwrap (bubblewrap) is not on PATH: POV-Ray runs only in its sandbox; "
+                          "install the Debian "
                           "package bubblewrap",
                           ErrorKind::tool);
     spec.work_dir = work_dir;
@@ -137,7 +189,8 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     Expected<ProcessResult> run = run_process(spec);
     if (!run) return run.error();
     if (run->exit_code != 0 || run->signal != 0 || !fs::exists(work_dir / "out.exr")) {
-        if (run->log.find("Parse Error") != std::string::npos) return parse_failure(scene, sdl, run->log);
+        if (run->log.find("Parse Error") != std::string::npos)
+            return parse_failure(scene, sdl, run->log);
         return process_failure("povray", *run);
     }
     Expected<Image> img = read_image((work_dir / "out.exr").string());
@@ -145,7 +198,8 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     Reference ref;
     ref.image = Image(img->width(), img->height(), 3);
     for (int y = 0; y < img->height(); ++y)
-        for (int x = 0; x < img->width(); ++x) ref.image.set_rgb(x, y, img->rgb(x, y));
+        for (int x = 0; x < img->width(); ++x)
+            ref.image.set_rgb(x, y, img->rgb(x, y));
     Provenance& p = ref.provenance;
     p.tool = "povray";
     p.version = version;
@@ -156,10 +210,12 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality, co
     p.wall_seconds = run->wall_seconds;
     p.log = run->log;
     std::smatch m;
-    if (std::regex_search(run->log, m, std::regex(R"(Trace Time:\s+(.*))"))) p.settings["trace_time"] = m[1];
+    if (std::regex_search(run->log, m, std::regex(R"(Trace Time:\s+(.*))")))
+        p.settings["trace_time"] = m[1];
     p.render_seconds = povray_render_seconds(run->log);
     if (cache)
-        if (Status s = cache->store(name(), key, ref); !s) p.log += "\n[crosslight] cache store failed: " + s.error().message;
+        if (Status s = cache->store(name(), key, ref); !s)
+            p.log += "\n[crosslight] cache store failed: " + s.error().message;
     return ref;
 }
 
@@ -180,6 +236,8 @@ Status PovrayOracle::check_settings(const std::map<std::string, SettingValue>& s
     return Ok{};
 }
 
-std::unique_ptr<Oracle> make_povray_oracle(const OracleConfig& config) { return std::make_unique<PovrayOracle>(config); }
+std::unique_ptr<Oracle> make_povray_oracle(const OracleConfig& config) {
+    return std::make_unique<PovrayOracle>(config);
+}
 
 } // namespace cl

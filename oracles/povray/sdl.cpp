@@ -18,19 +18,30 @@ namespace {
 constexpr double k_pi = std::numbers::pi;
 
 /// Doubles with 17 significant digits: the value POV parses is the one we hold.
-std::string num(double v) { return fmt::format("{:.17g}", v); }
-std::string vec(const Vec3& v) { return fmt::format("<{}, {}, {}>", num(v.x), num(v.y), num(v.z)); }
-std::string vecf(const Vec3f& v) { return fmt::format("<{:.9g}, {:.9g}, {:.9g}>", v.x, v.y, v.z); }
-std::string rgb(const Rgb& c) { return "rgb " + vec(c); }
+std::string num(double v) {
+    return fmt::format("{:.17g}", v);
+}
+std::string vec(const Vec3& v) {
+    return fmt::format("<{}, {}, {}>", num(v.x), num(v.y), num(v.z));
+}
+std::string vecf(const Vec3f& v) {
+    return fmt::format("<{:.9g}, {:.9g}, {:.9g}>", v.x, v.y, v.z);
+}
+std::string rgb(const Rgb& c) {
+    return "rgb " + vec(c);
+}
 
-bool is_grey(const Rgb& c) { return c.x == c.y && c.y == c.z; }
+bool is_grey(const Rgb& c) {
+    return c.x == c.y && c.y == c.z;
+}
 
 /// POV's `matrix` keyword: 12 numbers, rows of the transposed affine part (POV multiplies row
 /// vectors: p' = p M), so entry (i, j) is our M(j, i) and the last row is the translation.
 std::string matrix(const Mat4& m) {
-    return fmt::format("matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>", num(m(0, 0)), num(m(1, 0)),
-                       num(m(2, 0)), num(m(0, 1)), num(m(1, 1)), num(m(2, 1)), num(m(0, 2)), num(m(1, 2)),
-                       num(m(2, 2)), num(m(0, 3)), num(m(1, 3)), num(m(2, 3)));
+    return fmt::format("matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>", num(m(0, 0)),
+                       num(m(1, 0)), num(m(2, 0)), num(m(0, 1)), num(m(1, 1)), num(m(2, 1)),
+                       num(m(0, 2)), num(m(1, 2)), num(m(2, 2)), num(m(0, 3)), num(m(1, 3)),
+                       num(m(2, 3)));
 }
 
 class Writer {
@@ -61,29 +72,35 @@ std::string texture(const Scene& scene, const Material& m) {
         Overloaded{
             [&](const Lambert& l) {
                 if (max_component(m.emission) > 0 && max_component(l.albedo) == 0.0)
-                    return fmt::format("texture {{ pigment {{ rgb 1 }} finish {{ ambient 0 diffuse 0 emission {} }} }}",
+                    return fmt::format("texture {{ pigment {{ rgb 1 }} finish {{ ambient 0 diffuse "
+                                       "0 emission {} }} }}",
                                        rgb(m.emission));
-                return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient 0 diffuse 1 {} }} }}", rgb(l.albedo),
-                                   emission(l.albedo));
+                return fmt::format(
+                    "texture {{ pigment {{ {} }} finish {{ ambient 0 diffuse 1 {} }} }}",
+                    rgb(l.albedo), emission(l.albedo));
             },
             [&](const Phong& p) {
-                return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 phong {} phong_size {} {} }} }}",
-                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale), num(p.specular.x),
-                                   num(p.exponent), emission(p.albedo));
+                return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 "
+                                   "phong {} phong_size {} {} }} }}",
+                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale),
+                                   num(p.specular.x), num(p.exponent), emission(p.albedo));
             },
             [&](const BlinnPhong& p) {
-                return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 specular {} roughness {} {} }} }}",
-                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale), num(p.specular.x),
-                                   num(1.0 / p.exponent), emission(p.albedo));
+                return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 "
+                                   "specular {} roughness {} {} }} }}",
+                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale),
+                                   num(p.specular.x), num(1.0 / p.exponent), emission(p.albedo));
             },
             [&](const Mirror& r) {
-                return fmt::format("texture {{ pigment {{ rgb 0 }} finish {{ ambient 0 diffuse 0 reflection {{ {} }} }} }}",
+                return fmt::format("texture {{ pigment {{ rgb 0 }} finish {{ ambient 0 diffuse 0 "
+                                   "reflection {{ {} }} }} }}",
                                    rgb(r.reflectance));
             },
             [&](const Glass& g) {
-                return fmt::format("texture {{ pigment {{ rgbf <{}, {}, {}, 1> }} finish {{ ambient 0 diffuse 0 "
-                                   "reflection {{ 0, 1 fresnel on }} conserve_energy }} }} interior {{ ior {} }}",
-                                   num(g.tint.x), num(g.tint.y), num(g.tint.z), num(g.ior));
+                return fmt::format(
+                    "texture {{ pigment {{ rgbf <{}, {}, {}, 1> }} finish {{ ambient 0 diffuse 0 "
+                    "reflection {{ 0, 1 fresnel on }} conserve_energy }} }} interior {{ ior {} }}",
+                    num(g.tint.x), num(g.tint.y), num(g.tint.z), num(g.ior));
             },
             // povray_unsupported() rejects these before we get here.
             [&](const CookTorrance&) { return std::string("texture { pigment { rgb 0 } }"); },
@@ -97,38 +114,47 @@ std::string csg_node(const CsgNode& n);
 std::string shape_body(const Shape& shape) {
     return std::visit(
         Overloaded{
-            [](const Sphere& s) { return fmt::format("sphere {{ {}, {}", vec(s.center), num(s.radius)); },
+            [](const Sphere& s) {
+                return fmt::format("sphere {{ {}, {}", vec(s.center), num(s.radius));
+            },
             // The unit square mapped onto the quad by a matrix (x -> u, y -> v, z -> the unit
             // normal), not the quad's own corners: POV drops a polygon whose first edges have
             // |u x v|^2 <= EPSILON = 1e-10 as degenerate (polygon.cpp), i.e. any quad smaller
             // than 3.2 mm square vanished without a word; the unit square never does.
             [](const Quad& q) {
                 const Vec3 n = normalize(cross(q.u, q.v));
-                return fmt::format("polygon {{ 4, <-0.5, -0.5, 0>, <0.5, -0.5, 0>, <0.5, 0.5, 0>, <-0.5, 0.5, 0> "
-                                   "matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>",
-                                   num(q.u.x), num(q.u.y), num(q.u.z), num(q.v.x), num(q.v.y), num(q.v.z), num(n.x),
-                                   num(n.y), num(n.z), num(q.position.x), num(q.position.y), num(q.position.z));
+                return fmt::format(
+                    "polygon {{ 4, <-0.5, -0.5, 0>, <0.5, -0.5, 0>, <0.5, 0.5, 0>, <-0.5, 0.5, 0> "
+                    "matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>",
+                    num(q.u.x), num(q.u.y), num(q.u.z), num(q.v.x), num(q.v.y), num(q.v.z),
+                    num(n.x), num(n.y), num(n.z), num(q.position.x), num(q.position.y),
+                    num(q.position.z));
             },
             [](const Box& b) { return fmt::format("box {{ {}, {}", vec(b.min), vec(b.max)); },
             [](const Mesh& m) {
-                std::string s = "mesh2 {\n  vertex_vectors { " + std::to_string(m.data->positions.size());
-                for (const auto& p : m.data->positions) s += ", " + vecf(p);
+                std::string s =
+                    "mesh2 {\n  vertex_vectors { " + std::to_string(m.data->positions.size());
+                for (const auto& p : m.data->positions)
+                    s += ", " + vecf(p);
                 s += " }\n";
                 const bool smooth = m.smooth && m.data->normals.size() == m.data->positions.size();
                 if (smooth) {
                     s += "  normal_vectors { " + std::to_string(m.data->normals.size());
-                    for (const auto& nn : m.data->normals) s += ", " + vecf(nn);
+                    for (const auto& nn : m.data->normals)
+                        s += ", " + vecf(nn);
                     s += " }\n";
                 }
                 s += "  face_indices { " + std::to_string(m.data->triangle_count());
                 for (size_t t = 0; t < m.data->triangle_count(); ++t)
-                    s += fmt::format(", <{}, {}, {}>", m.data->indices[3 * t], m.data->indices[3 * t + 1],
-                                     m.data->indices[3 * t + 2]);
+                    s += fmt::format(", <{}, {}, {}>", m.data->indices[3 * t],
+                                     m.data->indices[3 * t + 1], m.data->indices[3 * t + 2]);
                 s += " }";
                 return s;
             },
             [](const Csg& c) {
-                const char* op = c.op == CsgOp::union_ ? "union" : c.op == CsgOp::intersection ? "intersection" : "difference";
+                const char* op = c.op == CsgOp::union_         ? "union"
+                                 : c.op == CsgOp::intersection ? "intersection"
+                                                               : "difference";
                 return fmt::format("{} {{ {} {}", op, csg_node(*c.a), csg_node(*c.b));
             },
         },
@@ -136,13 +162,12 @@ std::string shape_body(const Shape& shape) {
 }
 
 std::string csg_node(const CsgNode& n) {
-    const std::string body = std::visit(
-        Overloaded{
-            [](const Sphere& s) { return shape_body(Shape(s)); },
-            [](const Box& b) { return shape_body(Shape(b)); },
-            [](const Csg& c) { return shape_body(Shape(c)); },
-        },
-        n.shape);
+    const std::string body = std::visit(Overloaded{
+                                            [](const Sphere& s) { return shape_body(Shape(s)); },
+                                            [](const Box& b) { return shape_body(Shape(b)); },
+                                            [](const Csg& c) { return shape_body(Shape(c)); },
+                                        },
+                                        n.shape);
     return fmt::format("{} {} }}", body, matrix(n.transform.matrix()));
 }
 
@@ -156,12 +181,13 @@ double far_distance(const Scene& scene) {
 }
 
 /// POV's `shadowless` lights are fill lights: they add no phong or specular highlight
-/// (oracles/CONVENTIONS.md "POV-Ray finishes"; measured: a phong 0.5 sphere under a shadowless light has no
-/// highlight at all). So when no light casts shadows, the lights stay normal and every object
-/// gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
+/// (oracles/CONVENTIONS.md "POV-Ray finishes"; measured: a phong 0.5 sphere under a shadowless
+/// light has no highlight at all). So when no light casts shadows, the lights stay normal and every
+/// object gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
 /// povray_unsupported() refuses that mix where a material has a highlight.
 bool no_light_casts_shadows(const Scene& scene) {
-    return std::none_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.shadows; });
+    return std::none_of(scene.lights.begin(), scene.lights.end(),
+                        [](const Light& l) { return l.shadows; });
 }
 
 bool has_highlight(const MaterialModel& m) {
@@ -178,47 +204,52 @@ void light(Writer& w, const Scene& scene, const Light& l) {
     const std::string fade = fmt::format("fade_distance {} fade_power 2", num(fd));
     const std::string shadows = l.shadows || no_light_casts_shadows(scene) ? "" : " shadowless";
     w.mark(l.loc);
-    std::visit(Overloaded{
-                   [&](const PointLight& p) {
-                       w.line(fmt::format("light_source {{ {} color {} {}{} }}", vec(p.position),
-                                          rgb(p.intensity / (2.0 * k_pi * fd * fd)), fade, shadows));
-                   },
-                   [&](const DirectionalLight& d) {
-                       const Vec3 from = -d.direction * far_distance(scene);
-                       w.line(fmt::format("light_source {{ {} color {} parallel point_at <0, 0, 0>{} }}", vec(from),
-                                          rgb(d.irradiance / k_pi), shadows));
-                   },
-                   [&](const SpotLight& s) {
-                       const double cc = std::cos(s.cone * k_pi / 180.0);
-                       const double radius = std::acos(std::min(1.0, cc + (1.0 - cc) * s.blend)) * 180.0 / k_pi;
-                       w.line(fmt::format("light_source {{ {} color {} {} spotlight point_at {} falloff {} radius {} "
-                                          "tightness 0{} }}",
-                                          vec(s.position), rgb(s.intensity / (2.0 * k_pi * fd * fd)), fade,
-                                          vec(s.position + s.direction), num(s.cone), num(radius), shadows));
-                   },
-                   // N x N point lights at the midpoints of an N x N grid of cells, each with its
-                   // own shadow ray. Not POV's area_light: with area_illumination it multiplies
-                   // the grid's AVERAGE visibility by the average of cos * atten (oracles/CONVENTIONS.md "POV-Ray lights"), so
-                   // where visibility and cos are correlated (a face that sees part of the light
-                   // past its own plane, a penumbra) it is biased; measured on the Cornell box's
-                   // tall block: -38% direct light. Separate lights make it the plain midpoint rule
-                   // of the visibility-weighted integrand, the same as area_illumination where
-                   // nothing is shadowed.
-                   [&](const AreaLight& a) {
-                       const int n = w.o().area_light_grid;
-                       const Vec3 nrm = normalize(cross(a.u, a.v));
-                       const double area = length(cross(a.u, a.v));
-                       const Rgb colour = a.radiance * (area / (double(n) * n * 2.0 * k_pi * fd * fd));
-                       for (int i = 0; i < n; ++i)
-                           for (int j = 0; j < n; ++j) {
-                               const Vec3 p = a.position + a.u * ((i + 0.5) / n - 0.5) + a.v * ((j + 0.5) / n - 0.5);
-                               w.line(fmt::format("light_source {{ {} color {} {} spotlight point_at {} radius 90 "
-                                                  "falloff 90 tightness 1{} }}",
-                                                  vec(p), rgb(colour), fade, vec(p + nrm), shadows));
-                           }
-                   },
-               },
-               l.shape);
+    std::visit(
+        Overloaded{
+            [&](const PointLight& p) {
+                w.line(fmt::format("light_source {{ {} color {} {}{} }}", vec(p.position),
+                                   rgb(p.intensity / (2.0 * k_pi * fd * fd)), fade, shadows));
+            },
+            [&](const DirectionalLight& d) {
+                const Vec3 from = -d.direction * far_distance(scene);
+                w.line(fmt::format("light_source {{ {} color {} parallel point_at <0, 0, 0>{} }}",
+                                   vec(from), rgb(d.irradiance / k_pi), shadows));
+            },
+            [&](const SpotLight& s) {
+                const double cc = std::cos(s.cone * k_pi / 180.0);
+                const double radius =
+                    std::acos(std::min(1.0, cc + (1.0 - cc) * s.blend)) * 180.0 / k_pi;
+                w.line(fmt::format(
+                    "light_source {{ {} color {} {} spotlight point_at {} falloff {} radius {} "
+                    "tightness 0{} }}",
+                    vec(s.position), rgb(s.intensity / (2.0 * k_pi * fd * fd)), fade,
+                    vec(s.position + s.direction), num(s.cone), num(radius), shadows));
+            },
+            // N x N point lights at the midpoints of an N x N grid of cells, each with its
+            // own shadow ray. Not POV's area_light: with area_illumination it multiplies
+            // the grid's AVERAGE visibility by the average of cos * atten (oracles/CONVENTIONS.md
+            // "POV-Ray lights"), so where visibility and cos are correlated (a face that sees part
+            // of the light past its own plane, a penumbra) it is biased; measured on the Cornell
+            // box's tall block: -38% direct light. Separate lights make it the plain midpoint rule
+            // of the visibility-weighted integrand, the same as area_illumination where
+            // nothing is shadowed.
+            [&](const AreaLight& a) {
+                const int n = w.o().area_light_grid;
+                const Vec3 nrm = normalize(cross(a.u, a.v));
+                const double area = length(cross(a.u, a.v));
+                const Rgb colour = a.radiance * (area / (double(n) * n * 2.0 * k_pi * fd * fd));
+                for (int i = 0; i < n; ++i)
+                    for (int j = 0; j < n; ++j) {
+                        const Vec3 p =
+                            a.position + a.u * ((i + 0.5) / n - 0.5) + a.v * ((j + 0.5) / n - 0.5);
+                        w.line(fmt::format(
+                            "light_source {{ {} color {} {} spotlight point_at {} radius 90 "
+                            "falloff 90 tightness 1{} }}",
+                            vec(p), rgb(colour), fade, vec(p + nrm), shadows));
+                    }
+            },
+        },
+        l.shape);
 }
 
 } // namespace
@@ -227,46 +258,61 @@ std::vector<std::string> povray_unsupported(const Scene& scene) {
     std::vector<std::string> why;
     for (const auto& m : scene.materials) {
         const std::string who = fmt::format("material '{}'", m.name);
-        if (m.texture) why.push_back(who + ": textures are not translated (POV's image_map filtering is not ours)");
+        if (m.texture)
+            why.push_back(who +
+                          ": textures are not translated (POV's image_map filtering is not ours)");
         std::visit(Overloaded{
-                       [&](const CookTorrance&) { why.push_back(who + ": POV-Ray has no GGX Cook-Torrance finish"); },
-                       [&](const OrenNayar&) { why.push_back(who + ": POV-Ray has no Oren-Nayar finish"); },
+                       [&](const CookTorrance&) {
+                           why.push_back(who + ": POV-Ray has no GGX Cook-Torrance finish");
+                       },
+                       [&](const OrenNayar&) {
+                           why.push_back(who + ": POV-Ray has no Oren-Nayar finish");
+                       },
                        [&](const Phong& p) {
-                           if (!is_grey(p.specular)) why.push_back(who + ": POV's phong highlight is one number, not a colour");
+                           if (!is_grey(p.specular))
+                               why.push_back(who +
+                                             ": POV's phong highlight is one number, not a colour");
                        },
                        [&](const BlinnPhong& p) {
-                           if (!is_grey(p.specular)) why.push_back(who + ": POV's specular highlight is one number, not a colour");
+                           if (!is_grey(p.specular))
+                               why.push_back(
+                                   who + ": POV's specular highlight is one number, not a colour");
                        },
                        [&](const auto&) {},
                    },
                    m.model);
         if (max_component(m.emission) > 0) {
-            const bool ok = std::visit(Overloaded{
-                                           [&](const Lambert& l) {
-                                               return max_component(l.albedo) == 0.0 || min_component(l.albedo) > 0.0;
-                                           },
-                                           [&](const Phong& p) { return min_component(p.albedo) > 0.0; },
-                                           [&](const BlinnPhong& p) { return min_component(p.albedo) > 0.0; },
-                                           [&](const auto&) { return false; },
-                                       },
-                                       m.model);
+            const bool ok = std::visit(
+                Overloaded{
+                    [&](const Lambert& l) {
+                        return max_component(l.albedo) == 0.0 || min_component(l.albedo) > 0.0;
+                    },
+                    [&](const Phong& p) { return min_component(p.albedo) > 0.0; },
+                    [&](const BlinnPhong& p) { return min_component(p.albedo) > 0.0; },
+                    [&](const auto&) { return false; },
+                },
+                m.model);
             if (!ok)
-                why.push_back(who + ": POV emits pigment x emission, which cannot express this emission with this albedo");
+                why.push_back(who + ": POV emits pigment x emission, which cannot express this "
+                                    "emission with this albedo");
         }
     }
     for (const auto& l : scene.lights)
         if (const auto* s = std::get_if<SpotLight>(&l.shape); s && s->cone >= 90.0)
-            why.push_back("spot light with a 90-degree cone: POV's spotlight falloff must stay below 90");
-    if (!no_light_casts_shadows(scene) &&
-        std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return !l.shadows; }))
+            why.push_back(
+                "spot light with a 90-degree cone: POV's spotlight falloff must stay below 90");
+    if (!no_light_casts_shadows(scene) && std::any_of(scene.lights.begin(), scene.lights.end(),
+                                                      [](const Light& l) { return !l.shadows; }))
         for (const auto& m : scene.materials)
             if (has_highlight(m.model))
-                why.push_back(fmt::format("material '{}' has a highlight and some lights cast no shadows: POV's "
-                                          "shadowless lights add no highlights",
-                                          m.name));
+                why.push_back(fmt::format(
+                    "material '{}' has a highlight and some lights cast no shadows: POV's "
+                    "shadowless lights add no highlights",
+                    m.name));
     if (scene.image.samples > 1)
-        why.push_back("pixel supersampling: POV's anti-aliasing (centre twice, recursive corners) is not our "
-                      "stratified jitter, so edges would differ by construction");
+        why.push_back(
+            "pixel supersampling: POV's anti-aliasing (centre twice, recursive corners) is not our "
+            "stratified jitter, so edges would differ by construction");
     return why;
 }
 
@@ -284,14 +330,16 @@ Expected<SdlRadiosity> povray_radiosity_settings(const Scene& scene, bool ci) {
     o.values = it->second;
     for (const auto& [k, v] : o.values)
         if (k != "bounces" && k != "count" && k != "error_bound" && k != "area_light_grid")
-            return make_error(v.loc, fmt::format("[check.settings.povray]: unknown setting '{}' (settings: "
-                                                 "bounces, count, error_bound, area_light_grid)",
-                                                 k));
+            return make_error(
+                v.loc, fmt::format("[check.settings.povray]: unknown setting '{}' (settings: "
+                                   "bounces, count, error_bound, area_light_grid)",
+                                   k));
     // POV's own limits: recursion_limit 1..20 (0 here = off), count up to its 4096 pool.
     // "all" (unbounded, as pathtrace and radiosity read it) is POV's largest, 20: a documented
     // limit (sdl.h), the series truncated after 20 bounces.
     const bool all = o.values.count("bounces") && o.values.at("bounces").text == "all";
-    auto bounces = all ? Expected<int64_t>(int64_t(pov_max_recursion)) : o.get_int("bounces", 0, 0, 20);
+    auto bounces =
+        all ? Expected<int64_t>(int64_t(pov_max_recursion)) : o.get_int("bounces", 0, 0, 20);
     if (!bounces) return bounces.error();
     auto count = o.get_int("count", r.count, 1, 4096);
     if (!count) return count.error();
@@ -314,34 +362,41 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
     Writer w(o);
     w.line("// Generated by crosslight from a scene file; numbers only, no names or paths.");
     if (k != 1.0)
-        w.line(fmt::format("// Every length x 2^{}, point and spot intensities x 2^{} (extent {} m, outside [{}, {}] m).",
-                           std::ilogb(k), 2 * std::ilogb(k), num(scene_extent(original)), num(k_min_extent),
-                           num(k_max_extent)));
+        w.line(fmt::format("// Every length x 2^{}, point and spot intensities x 2^{} (extent {} "
+                           "m, outside [{}, {}] m).",
+                           std::ilogb(k), 2 * std::ilogb(k), num(scene_extent(original)),
+                           num(k_min_extent), num(k_max_extent)));
     w.line("#version 3.7;");
     const SdlRadiosity& r = o.radiosity;
     const std::string radiosity =
         r.recursion_limit <= 0
             ? std::string()
-            : fmt::format(" radiosity {{ count {} nearest_count {} error_bound {} recursion_limit {} "
-                          "pretrace_start 0.08 pretrace_end {} low_error_factor {} adc_bailout {} "
-                          "brightness 1 gray_threshold 0 always_sample off }}",
-                          r.count, r.nearest_count, num(r.error_bound), r.recursion_limit,
-                          num(r.pretrace_end), num(r.low_error_factor), num(r.adc_bailout));
-    w.line(fmt::format("global_settings {{ assumed_gamma 1.0 ambient_light rgb 1 max_trace_level {} adc_bailout {}{} }}",
+            : fmt::format(
+                  " radiosity {{ count {} nearest_count {} error_bound {} recursion_limit {} "
+                  "pretrace_start 0.08 pretrace_end {} low_error_factor {} adc_bailout {} "
+                  "brightness 1 gray_threshold 0 always_sample off }}",
+                  r.count, r.nearest_count, num(r.error_bound), r.recursion_limit,
+                  num(r.pretrace_end), num(r.low_error_factor), num(r.adc_bailout));
+    w.line(fmt::format("global_settings {{ assumed_gamma 1.0 ambient_light rgb 1 max_trace_level "
+                       "{} adc_bailout {}{} }}",
                        o.max_trace_level, num(o.adc_bailout), radiosity));
     w.line(fmt::format("background {{ {} }}", rgb(scene.world.background)));
     const Camera& c = scene.camera;
     const double aspect = double(scene.image.width) / double(scene.image.height);
     w.mark(c.loc);
     if (c.type == CameraType::perspective) {
-        const double angle = 2.0 * std::atan(aspect * std::tan(c.fov * k_pi / 360.0)) * 180.0 / k_pi;
-        w.line(fmt::format("camera {{ perspective location {} up y right -x*{} angle {} sky {} look_at {} }}",
-                           vec(c.position), num(aspect), num(angle), vec(c.up), vec(c.look_at)));
+        const double angle =
+            2.0 * std::atan(aspect * std::tan(c.fov * k_pi / 360.0)) * 180.0 / k_pi;
+        w.line(fmt::format(
+            "camera {{ perspective location {} up y right -x*{} angle {} sky {} look_at {} }}",
+            vec(c.position), num(aspect), num(angle), vec(c.up), vec(c.look_at)));
     } else {
-        w.line(fmt::format("camera {{ orthographic location {} up y*{} right -x*{} sky {} look_at {} }}", vec(c.position),
-                           num(c.height), num(c.height * aspect), vec(c.up), vec(c.look_at)));
+        w.line(fmt::format(
+            "camera {{ orthographic location {} up y*{} right -x*{} sky {} look_at {} }}",
+            vec(c.position), num(c.height), num(c.height * aspect), vec(c.up), vec(c.look_at)));
     }
-    for (const auto& l : scene.lights) light(w, scene, l);
+    for (const auto& l : scene.lights)
+        light(w, scene, l);
     for (const auto& obj : scene.objects) {
         const Material& m = scene.material_of(obj);
         const std::string tex = texture(scene, m);
@@ -356,7 +411,9 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
             // refracting surface); POV's shadow rays pass through it. The glass casts none, an
             // invisible opaque twin casts the shadow (oracles/CONVENTIONS.md "POV-Ray finishes").
             w.line(fmt::format("{} {} no_shadow {} }}", body, tex, mat));
-            w.line(fmt::format("{} texture {{ pigment {{ rgb 0 }} }} no_image no_reflection no_radiosity {} }}", body, mat));
+            w.line(fmt::format(
+                "{} texture {{ pigment {{ rgb 0 }} }} no_image no_reflection no_radiosity {} }}",
+                body, mat));
         } else {
             w.line(fmt::format("{} {} {} }}", body, tex, mat));
         }

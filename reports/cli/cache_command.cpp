@@ -27,7 +27,9 @@ std::string human_bytes(uint64_t b) {
 }
 
 /// "povray/KEY": the item as named in messages (the root is printed once).
-std::string item_name(const CacheItem& item) { return item.oracle.empty() ? item.name : item.oracle + "/" + item.name; }
+std::string item_name(const CacheItem& item) {
+    return item.oracle.empty() ? item.name : item.oracle + "/" + item.name;
+}
 
 int fail_with(const Diagnostic& d) {
     std::fputs(d.format().c_str(), stderr);
@@ -35,7 +37,9 @@ int fail_with(const Diagnostic& d) {
 }
 
 Expected<std::vector<CacheItem>> scan_root(const fs::path& root) {
-    if (root.empty()) return make_error(SourceLoc{"<command line>", 0, 0}, "cache: there is no cache with --no-cache");
+    if (root.empty())
+        return make_error(SourceLoc{"<command line>", 0, 0},
+                          "cache: there is no cache with --no-cache");
     return ReferenceCache(root).scan();
 }
 
@@ -46,26 +50,42 @@ int verify(const fs::path& root, const std::vector<CacheItem>& items, bool as_js
         if (item.kind == CacheItem::Kind::entry) {
             ++entries;
             if (item.check.good()) continue;
-            bad.push_back({{"oracle", item.oracle}, {"key", item.name}, {"path", item.path.string()}, {"reason", item.check.reason}});
-            if (!as_json) std::fprintf(stderr, "bad %s: %s\n", item_name(item).c_str(), item.check.reason.c_str());
+            bad.push_back({{"oracle", item.oracle},
+                           {"key", item.name},
+                           {"path", item.path.string()},
+                           {"reason", item.check.reason}});
+            if (!as_json)
+                std::fprintf(stderr, "bad %s: %s\n", item_name(item).c_str(),
+                             item.check.reason.c_str());
         } else if (item.kind == CacheItem::Kind::temporary) {
             const bool stale = item.age_seconds > k_stale_temporary_seconds;
-            temporary.push_back({{"path", item.path.string()}, {"age_seconds", item.age_seconds}, {"stale", stale}});
+            temporary.push_back({{"path", item.path.string()},
+                                 {"age_seconds", item.age_seconds},
+                                 {"stale", stale}});
             if (!as_json && stale)
-                std::fprintf(stderr, "note: %s: left by a killed run (cache prune removes it)\n", item_name(item).c_str());
+                std::fprintf(stderr, "note: %s: left by a killed run (cache prune removes it)\n",
+                             item_name(item).c_str());
         } else {
             foreign.push_back({{"path", item.path.string()}, {"reason", item.check.reason}});
-            if (!as_json) std::fprintf(stderr, "note: %s: %s (left alone)\n", item_name(item).c_str(), item.check.reason.c_str());
+            if (!as_json)
+                std::fprintf(stderr, "note: %s: %s (left alone)\n", item_name(item).c_str(),
+                             item.check.reason.c_str());
         }
     }
     const int good = entries - int(bad.size());
     if (as_json)
-        std::printf("%s\n", json{{"root", root.string()}, {"ok", bad.empty()}, {"entries", entries}, {"good", good},
-                                 {"bad", bad}, {"temporary", temporary}, {"foreign", foreign}}
+        std::printf("%s\n", json{{"root", root.string()},
+                                 {"ok", bad.empty()},
+                                 {"entries", entries},
+                                 {"good", good},
+                                 {"bad", bad},
+                                 {"temporary", temporary},
+                                 {"foreign", foreign}}
                                 .dump(2)
                                 .c_str());
     else
-        std::fprintf(stderr, "%s: %d entries, %d good, %zu bad\n", root.c_str(), entries, good, bad.size());
+        std::fprintf(stderr, "%s: %d entries, %d good, %zu bad\n", root.c_str(), entries, good,
+                     bad.size());
     return bad.empty() ? 0 : 1;
 }
 
@@ -91,22 +111,31 @@ int prune(const fs::path& root, const std::vector<CacheItem>& items, const Cache
         Expected<uint64_t> r = remove_cache_item(item);
         if (!r) {
             left.push_back({{"path", item.path.string()}, {"reason", r.error().message}});
-            if (!a.json) std::fprintf(stderr, "left %s: %s\n", item_name(item).c_str(), r.error().message.c_str());
+            if (!a.json)
+                std::fprintf(stderr, "left %s: %s\n", item_name(item).c_str(),
+                             r.error().message.c_str());
             continue;
         }
         freed += *r;
         removed.push_back({{"path", item.path.string()}, {"reason", why}, {"bytes", *r}});
-        if (!a.json) std::fprintf(stderr, "removed %s (%s), %s\n", item_name(item).c_str(), why.c_str(), human_bytes(*r).c_str());
+        if (!a.json)
+            std::fprintf(stderr, "removed %s (%s), %s\n", item_name(item).c_str(), why.c_str(),
+                         human_bytes(*r).c_str());
     }
     if (a.json)
-        std::printf("%s\n", json{{"root", root.string()}, {"removed", removed}, {"left", left}, {"bytes_freed", freed}}
+        std::printf("%s\n", json{{"root", root.string()},
+                                 {"removed", removed},
+                                 {"left", left},
+                                 {"bytes_freed", freed}}
                                 .dump(2)
                                 .c_str());
     else
-        std::fprintf(stderr, "%s\n",
-                     fmt::format("{}: removed {}, freed {} ({} bytes){}", root.string(), removed.size(), human_bytes(freed),
-                                 freed, left.empty() ? "" : fmt::format(", {} could not be removed", left.size()))
-                         .c_str());
+        std::fprintf(
+            stderr, "%s\n",
+            fmt::format("{}: removed {}, freed {} ({} bytes){}", root.string(), removed.size(),
+                        human_bytes(freed), freed,
+                        left.empty() ? "" : fmt::format(", {} could not be removed", left.size()))
+                .c_str());
     return left.empty() ? 0 : 1; // something meant to go is still there: not a success
 }
 
@@ -115,12 +144,18 @@ int prune(const fs::path& root, const std::vector<CacheItem>& items, const Cache
 void add_cache_command(CLI::App& app, CacheCommandArgs& a) {
     a.cache = app.add_subcommand("cache", "check or clean the reference cache");
     a.cache->require_subcommand(1);
-    a.verify = a.cache->add_subcommand("verify", "check every entry: file hashes, file list, provenance, key; exit 1 if any is bad");
+    a.verify = a.cache->add_subcommand(
+        "verify",
+        "check every entry: file hashes, file list, provenance, key; exit 1 if any is bad");
     a.verify->add_flag("--json", a.json, "print one JSON object on stdout");
-    a.prune = a.cache->add_subcommand("prune", "remove bad entries (default) and folders left by killed runs");
+    a.prune = a.cache->add_subcommand(
+        "prune", "remove bad entries (default) and folders left by killed runs");
     auto* all = a.prune->add_flag("--all", a.all, "remove every entry");
-    auto* bad = a.prune->add_flag("--bad", a.bad, "remove the entries verify reports (the default)");
-    auto* older = a.prune->add_option("--older-than", a.older_than_days, "remove entries stored more than DAYS ago")
+    auto* bad =
+        a.prune->add_flag("--bad", a.bad, "remove the entries verify reports (the default)");
+    auto* older = a.prune
+                      ->add_option("--older-than", a.older_than_days,
+                                   "remove entries stored more than DAYS ago")
                       ->check(CLI::NonNegativeNumber);
     all->excludes(bad, older);
     bad->excludes(older);

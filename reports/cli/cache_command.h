@@ -17,8 +17,8 @@ struct CacheCommandArgs {
     CLI::App* verify = nullptr;
     CLI::App* prune = nullptr;
     bool json = false;
-    bool all = false;                    ///< prune: every entry
-    bool bad = false;                    ///< prune: bad entries only (the default)
+    bool all = false;                      ///< prune: every entry
+    bool bad = false;                      ///< prune: bad entries only (the default)
     std::optional<double> older_than_days; ///< prune: entries stored longer ago than this
 };
 
@@ -27,6 +27,7 @@ void add_cache_command(CLI::App& app, CacheCommandArgs& args);
 
 /// The exit code of the `cache` verb run on the cache at `root` (empty: --no-cache), or
 /// nothing when the command line's verb is another one.
-std::optional<int> run_cache_command(const CacheCommandArgs& args, const std::filesystem::path& root);
+std::optional<int> run_cache_command(const CacheCommandArgs& args,
+                                     const std::filesystem::path& root);
 
 } // namespace cl

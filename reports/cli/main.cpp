@@ -52,19 +52,23 @@ int main(int argc, char** argv) {
     std::string cache_dir;
     bool no_cache = false;
     double timeout = 0.0;
-    app.add_option("--cache", cache_dir, "reference cache folder (default: $CROSSLIGHT_CACHE, else ~/.cache/crosslight)");
+    app.add_option("--cache", cache_dir,
+                   "reference cache folder (default: $CROSSLIGHT_CACHE, else ~/.cache/crosslight)");
     app.add_flag("--no-cache", no_cache, "render every reference anew and store nothing");
-    app.add_option("--timeout", timeout, "seconds before an external tool is killed (default: per quality)")
+    app.add_option("--timeout", timeout,
+                   "seconds before an external tool is killed (default: per quality)")
         ->check(CLI::PositiveNumber & k_finite);
 
     CommandArgs a;
     std::string command_line;
-    for (int i = 0; i < argc; ++i) command_line += (i ? " " : "") + std::string(argv[i]);
+    for (int i = 0; i < argc; ++i)
+        command_line += (i ? " " : "") + std::string(argv[i]);
     a.command_line = command_line;
 
     auto* render = app.add_subcommand("render", "render a scene with one of our methods");
     render->add_option("scene", a.scene, "scene file")->required();
-    render->add_option("--method,-m", a.method, "method (raytrace, pathtrace, raster, radiosity)")->required();
+    render->add_option("--method,-m", a.method, "method (raytrace, pathtrace, raster, radiosity)")
+        ->required();
     render->add_option("--set", a.sets, "knob=value (repeatable)");
     render->add_option("-o,--output", a.output, "output EXR")->required();
     render->add_option("--aov-dir", a.aov_dir, "also write each AOV as DIR/NAME.exr");
@@ -73,7 +77,8 @@ int main(int argc, char** argv) {
     auto* reference = app.add_subcommand("reference", "render a scene with an oracle");
     reference->add_option("scene", a.scene, "scene file")->required();
     reference->add_option("--oracle", a.oracle, "oracle name")->required();
-    reference->add_option("--quality", a.quality, "ci | full")->check(CLI::IsMember({"ci", "full"}));
+    reference->add_option("--quality", a.quality, "ci | full")
+        ->check(CLI::IsMember({"ci", "full"}));
     reference->add_flag("--refresh", a.refresh, "re-render even if a cached reference exists");
     reference->add_option("-o,--output", a.output, "output EXR")->required();
     reference->add_flag("--json", a.json, "print one JSON object on stdout");
@@ -83,20 +88,27 @@ int main(int argc, char** argv) {
     compare->add_option("b", a.image_b, "reference image")->required();
     compare->add_option("--mask", a.mask, "1-channel mask image: compare where > 0.5");
     compare->add_option("--metric", a.metric, "metric to judge (with --max or --min)");
-    compare->add_option("--max", a.max_value, "fail (exit 1) when the metric is above")->check(k_finite);
-    compare->add_option("--min", a.min_value, "fail (exit 1) when the metric is below")->check(k_finite);
-    compare->add_option("--maps", a.maps_dir, "write per-pixel metric maps (EXR) and heatmaps (PNG) here");
+    compare->add_option("--max", a.max_value, "fail (exit 1) when the metric is above")
+        ->check(k_finite);
+    compare->add_option("--min", a.min_value, "fail (exit 1) when the metric is below")
+        ->check(k_finite);
+    compare->add_option("--maps", a.maps_dir,
+                        "write per-pixel metric maps (EXR) and heatmaps (PNG) here");
     compare->add_flag("--json", a.json, "print one JSON object on stdout");
 
-    auto* plan = app.add_subcommand("plan", "print what a scene needs: methods, oracles, passes, reasons");
+    auto* plan =
+        app.add_subcommand("plan", "print what a scene needs: methods, oracles, passes, reasons");
     plan->add_option("scene", a.scene, "scene file")->required();
     plan->add_flag("--json", a.json, "print one JSON object on stdout");
 
     auto* exp = app.add_subcommand("export", "write the scene as an oracle would receive it");
     exp->add_option("scene", a.scene, "scene file")->required();
-    exp->add_option("--to", a.export_to, "json | povray | blender")->required()->check(CLI::IsMember({"json", "povray", "blender"}));
+    exp->add_option("--to", a.export_to, "json | povray | blender")
+        ->required()
+        ->check(CLI::IsMember({"json", "povray", "blender"}));
     exp->add_option("-o,--output", a.output, "output file")->required();
-    exp->add_option("--quality", a.quality, "ci | full (sampling settings in the Blender description)")
+    exp->add_option("--quality", a.quality,
+                    "ci | full (sampling settings in the Blender description)")
         ->check(CLI::IsMember({"ci", "full"}));
 
     auto* validate = app.add_subcommand("validate", "run the suite: scenes x methods x oracles");
@@ -105,37 +117,50 @@ int main(int argc, char** argv) {
     validate->add_option("--out", a.out_dir, "report folder (default: report)");
     validate->add_option("--junit", a.junit, "also write JUnit XML here");
     validate->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
-    validate->add_option("-j,--jobs", a.jobs, "cells at once, at most --threads (default: --threads)")->check(CLI::NonNegativeNumber);
+    validate
+        ->add_option("-j,--jobs", a.jobs, "cells at once, at most --threads (default: --threads)")
+        ->check(CLI::NonNegativeNumber);
     validate->add_flag("--no-progress", a.no_progress, "no progress bar");
     validate->add_flag("--refresh", a.refresh, "re-render references even when cached");
 
     auto* study = app.add_subcommand("study", "sweep a knob: error against run time");
     study->add_option("scene", a.scene, "scene file")->required();
-    auto* study_method = study->add_option("--method,-m", a.method, "the method whose knobs are swept");
+    auto* study_method =
+        study->add_option("--method,-m", a.method, "the method whose knobs are swept");
     auto* study_oracle =
-        study->add_option("--oracle", a.oracle, "instead of --method: an oracle whose settings are swept (fresh "
-                                                "renders, timed by the tool's own render clock)");
+        study->add_option("--oracle", a.oracle,
+                          "instead of --method: an oracle whose settings are swept (fresh "
+                          "renders, timed by the tool's own render clock)");
     study_method->excludes(study_oracle);
-    study->add_option("--quality", a.quality, "ci | full: the quality an oracle renders at (default ci)")
+    study
+        ->add_option("--quality", a.quality,
+                     "ci | full: the quality an oracle renders at (default ci)")
         ->check(CLI::IsMember({"ci", "full"}));
-    study->add_option("--sweep", a.sweeps, "knob=v1,v2,... (repeatable: the product is swept)")->required();
+    study->add_option("--sweep", a.sweeps, "knob=v1,v2,... (repeatable: the product is swept)")
+        ->required();
     study->add_option("--set", a.sets, "fixed knob=value (repeatable)");
-    study->add_option("--truth-set", a.truth_sets,
-                      "the truth is the method itself with these knob=value on top (repeatable; e.g. samples=256 "
-                      "for a supersampled reference)");
-    study->add_option("--repeat", a.repeat, "timed runs per point and seed (default 3)")->check(CLI::Range(1, 100));
-    study->add_option("--seeds", a.seeds, "seeds per point for a stochastic method (default 3)")->check(CLI::Range(1, 100));
+    study->add_option(
+        "--truth-set", a.truth_sets,
+        "the truth is the method itself with these knob=value on top (repeatable; e.g. samples=256 "
+        "for a supersampled reference)");
+    study->add_option("--repeat", a.repeat, "timed runs per point and seed (default 3)")
+        ->check(CLI::Range(1, 100));
+    study->add_option("--seeds", a.seeds, "seeds per point for a stochastic method (default 3)")
+        ->check(CLI::Range(1, 100));
     study->add_option("--out", a.out_dir, "output folder (default: study)");
     study->add_flag("--json", a.json, "print one JSON object on stdout");
 
-    auto* methods = app.add_subcommand("methods", "list our methods and their knobs (type, range, default, help)");
+    auto* methods = app.add_subcommand(
+        "methods", "list our methods and their knobs (type, range, default, help)");
     methods->add_option("method", a.method, "only this method");
     methods->add_flag("--json", a.json, "print one JSON object on stdout");
 
     auto* accept = app.add_subcommand("accept", "promote current outputs to regression goldens");
     accept->add_option("scenes", a.inputs, "scene files (default: every scene in the last report)");
-    accept->add_flag("--all", a.all, "accept passing ones too, not only failing or missing goldens");
-    accept->add_option("--report", a.out_dir, "report folder to take outputs from (default: report)");
+    accept->add_flag("--all", a.all,
+                     "accept passing ones too, not only failing or missing goldens");
+    accept->add_option("--report", a.out_dir,
+                       "report folder to take outputs from (default: report)");
 
     CacheCommandArgs cache_args;
     add_cache_command(app, cache_args);
@@ -154,7 +179,9 @@ int main(int argc, char** argv) {
     }
     set_thread_count(threads);
     OracleConfig config;
-    config.cache_root = no_cache ? std::filesystem::path() : (cache_dir.empty() ? ReferenceCache::default_root() : std::filesystem::path(cache_dir));
+    config.cache_root = no_cache ? std::filesystem::path()
+                                 : (cache_dir.empty() ? ReferenceCache::default_root()
+                                                      : std::filesystem::path(cache_dir));
     config.refresh = a.refresh;
     config.timeout_seconds = timeout;
     if (std::optional<int> rc = run_cache_command(cache_args, config.cache_root)) return *rc;

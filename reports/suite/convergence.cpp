@@ -31,7 +31,8 @@ namespace {
 constexpr double k_min_step = 0.01;
 
 bool significant(const CurvePoint& a, const CurvePoint& b) {
-    const double noise = k_significant_sigmas * std::sqrt(a.spread * a.spread + b.spread * b.spread);
+    const double noise =
+        k_significant_sigmas * std::sqrt(a.spread * a.spread + b.spread * b.spread);
     return std::abs(b.error - a.error) > std::max(noise, k_min_step * std::max(a.error, b.error));
 }
 
@@ -40,14 +41,17 @@ bool significant(const CurvePoint& a, const CurvePoint& b) {
 OrderFit fit_order(std::vector<CurvePoint> points) {
     OrderFit fit;
     std::erase_if(points, [](const CurvePoint& p) {
-        return p.truth_limited || !(p.x > 0) || !(p.error > 0) || !std::isfinite(p.x) || !std::isfinite(p.error);
+        return p.truth_limited || !(p.x > 0) || !(p.error > 0) || !std::isfinite(p.x) ||
+               !std::isfinite(p.error);
     });
-    std::sort(points.begin(), points.end(), [](const CurvePoint& a, const CurvePoint& b) { return a.x < b.x; });
+    std::sort(points.begin(), points.end(),
+              [](const CurvePoint& a, const CurvePoint& b) { return a.x < b.x; });
     fit.points = int(points.size());
     if (points.size() < 3) {
-        fit.reason = fmt::format("{} usable point(s): a fitted order needs 3 or more for its interval "
-                                 "(truth-limited and failed points are left out)",
-                                 points.size());
+        fit.reason =
+            fmt::format("{} usable point(s): a fitted order needs 3 or more for its interval "
+                        "(truth-limited and failed points are left out)",
+                        points.size());
         return fit;
     }
     double lo = INFINITY, hi = 0;
@@ -56,9 +60,10 @@ OrderFit fit_order(std::vector<CurvePoint> points) {
         hi = std::max(hi, p.error);
     }
     if (hi / lo < k_flat_ratio || !significant(points.front(), points.back())) {
-        fit.reason = fmt::format("flat: the error changes by {:.3g}% over the axis ({:.4g} .. {:.4g}), "
-                                 "less than {:.0f}% or within its noise; this knob buys no accuracy here",
-                                 100 * (hi / lo - 1), lo, hi, 100 * (k_flat_ratio - 1));
+        fit.reason =
+            fmt::format("flat: the error changes by {:.3g}% over the axis ({:.4g} .. {:.4g}), "
+                        "less than {:.0f}% or within its noise; this knob buys no accuracy here",
+                        100 * (hi / lo - 1), lo, hi, 100 * (k_flat_ratio - 1));
         return fit;
     }
     int falls = 0, rises = 0;
@@ -68,8 +73,8 @@ OrderFit fit_order(std::vector<CurvePoint> points) {
         if (points[i + 1].error > points[i].error) {
             ++rises;
             if (rise_at.empty())
-                rise_at = fmt::format("{:.4g} at {:.4g} -> {:.4g} at {:.4g}", points[i].error, points[i].x,
-                                      points[i + 1].error, points[i + 1].x);
+                rise_at = fmt::format("{:.4g} at {:.4g} -> {:.4g} at {:.4g}", points[i].error,
+                                      points[i].x, points[i + 1].error, points[i + 1].x);
         } else {
             ++falls;
         }

@@ -25,11 +25,11 @@ struct CurvePoint {
 };
 
 struct OrderFit {
-    double order = NAN;          ///< d log(error) / d log(x)
-    double lo = NAN, hi = NAN;   ///< 95% interval of the order
-    double log_c = NAN;          ///< intercept: error = exp(log_c) * x^order
-    int points = 0;              ///< points the fit used
-    std::string reason;          ///< non-empty: not fitted, and why
+    double order = NAN;        ///< d log(error) / d log(x)
+    double lo = NAN, hi = NAN; ///< 95% interval of the order
+    double log_c = NAN;        ///< intercept: error = exp(log_c) * x^order
+    int points = 0;            ///< points the fit used
+    std::string reason;        ///< non-empty: not fitted, and why
     bool fitted() const { return reason.empty(); }
 };
 

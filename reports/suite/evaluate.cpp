@@ -13,48 +13,77 @@ namespace {
 /// different bound states it in [check.tolerance] with its own why.
 std::optional<ToleranceSpec> default_tolerance(const std::string& against) {
     if (against == "golden")
-        return ToleranceSpec{"max_abs", 0.0, false, 0.01,
+        return ToleranceSpec{"max_abs",
+                             0.0,
+                             false,
+                             0.01,
                              "regression default: our renderers are deterministic (seeds by pixel "
                              "and sample, tiles independent of threads), so the same build on the "
                              "same scene must reproduce its accepted output bit for bit",
                              false};
     if (against == "analytic")
-        return ToleranceSpec{"max_rel", 1e-3, false, 0.01,
+        return ToleranceSpec{"max_rel",
+                             1e-3,
+                             false,
+                             0.01,
                              "analytic default: float32 renderer against a double closed form at "
                              "pixel centres; float32 intersection and shading error is ~1e-6 "
                              "relative, 1e-3 leaves room for a scene's own approximations",
                              false};
     if (against == "povray")
-        return ToleranceSpec{"fraction_over", 0.01, false, 1e-3,
-                             "povray default: POV writes half-float EXR (relative rounding 2^-11 = 4.9e-4, so "
-                             "1e-3 is twice it) and its fade-based 1/r^2 is off by FD^2/r^2 <= 1e-6; up to 1% of "
-                             "pixels may exceed that where a pixel-centre ray grazes a silhouette, which POV "
-                             "(double) and our float32 rays can resolve to different sides",
-                             false};
+        return ToleranceSpec{
+            "fraction_over",
+            0.01,
+            false,
+            1e-3,
+            "povray default: POV writes half-float EXR (relative rounding 2^-11 = 4.9e-4, so "
+            "1e-3 is twice it) and its fade-based 1/r^2 is off by FD^2/r^2 <= 1e-6; up to 1% of "
+            "pixels may exceed that where a pixel-centre ray grazes a silhouette, which POV "
+            "(double) and our float32 rays can resolve to different sides",
+            false};
     if (against == "cycles")
-        return ToleranceSpec{"fraction_over", 0.01, false, 2e-3,
-                             "cycles default: the Gaussian 0.01 pixel filter still jitters samples by +-0.015 px, "
-                             "about 1e-3 relative on a steep gradient (oracles/CONVENTIONS.md 'Known oracle defects'), and it can put a "
-                             "pixel whose centre lies that close to an edge on the other side; up to 1% of pixels "
-                             "may exceed 2e-3. Scenes dominated by Monte Carlo noise (glass, area lights) state "
-                             "their own bound",
-                             false};
+        return ToleranceSpec{
+            "fraction_over",
+            0.01,
+            false,
+            2e-3,
+            "cycles default: the Gaussian 0.01 pixel filter still jitters samples by +-0.015 px, "
+            "about 1e-3 relative on a steep gradient (oracles/CONVENTIONS.md 'Known oracle "
+            "defects'), and it can put a "
+            "pixel whose centre lies that close to an edge on the other side; up to 1% of pixels "
+            "may exceed 2e-3. Scenes dominated by Monte Carlo noise (glass, area lights) state "
+            "their own bound",
+            false};
     if (against == "eevee")
-        return ToleranceSpec{"fraction_over", 0.01, false, 2e-3,
-                             "eevee default: EEVEE's empirical light fits are off by about 5e-4 (oracles/CONVENTIONS.md 'EEVEE lights': point "
-                             "+5.2e-4, sun -5e-4) and its shadows are shadow maps, so up to 1% of pixels (shadow "
-                             "edges) may exceed 2e-3",
-                             false};
+        return ToleranceSpec{
+            "fraction_over",
+            0.01,
+            false,
+            2e-3,
+            "eevee default: EEVEE's empirical light fits are off by about 5e-4 "
+            "(oracles/CONVENTIONS.md 'EEVEE lights': point "
+            "+5.2e-4, sun -5e-4) and its shadows are shadow maps, so up to 1% of pixels (shadow "
+            "edges) may exceed 2e-3",
+            false};
     if (against == "opengl")
-        return ToleranceSpec{"max_rel", 1e-3, false, 0.01,
-                             "opengl default: the same geometry, matrices, rasterization rules and formulas, shaded in "
-                             "float32 GLSL against our double: ~50 float operations give ~3e-6 relative (measured 3.2e-6 "
-                             "and 4.0e-6 on the phong/blinn calibration planes), and a highlight of exponent h multiplies "
-                             "the float error of its cosine by h (measured 1.6e-4 at h = 60 on raster-million-triangles); "
-                             "1e-3 leaves room to h ~ 500 and fails a 1% brighter light. Coverage must match exactly "
-                             "(coverage_mismatch). Textured scenes state their own bound: llvmpipe approximates the "
-                             "mip level",
-                             false};
+        return ToleranceSpec{
+            "max_rel",
+            1e-3,
+            false,
+            0.01,
+            "opengl default: the same geometry, matrices, rasterization rules and formulas, shaded "
+            "in "
+            "float32 GLSL against our double: ~50 float operations give ~3e-6 relative (measured "
+            "3.2e-6 "
+            "and 4.0e-6 on the phong/blinn calibration planes), and a highlight of exponent h "
+            "multiplies "
+            "the float error of its cosine by h (measured 1.6e-4 at h = 60 on "
+            "raster-million-triangles); "
+            "1e-3 leaves room to h ~ 500 and fails a 1% brighter light. Coverage must match "
+            "exactly "
+            "(coverage_mismatch). Textured scenes state their own bound: llvmpipe approximates the "
+            "mip level",
+            false};
     return std::nullopt;
 }
 
@@ -85,9 +114,10 @@ void apply_tolerance(ComparisonRecord& record, const Comparison& comparison,
     record.nonfinite_pixels = nf != comparison.metrics.end() ? int64_t(nf->second) : 0;
     if (!tolerance) {
         record.verdict = Verdict::warn;
-        record.reason = fmt::format("no tolerance for {}:{} in the scene's [check.tolerance] and no "
-                                    "default for this pair; metrics shown, nothing asserted",
-                                    record.method, record.against);
+        record.reason =
+            fmt::format("no tolerance for {}:{} in the scene's [check.tolerance] and no "
+                        "default for this pair; metrics shown, nothing asserted",
+                        record.method, record.against);
         return;
     }
     record.metric = tolerance->metric;
@@ -103,20 +133,20 @@ void apply_tolerance(ComparisonRecord& record, const Comparison& comparison,
     record.value = it->second;
     if (record.nonfinite_pixels > 0) {
         record.verdict = Verdict::fail;
-        record.reason = fmt::format("{} pixel(s) are NaN or Inf ({} NaN / {} Inf in {}, {} NaN / {} Inf in {}): "
-                                    "never left out silently",
-                                    record.nonfinite_pixels, comparison.nan_test, comparison.inf_test,
-                                    record.method, comparison.nan_reference, comparison.inf_reference,
-                                    record.against);
+        record.reason = fmt::format(
+            "{} pixel(s) are NaN or Inf ({} NaN / {} Inf in {}, {} NaN / {} Inf in {}): "
+            "never left out silently",
+            record.nonfinite_pixels, comparison.nan_test, comparison.inf_test, record.method,
+            comparison.nan_reference, comparison.inf_reference, record.against);
         return;
     }
-    const bool ok = tolerance->is_min ? record.value >= tolerance->limit
-                                      : record.value <= tolerance->limit;
+    const bool ok =
+        tolerance->is_min ? record.value >= tolerance->limit : record.value <= tolerance->limit;
     // NaN compares false both ways: a NaN metric fails, as it must.
     record.verdict = ok ? Verdict::pass : Verdict::fail;
-    record.reason = fmt::format("{} = {:.6g} {} {:.6g}", tolerance->metric, record.value,
-                                tolerance->is_min ? (ok ? ">=" : "<") : (ok ? "<=" : ">"),
-                                tolerance->limit);
+    record.reason =
+        fmt::format("{} = {:.6g} {} {:.6g}", tolerance->metric, record.value,
+                    tolerance->is_min ? (ok ? ">=" : "<") : (ok ? "<=" : ">"), tolerance->limit);
 }
 
 std::vector<ProbeRecord> check_probes(const Scene& scene, const std::string& method,
@@ -156,7 +186,8 @@ Expected<Options> method_options(const Scene& scene, const Method& method,
         if (eq == std::string::npos || eq == 0)
             return make_error(SourceLoc{"<command line>", 0, 0},
                               fmt::format("--set '{}': expected knob=value", kv));
-        o.values[kv.substr(0, eq)] = SettingValue{kv.substr(eq + 1), SourceLoc{"<command line>", 0, 0}};
+        o.values[kv.substr(0, eq)] =
+            SettingValue{kv.substr(eq + 1), SourceLoc{"<command line>", 0, 0}};
     }
     if (Status s = check_knobs(method, o); !s) return s.error();
     return o;

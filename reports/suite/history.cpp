@@ -3,16 +3,16 @@
 #include <fmt/format.h>
 #include <sqlite3.h>
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <memory>
 #include <set>
 #include <string>
-#include <vector>
 #include <unistd.h>
+#include <vector>
 
 namespace cl {
 
@@ -42,7 +42,8 @@ using Db = std::unique_ptr<sqlite3, DbCloser>;
 using Stmt = std::unique_ptr<sqlite3_stmt, StmtCloser>;
 
 Diagnostic db_error(const std::filesystem::path& path, sqlite3* db, const char* what) {
-    return io_error(path.string(), fmt::format("history: {}: {}", what, db ? sqlite3_errmsg(db) : "?"));
+    return io_error(path.string(),
+                    fmt::format("history: {}: {}", what, db ? sqlite3_errmsg(db) : "?"));
 }
 
 Expected<Db> open_db(const std::filesystem::path& path, int flags) {
@@ -58,17 +59,21 @@ Expected<Db> open_db(const std::filesystem::path& path, int flags) {
 /// The columns of our tables, as k_schema makes them: a database without them is not ours.
 const std::map<std::string, std::vector<std::string>>& schema_columns() {
     static const std::map<std::string, std::vector<std::string>> columns{
-        {"runs", {"id", "started", "finished", "wall_seconds", "command", "quality", "host", "version", "pass", "warn",
-                  "fail", "na", "error", "exit_code"}},
-        {"results", {"run_id", "scene", "method", "against", "kind", "verdict", "metric", "value", "limit_value",
-                     "reason", "wall_seconds"}}};
+        {"runs",
+         {"id", "started", "finished", "wall_seconds", "command", "quality", "host", "version",
+          "pass", "warn", "fail", "na", "error", "exit_code"}},
+        {"results",
+         {"run_id", "scene", "method", "against", "kind", "verdict", "metric", "value",
+          "limit_value", "reason", "wall_seconds"}}};
     return columns;
 }
 
 /// The first column of every row of `sql`.
-Expected<std::vector<std::string>> query_strings(const std::filesystem::path& path, sqlite3* h, const std::string& sql) {
+Expected<std::vector<std::string>> query_strings(const std::filesystem::path& path, sqlite3* h,
+                                                 const std::string& sql) {
     sqlite3_stmt* raw = nullptr;
-    if (sqlite3_prepare_v2(h, sql.c_str(), -1, &raw, nullptr) != SQLITE_OK) return db_error(path, h, "cannot read");
+    if (sqlite3_prepare_v2(h, sql.c_str(), -1, &raw, nullptr) != SQLITE_OK)
+        return db_error(path, h, "cannot read");
     Stmt s(raw);
     std::vector<std::string> rows;
     int rc;
@@ -88,44 +93,56 @@ Status check_schema(const std::filesystem::path& path, sqlite3* h) {
     if (have.empty() || (have.size() == 1 && have.count("sqlite_sequence"))) return Ok{};
     for (const auto& [table, columns] : schema_columns()) {
         if (!have.count(table))
-            return io_error(path.string(), fmt::format("history: not a crosslight history (it has no '{}' table)", table));
-        auto cols = query_strings(path, h, fmt::format("SELECT name FROM pragma_table_info('{}')", table));
+            return io_error(
+                path.string(),
+                fmt::format("history: not a crosslight history (it has no '{}' table)", table));
+        auto cols =
+            query_strings(path, h, fmt::format("SELECT name FROM pragma_table_info('{}')", table));
         if (!cols) return cols.error();
         for (const auto& c : columns)
             if (std::find(cols->begin(), cols->end(), c) == cols->end())
-                return io_error(path.string(),
-                                fmt::format("history: not a crosslight history (table '{}' has no column '{}')", table, c));
+                return io_error(
+                    path.string(),
+                    fmt::format("history: not a crosslight history (table '{}' has no column '{}')",
+                                table, c));
     }
     return Ok{};
 }
 
 void bind_double(sqlite3_stmt* s, int i, double v) {
-    if (std::isfinite(v)) sqlite3_bind_double(s, i, v);
-    else sqlite3_bind_null(s, i); // SQLite REAL has no NaN; NULL keeps "no number" visible.
+    if (std::isfinite(v))
+        sqlite3_bind_double(s, i, v);
+    else
+        sqlite3_bind_null(s, i); // SQLite REAL has no NaN; NULL keeps "no number" visible.
 }
 
 } // namespace
 
 Status check_history(const std::filesystem::path& path) {
     std::error_code ec;
-    const std::filesystem::path parent = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-    if (std::filesystem::is_directory(path, ec)) return io_error(path.string(), "history: is a folder, not a database file");
+    const std::filesystem::path parent =
+        path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    if (std::filesystem::is_directory(path, ec))
+        return io_error(path.string(), "history: is a folder, not a database file");
     if (!std::filesystem::is_directory(parent, ec))
-        return io_error(path.string(), fmt::format("history: its folder '{}' does not exist", parent.string()));
+        return io_error(path.string(),
+                        fmt::format("history: its folder '{}' does not exist", parent.string()));
     // SQLite writes its journal beside the database: the folder must be writable either way.
     if (::access(parent.c_str(), W_OK) != 0)
-        return io_error(path.string(), fmt::format("history: its folder is not writable: {}", std::strerror(errno)));
+        return io_error(path.string(), fmt::format("history: its folder is not writable: {}",
+                                                   std::strerror(errno)));
     if (!std::filesystem::exists(path, ec)) return Ok{};
     auto db = open_db(path, SQLITE_OPEN_READWRITE);
     if (!db) return db.error();
     sqlite3* h = db->get();
-    if (sqlite3_db_readonly(h, "main") == 1) return io_error(path.string(), "history: the file is read-only");
+    if (sqlite3_db_readonly(h, "main") == 1)
+        return io_error(path.string(), "history: the file is read-only");
     // quick_check reads every page: a truncated or damaged file fails now, not after rendering.
     auto check = query_strings(path, h, "PRAGMA quick_check");
     if (!check) return check.error();
     if (check->empty() || check->front() != "ok")
-        return io_error(path.string(),
-                        "history: the database is damaged: " + (check->empty() ? std::string("?") : check->front()));
+        return io_error(path.string(), "history: the database is damaged: " +
+                                           (check->empty() ? std::string("?") : check->front()));
     return check_schema(path, h);
 }
 
@@ -154,8 +171,9 @@ Status remove_history_run(const std::filesystem::path& path, int64_t id) {
     auto db = open_db(path, SQLITE_OPEN_READWRITE);
     if (!db) return db.error();
     sqlite3* h = db->get();
-    const std::string sql = fmt::format(
-        "BEGIN IMMEDIATE; DELETE FROM results WHERE run_id = {0}; DELETE FROM runs WHERE id = {0}; COMMIT;", id);
+    const std::string sql = fmt::format("BEGIN IMMEDIATE; DELETE FROM results WHERE run_id = {0}; "
+                                        "DELETE FROM runs WHERE id = {0}; COMMIT;",
+                                        id);
     if (sqlite3_exec(h, sql.c_str(), nullptr, nullptr, nullptr) != SQLITE_OK) {
         Diagnostic d = db_error(path, h, "cannot remove the run");
         sqlite3_exec(h, "ROLLBACK", nullptr, nullptr, nullptr);
@@ -175,15 +193,17 @@ Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, cons
         return d;
     };
     // Inside the transaction: a run that cannot be recorded leaves no half-made schema either.
-    if (sqlite3_exec(h, k_schema, nullptr, nullptr, nullptr) != SQLITE_OK) return rollback("cannot create the schema");
+    if (sqlite3_exec(h, k_schema, nullptr, nullptr, nullptr) != SQLITE_OK)
+        return rollback("cannot create the schema");
     const auto t = run.totals();
     {
         sqlite3_stmt* raw = nullptr;
-        if (sqlite3_prepare_v2(h,
-                               "INSERT INTO runs(started, finished, wall_seconds, command, quality, host, "
-                               "version, pass, warn, fail, na, error, exit_code) "
-                               "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)",
-                               -1, &raw, nullptr) != SQLITE_OK)
+        if (sqlite3_prepare_v2(
+                h,
+                "INSERT INTO runs(started, finished, wall_seconds, command, quality, host, "
+                "version, pass, warn, fail, na, error, exit_code) "
+                "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                -1, &raw, nullptr) != SQLITE_OK)
             return rollback("cannot prepare");
         Stmt s(raw);
         sqlite3_bind_text(raw, 1, run.started.c_str(), -1, SQLITE_TRANSIENT);
@@ -194,21 +214,24 @@ Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, cons
         sqlite3_bind_text(raw, 6, run.host.c_str(), -1, SQLITE_TRANSIENT);
         sqlite3_bind_text(raw, 7, run.version.c_str(), -1, SQLITE_TRANSIENT);
         int col = 8;
-        for (const char* k : {"pass", "warn", "fail", "n.a.", "error"}) sqlite3_bind_int(raw, col++, t.at(k));
+        for (const char* k : {"pass", "warn", "fail", "n.a.", "error"})
+            sqlite3_bind_int(raw, col++, t.at(k));
         sqlite3_bind_int(raw, 13, run.exit_code());
         if (sqlite3_step(raw) != SQLITE_DONE) return rollback("cannot insert the run");
     }
     const sqlite3_int64 run_id = sqlite3_last_insert_rowid(h);
     sqlite3_stmt* raw = nullptr;
-    if (sqlite3_prepare_v2(h,
-                           "INSERT INTO results(run_id, scene, method, against, kind, verdict, metric, "
-                           "value, limit_value, reason, wall_seconds) VALUES(?,?,?,?,?,?,?,?,?,?,?)",
-                           -1, &raw, nullptr) != SQLITE_OK)
+    if (sqlite3_prepare_v2(
+            h,
+            "INSERT INTO results(run_id, scene, method, against, kind, verdict, metric, "
+            "value, limit_value, reason, wall_seconds) VALUES(?,?,?,?,?,?,?,?,?,?,?)",
+            -1, &raw, nullptr) != SQLITE_OK)
         return rollback("cannot prepare");
     Stmt s(raw);
-    auto insert = [&](const std::string& scene, const std::string& method, const std::string& against,
-                      const std::string& kind, const std::string& verdict, const std::string& metric,
-                      double value, double limit, const std::string& reason, double wall) {
+    auto insert = [&](const std::string& scene, const std::string& method,
+                      const std::string& against, const std::string& kind,
+                      const std::string& verdict, const std::string& metric, double value,
+                      double limit, const std::string& reason, double wall) {
         sqlite3_reset(raw);
         sqlite3_bind_int64(raw, 1, run_id);
         sqlite3_bind_text(raw, 2, scene.c_str(), -1, SQLITE_TRANSIENT);
@@ -233,7 +256,8 @@ Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, cons
                         p.pass ? "pass" : "fail", "worst_rel", p.worst_rel, p.rel_tol, p.why, 0.0))
                 return rollback("cannot insert a probe");
     }
-    if (sqlite3_exec(h, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK) return rollback("cannot commit");
+    if (sqlite3_exec(h, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
+        return rollback("cannot commit");
     return int64_t{run_id};
 }
 

@@ -9,15 +9,27 @@ std::string xml_escape(const std::string& s) {
     o.reserve(s.size());
     for (unsigned char c : s) {
         switch (c) {
-        case '&': o += "&amp;"; break;
-        case '<': o += "&lt;"; break;
-        case '>': o += "&gt;"; break;
-        case '"': o += "&quot;"; break;
-        case '\'': o += "&apos;"; break;
+        case '&':
+            o += "&amp;";
+            break;
+        case '<':
+            o += "&lt;";
+            break;
+        case '>':
+            o += "&gt;";
+            break;
+        case '"':
+            o += "&quot;";
+            break;
+        case '\'':
+            o += "&apos;";
+            break;
         default:
             // XML 1.0 forbids most control characters even as references.
-            if (c < 0x20 && c != '\n' && c != '\t' && c != '\r') o += '?';
-            else o += char(c);
+            if (c < 0x20 && c != '\n' && c != '\t' && c != '\r')
+                o += '?';
+            else
+                o += char(c);
         }
     }
     return o;
@@ -38,17 +50,20 @@ std::string render_junit(const RunRecord& run) {
             errors += c.verdict == Verdict::error;
             skipped += c.verdict == Verdict::na;
         }
-        for (const auto& p : s.probes) fails += !p.pass;
-        x += fmt::format("  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\">\n",
-                         xml_escape(s.name), s.comparisons.size() + s.probes.size(), fails, errors, skipped);
+        for (const auto& p : s.probes)
+            fails += !p.pass;
+        x += fmt::format(
+            "  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\">\n",
+            xml_escape(s.name), s.comparisons.size() + s.probes.size(), fails, errors, skipped);
         const std::string cls = xml_escape(fmt::format("crosslight.{}.{}", s.topic, s.name));
         for (const auto& c : s.comparisons) {
-            x += fmt::format("    <testcase classname=\"{}\" name=\"{} vs {} ({})\" time=\"{:.3f}\">\n", cls,
-                             xml_escape(c.method), xml_escape(c.against), xml_escape(c.kind), c.wall_seconds);
+            x += fmt::format(
+                "    <testcase classname=\"{}\" name=\"{} vs {} ({})\" time=\"{:.3f}\">\n", cls,
+                xml_escape(c.method), xml_escape(c.against), xml_escape(c.kind), c.wall_seconds);
             const std::string msg = xml_escape(c.reason);
-            const std::string detail = xml_escape(fmt::format(
-                "{}\ntolerance: {} {} {} ({})\nreproduce: {}", c.reason, c.metric,
-                c.limit_is_min ? ">=" : "<=", c.limit, c.why, c.command));
+            const std::string detail = xml_escape(
+                fmt::format("{}\ntolerance: {} {} {} ({})\nreproduce: {}", c.reason, c.metric,
+                            c.limit_is_min ? ">=" : "<=", c.limit, c.why, c.command));
             switch (c.verdict) {
             case Verdict::fail:
                 x += fmt::format("      <failure message=\"{}\">{}</failure>\n", msg, detail);
@@ -56,9 +71,14 @@ std::string render_junit(const RunRecord& run) {
             case Verdict::error:
                 x += fmt::format("      <error message=\"{}\">{}</error>\n", msg, detail);
                 break;
-            case Verdict::na: x += fmt::format("      <skipped message=\"{}\"/>\n", msg); break;
-            case Verdict::warn: x += fmt::format("      <system-out>warn: {}</system-out>\n", detail); break;
-            case Verdict::pass: break;
+            case Verdict::na:
+                x += fmt::format("      <skipped message=\"{}\"/>\n", msg);
+                break;
+            case Verdict::warn:
+                x += fmt::format("      <system-out>warn: {}</system-out>\n", detail);
+                break;
+            case Verdict::pass:
+                break;
             }
             x += "    </testcase>\n";
         }
@@ -67,11 +87,11 @@ std::string render_junit(const RunRecord& run) {
                              xml_escape(p.method), p.x, p.y);
             if (!p.pass)
                 x += fmt::format("      <failure message=\"{}\"/>\n",
-                                 xml_escape(fmt::format("got ({:.7g}, {:.7g}, {:.7g}), expected ({:.7g}, {:.7g}, "
-                                                        "{:.7g}) within rel {} abs {}: {}",
-                                                        p.got[0], p.got[1], p.got[2], p.expected[0],
-                                                        p.expected[1], p.expected[2], p.rel_tol,
-                                                        p.abs_tol, p.why)));
+                                 xml_escape(fmt::format(
+                                     "got ({:.7g}, {:.7g}, {:.7g}), expected ({:.7g}, {:.7g}, "
+                                     "{:.7g}) within rel {} abs {}: {}",
+                                     p.got[0], p.got[1], p.got[2], p.expected[0], p.expected[1],
+                                     p.expected[2], p.rel_tol, p.abs_tol, p.why)));
             x += "    </testcase>\n";
         }
         x += "  </testsuite>\n";

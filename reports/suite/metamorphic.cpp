@@ -21,7 +21,8 @@ void scale_light_power(Light& l, double k) {
 
 /// Emission, background and ambient times k (the sources that are not lights).
 void scale_other_sources(Scene& s, double k) {
-    for (Material& m : s.materials) m.emission *= k;
+    for (Material& m : s.materials)
+        m.emission *= k;
     s.world.background *= k;
     s.world.ambient *= k;
 }
@@ -30,7 +31,8 @@ void scale_other_sources(Scene& s, double k) {
 
 Scene with_sources_scaled(const Scene& scene, double k) {
     Scene s = scene;
-    for (Light& l : s.lights) scale_light_power(l, k);
+    for (Light& l : s.lights)
+        scale_light_power(l, k);
     scale_other_sources(s, k);
     return s;
 }
@@ -52,7 +54,8 @@ Scene translated_scene(const Scene& scene, const Vec3& d) {
     Scene s = scene;
     // An object's world position is T(translate) R S p: moving its translation moves it whole
     // (CSG operands and mesh vertices are in the object's frame).
-    for (Object& o : s.objects) o.transform.translate += d;
+    for (Object& o : s.objects)
+        o.transform.translate += d;
     for (Light& l : s.lights)
         std::visit(Overloaded{
                        [&](PointLight& p) { p.position += d; },
@@ -80,12 +83,13 @@ MetamorphicCase metamorphic_case(const Scene& scene, const MetamorphicSpec& spec
         }
         c.scenes.push_back(without_lights(scene));
         c.weights.push_back(1.0);
-        c.expected = fmt::format("sum of the {} one-light images + the image without lights = I", scene.lights.size());
+        c.expected = fmt::format("sum of the {} one-light images + the image without lights = I",
+                                 scene.lights.size());
     } else if (spec.relation == "translation") {
         c.scenes = {translated_scene(scene, spec.offset)};
         c.weights = {1.0};
-        c.expected = fmt::format("I(scene and camera moved by ({}, {}, {})) = I", spec.offset.x, spec.offset.y,
-                                 spec.offset.z);
+        c.expected = fmt::format("I(scene and camera moved by ({}, {}, {})) = I", spec.offset.x,
+                                 spec.offset.y, spec.offset.z);
     } else { // uniform-scale
         c.scenes = {scaled_scene(scene, spec.factor)};
         c.weights = {1.0};

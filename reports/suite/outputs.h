@@ -38,13 +38,15 @@ bool path_within(const std::filesystem::path& inner, const std::filesystem::path
 /// it holds legacy_names[0] and no entry that is not in `legacy_names`); and it neither is,
 /// contains, nor lies inside one of `keep` (inputs, the history file). Else bad input naming
 /// the folder.
-Status check_output_folder(const std::filesystem::path& out, const std::vector<std::filesystem::path>& keep,
-                           const std::string& flag, const std::vector<std::string>& legacy_names = {});
+Status check_output_folder(const std::filesystem::path& out,
+                           const std::vector<std::filesystem::path>& keep, const std::string& flag,
+                           const std::vector<std::string>& legacy_names = {});
 
 /// Whether `out` may be written as one file: its folder exists, it is not a folder, it is none
 /// of `keep`, and it lies inside none of `replaced` (folders this run swaps out). Bad input else.
-Status check_output_file(const std::filesystem::path& out, const std::vector<std::filesystem::path>& keep,
-                         const std::string& flag, const std::vector<std::filesystem::path>& replaced = {});
+Status check_output_file(const std::filesystem::path& out,
+                         const std::vector<std::filesystem::path>& keep, const std::string& flag,
+                         const std::vector<std::filesystem::path>& replaced = {});
 
 /// A folder built as TARGET.tmpPID (with the marker) and swapped in place of TARGET by
 /// commit(); removed, by its destructor or by an interrupt, when the run does not get there.

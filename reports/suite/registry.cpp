@@ -43,25 +43,29 @@ const Oracle* Registry::oracle(const std::string& name) const {
 
 std::vector<const Method*> Registry::method_list() const {
     std::vector<const Method*> v;
-    for (const auto& m : methods) v.push_back(m.get());
+    for (const auto& m : methods)
+        v.push_back(m.get());
     return v;
 }
 
 std::vector<std::string> Registry::method_names() const {
     std::vector<std::string> v;
-    for (const auto& m : methods) v.push_back(m->name());
+    for (const auto& m : methods)
+        v.push_back(m->name());
     return v;
 }
 
 std::vector<OracleCandidate> Registry::candidates(const Scene& scene) const {
     std::vector<OracleCandidate> v;
-    for (const auto& o : oracles) v.push_back(oracle_candidate(*o, scene));
+    for (const auto& o : oracles)
+        v.push_back(oracle_candidate(*o, scene));
     return v;
 }
 
 std::vector<std::string> Registry::oracle_names() const {
     std::vector<std::string> v;
-    for (const auto& o : oracles) v.push_back(o->name());
+    for (const auto& o : oracles)
+        v.push_back(o->name());
     return v;
 }
 

@@ -13,22 +13,32 @@ using nlohmann::json;
 
 const char* verdict_name(Verdict v) {
     switch (v) {
-    case Verdict::pass: return "pass";
-    case Verdict::warn: return "warn";
-    case Verdict::fail: return "fail";
-    case Verdict::na: return "n.a.";
-    case Verdict::error: return "error";
+    case Verdict::pass:
+        return "pass";
+    case Verdict::warn:
+        return "warn";
+    case Verdict::fail:
+        return "fail";
+    case Verdict::na:
+        return "n.a.";
+    case Verdict::error:
+        return "error";
     }
     return "?";
 }
 
 int verdict_rank(Verdict v) {
     switch (v) {
-    case Verdict::fail: return 0;
-    case Verdict::error: return 1;
-    case Verdict::warn: return 2;
-    case Verdict::na: return 3;
-    case Verdict::pass: return 4;
+    case Verdict::fail:
+        return 0;
+    case Verdict::error:
+        return 1;
+    case Verdict::warn:
+        return 2;
+    case Verdict::na:
+        return 3;
+    case Verdict::pass:
+        return 4;
     }
     return 5;
 }
@@ -60,7 +70,8 @@ double number_from(const json& j) {
 }
 json numbers(const std::map<std::string, double>& m) {
     json o = json::object();
-    for (const auto& [k, v] : m) o[k] = number(v);
+    for (const auto& [k, v] : m)
+        o[k] = number(v);
     return o;
 }
 
@@ -69,8 +80,10 @@ json numbers(const std::map<std::string, double>& m) {
 std::map<std::string, int> RunRecord::totals() const {
     std::map<std::string, int> t{{"pass", 0}, {"warn", 0}, {"fail", 0}, {"n.a.", 0}, {"error", 0}};
     for (const auto& s : scenes) {
-        for (const auto& c : s.comparisons) t[verdict_name(c.verdict)]++;
-        for (const auto& p : s.probes) t[p.pass ? "pass" : "fail"]++;
+        for (const auto& c : s.comparisons)
+            t[verdict_name(c.verdict)]++;
+        for (const auto& p : s.probes)
+            t[p.pass ? "pass" : "fail"]++;
     }
     return t;
 }
@@ -84,28 +97,46 @@ int RunRecord::exit_code() const {
 
 namespace {
 
-std::string rgb_text(const double (&v)[3]) { return fmt::format("{:.7g} {:.7g} {:.7g}", v[0], v[1], v[2]); }
+std::string rgb_text(const double (&v)[3]) {
+    return fmt::format("{:.7g} {:.7g} {:.7g}", v[0], v[1], v[2]);
+}
 
 StabilityRow stability_row(const SceneRecord& s, const ProbeRecord& p) {
-    return {s.name, p.method, fmt::format("probe ({}, {})", p.x, p.y), rgb_text(p.expected), rgb_text(p.got),
-            p.worst_rel, fmt::format("rel {:g} abs {:g}", p.rel_tol, p.abs_tol),
-            p.pass ? Verdict::pass : Verdict::fail, p.why};
+    return {s.name,
+            p.method,
+            fmt::format("probe ({}, {})", p.x, p.y),
+            rgb_text(p.expected),
+            rgb_text(p.got),
+            p.worst_rel,
+            fmt::format("rel {:g} abs {:g}", p.rel_tol, p.abs_tol),
+            p.pass ? Verdict::pass : Verdict::fail,
+            p.why};
 }
 
 StabilityRow stability_row(const SceneRecord& s, const ComparisonRecord& c) {
     const std::string expected = c.against == "analytic" ? "closed form" : c.against;
-    const std::string tol = c.metric.empty() ? "" : fmt::format("{} {} {:g}", c.metric, c.limit_is_min ? ">=" : "<=", c.limit);
-    const std::string got = c.metric.empty() ? c.reason : fmt::format("{} = {:.6g}", c.metric, c.value);
-    return {s.name, c.method, c.against, expected, got, c.metric.empty() ? NAN : c.value, tol, c.verdict,
-            c.why.empty() ? c.reason : c.why};
+    const std::string tol = c.metric.empty() ? ""
+                                             : fmt::format("{} {} {:g}", c.metric,
+                                                           c.limit_is_min ? ">=" : "<=", c.limit);
+    const std::string got =
+        c.metric.empty() ? c.reason : fmt::format("{} = {:.6g}", c.metric, c.value);
+    return {s.name,   c.method,  c.against,
+            expected, got,       c.metric.empty() ? NAN : c.value,
+            tol,      c.verdict, c.why.empty() ? c.reason : c.why};
 }
 
 json stability_json(const RunRecord& run) {
     json rows = json::array();
     for (const auto& r : stability_rows(run))
-        rows.push_back({{"case", r.scene}, {"method", r.method}, {"against", r.against}, {"expected", r.expected},
-                        {"got", r.got}, {"error", number(r.error)}, {"tolerance", r.tolerance},
-                        {"verdict", verdict_name(r.verdict)}, {"why", r.why}});
+        rows.push_back({{"case", r.scene},
+                        {"method", r.method},
+                        {"against", r.against},
+                        {"expected", r.expected},
+                        {"got", r.got},
+                        {"error", number(r.error)},
+                        {"tolerance", r.tolerance},
+                        {"verdict", verdict_name(r.verdict)},
+                        {"why", r.why}});
     return rows;
 }
 
@@ -115,8 +146,10 @@ std::vector<StabilityRow> stability_rows(const RunRecord& run) {
     std::vector<StabilityRow> rows;
     for (const auto& s : run.scenes) {
         if (s.topic != "stress") continue;
-        for (const auto& p : s.probes) rows.push_back(stability_row(s, p));
-        for (const auto& c : s.comparisons) // a golden is last run's image, not the case's expected value
+        for (const auto& p : s.probes)
+            rows.push_back(stability_row(s, p));
+        for (const auto& c :
+             s.comparisons) // a golden is last run's image, not the case's expected value
             if (c.kind != "regression") rows.push_back(stability_row(s, c));
     }
     return rows;
@@ -143,54 +176,93 @@ json to_json(const RunRecord& run) {
         js["skipped"] = s.skipped;
         json renders = json::array();
         for (const auto& r : s.renders)
-            renders.push_back({{"method", r.method}, {"ok", r.ok}, {"error", r.error},
-                               {"wall_seconds", r.wall_seconds}, {"cpu_seconds", r.cpu_seconds},
-                               {"counters", numbers(r.counters)}, {"settings", r.settings},
-                               {"warnings", r.warnings}, {"nan_values", r.nan_values}, {"inf_values", r.inf_values},
-                               {"image_exr", r.image_exr}, {"image_png", r.image_png},
+            renders.push_back({{"method", r.method},
+                               {"ok", r.ok},
+                               {"error", r.error},
+                               {"wall_seconds", r.wall_seconds},
+                               {"cpu_seconds", r.cpu_seconds},
+                               {"counters", numbers(r.counters)},
+                               {"settings", r.settings},
+                               {"warnings", r.warnings},
+                               {"nan_values", r.nan_values},
+                               {"inf_values", r.inf_values},
+                               {"image_exr", r.image_exr},
+                               {"image_png", r.image_png},
                                {"command", r.command}});
         js["renders"] = renders;
         json refs = json::array();
         for (const auto& r : s.references)
-            refs.push_back({{"oracle", r.oracle}, {"ok", r.ok}, {"error", r.error},
-                            {"exit_code", r.exit_code}, {"wall_seconds", r.wall_seconds},
-                            {"tool", r.tool}, {"version", r.version}, {"settings", r.settings},
-                            {"samples", r.samples}, {"seed", r.seed}, {"input_hash", r.input_hash},
-                            {"cache_hit", r.cache_hit}, {"log", r.log}, {"image_exr", r.image_exr},
-                            {"image_png", r.image_png}, {"command", r.command}});
+            refs.push_back({{"oracle", r.oracle},
+                            {"ok", r.ok},
+                            {"error", r.error},
+                            {"exit_code", r.exit_code},
+                            {"wall_seconds", r.wall_seconds},
+                            {"tool", r.tool},
+                            {"version", r.version},
+                            {"settings", r.settings},
+                            {"samples", r.samples},
+                            {"seed", r.seed},
+                            {"input_hash", r.input_hash},
+                            {"cache_hit", r.cache_hit},
+                            {"log", r.log},
+                            {"image_exr", r.image_exr},
+                            {"image_png", r.image_png},
+                            {"command", r.command}});
         js["references"] = refs;
         json comps = json::array();
         for (const auto& c : s.comparisons)
-            comps.push_back({{"method", c.method}, {"against", c.against}, {"kind", c.kind},
-                             {"verdict", verdict_name(c.verdict)}, {"reason", c.reason},
-                             {"metric", c.metric}, {"value", number(c.value)},
-                             {"limit", number(c.limit)}, {"limit_is_min", c.limit_is_min},
-                             {"why", c.why}, {"metrics", numbers(c.metrics)},
-                             {"after_gain", numbers(c.after_gain)}, {"gain", number(c.gain)},
+            comps.push_back({{"method", c.method},
+                             {"against", c.against},
+                             {"kind", c.kind},
+                             {"verdict", verdict_name(c.verdict)},
+                             {"reason", c.reason},
+                             {"metric", c.metric},
+                             {"value", number(c.value)},
+                             {"limit", number(c.limit)},
+                             {"limit_is_min", c.limit_is_min},
+                             {"why", c.why},
+                             {"metrics", numbers(c.metrics)},
+                             {"after_gain", numbers(c.after_gain)},
+                             {"gain", number(c.gain)},
                              {"nonfinite_pixels", c.nonfinite_pixels},
-                             {"image_test", c.image_test}, {"image_ref", c.image_ref},
-                             {"image_diff", c.image_diff}, {"image_flip", c.image_flip},
-                             {"wall_seconds", c.wall_seconds}, {"command", c.command}});
+                             {"image_test", c.image_test},
+                             {"image_ref", c.image_ref},
+                             {"image_diff", c.image_diff},
+                             {"image_flip", c.image_flip},
+                             {"wall_seconds", c.wall_seconds},
+                             {"command", c.command}});
         js["comparisons"] = comps;
         json probes = json::array();
         for (const auto& p : s.probes)
-            probes.push_back({{"method", p.method}, {"pixel", {p.x, p.y}},
-                              {"expected", {number(p.expected[0]), number(p.expected[1]), number(p.expected[2])}},
-                              {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
-                              {"rel_tol", p.rel_tol}, {"abs_tol", p.abs_tol},
-                              {"worst_rel", number(p.worst_rel)}, {"pass", p.pass}, {"why", p.why}});
+            probes.push_back(
+                {{"method", p.method},
+                 {"pixel", {p.x, p.y}},
+                 {"expected",
+                  {number(p.expected[0]), number(p.expected[1]), number(p.expected[2])}},
+                 {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
+                 {"rel_tol", p.rel_tol},
+                 {"abs_tol", p.abs_tol},
+                 {"worst_rel", number(p.worst_rel)},
+                 {"pass", p.pass},
+                 {"why", p.why}});
         js["probes"] = probes;
         json studies = json::array();
         for (const auto& st : s.studies) {
             json js_study = study_json(st.outcome);
-            js_study.update({{"method", st.method}, {"subject", st.is_oracle ? "oracle" : "method"},
-                             {"figure", st.figure}, {"sweep", st.sweep}, {"set", st.set},
-                             {"truth_set", st.truth_set}, {"why", st.why}, {"error", st.error}});
+            js_study.update({{"method", st.method},
+                             {"subject", st.is_oracle ? "oracle" : "method"},
+                             {"figure", st.figure},
+                             {"sweep", st.sweep},
+                             {"set", st.set},
+                             {"truth_set", st.truth_set},
+                             {"why", st.why},
+                             {"error", st.error}});
             studies.push_back(std::move(js_study));
         }
         js["studies"] = studies;
         json figures = json::array();
-        for (const auto& [name, members] : scene_figures(s)) figures.push_back(figure_json(name, members));
+        for (const auto& [name, members] : scene_figures(s))
+            figures.push_back(figure_json(name, members));
         js["figures"] = figures;
         scenes.push_back(js);
     }

@@ -99,7 +99,7 @@ struct StudyPoint {
     TimeSummary seconds;               ///< wall time over every run (median, min, max, runs)
     double cpu_seconds = NAN;          ///< median CPU time
     double rmse = NAN, mean_rel = NAN, max_rel = NAN; ///< means over seeds; NaN when not measured
-    double spread = 0.0;       ///< standard deviation of the RMSE over seeds (0 for one seed)
+    double spread = 0.0;        ///< standard deviation of the RMSE over seeds (0 for one seed)
     bool truth_limited = false; ///< error within k_truth_limited_factor of the truth's own error
     std::vector<StudyRun> runs;
     std::string error; ///< a render failed
@@ -125,7 +125,8 @@ struct StudyOutcome {
     std::string truth_rmse_how;     ///< how it was estimated, or why it is not known
     std::vector<StudyFit> fits;
     int repeat = 1, seeds = 1;
-    std::string clock; ///< what `seconds` measures, in words (render() wall time, a tool's own clock)
+    std::string
+        clock; ///< what `seconds` measures, in words (render() wall time, a tool's own clock)
 };
 
 /// One [[check.study]] as validate ran it. With expect_order it also has a verdict (a
@@ -171,15 +172,16 @@ struct RunRecord {
 /// One line of the report's Stability section: a stiff case (a scene of topic "stress") checked
 /// by one method against its expected value, from a probe or a comparison already recorded.
 struct StabilityRow {
-    std::string scene;     ///< the case (scenes/stress/<id>-<name>.toml)
+    std::string scene; ///< the case (scenes/stress/<id>-<name>.toml)
     std::string method;
-    std::string against;   ///< "probe (x, y)" or an oracle name (goldens are left out)
-    std::string expected;  ///< the probe's value, "closed form" (analytic oracle) or the reference's name
-    std::string got;       ///< the probe's pixel, or the comparison's metric value
+    std::string against; ///< "probe (x, y)" or an oracle name (goldens are left out)
+    std::string
+        expected;    ///< the probe's value, "closed form" (analytic oracle) or the reference's name
+    std::string got; ///< the probe's pixel, or the comparison's metric value
     double error = NAN;    ///< worst relative error (probe) or the metric's value (comparison)
     std::string tolerance; ///< e.g. "rel 1e-06 abs 0" or "max_rel <= 0.001"
     Verdict verdict = Verdict::na;
-    std::string why;       ///< the tolerance's reason
+    std::string why; ///< the tolerance's reason
 };
 /// The Stability rows of a run, in scene order (probes, then comparisons other than goldens);
 /// empty without stress scenes.

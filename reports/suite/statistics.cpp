@@ -17,13 +17,16 @@ double grey(const Image& img, int x, int y) {
 
 } // namespace
 
-Expected<NoiseTest> two_sample_test(const Image& test, const Image& test_variance, const Image& reference,
-                                    const Image& reference_second, const NoiseTestOptions& o) {
+Expected<NoiseTest> two_sample_test(const Image& test, const Image& test_variance,
+                                    const Image& reference, const Image& reference_second,
+                                    const NoiseTestOptions& o) {
     const int w = reference.width(), h = reference.height();
     auto same = [&](const Image& img) { return img.width() == w && img.height() == h; };
-    if (reference.empty() || !same(test) || !same(reference_second) || (!test_variance.empty() && !same(test_variance)) ||
-        (!o.mask.empty() && !same(o.mask)))
-        return make_error(SourceLoc{}, fmt::format("two-sample test: images of different sizes (reference {}x{})", w, h));
+    if (reference.empty() || !same(test) || !same(reference_second) ||
+        (!test_variance.empty() && !same(test_variance)) || (!o.mask.empty() && !same(o.mask)))
+        return make_error(
+            SourceLoc{},
+            fmt::format("two-sample test: images of different sizes (reference {}x{})", w, h));
     // Per-pixel squared seed difference, then its window mean: Var[r1] ~ E[(r1 - r2)^2] / 2.
     std::vector<double> d2(size_t(w) * size_t(h), NAN);
     for (int y = 0; y < h; ++y)
@@ -63,13 +66,15 @@ Expected<NoiseTest> two_sample_test(const Image& test, const Image& test_varianc
             sum_vr += var_r;
             ++r.tested;
             // A noiseless pair must agree exactly: any difference is then significant.
-            const double z = var > 0.0 ? std::abs(diff) / std::sqrt(var) : (diff == 0.0 ? 0.0 : INFINITY);
+            const double z =
+                var > 0.0 ? std::abs(diff) / std::sqrt(var) : (diff == 0.0 ? 0.0 : INFINITY);
             pvalues.push_back(std::erfc(z / std::sqrt(2.0)));
         }
     if (r.tested == 0) return make_error(SourceLoc{}, "two-sample test: no pixel to test");
     r.noise_rmse = std::sqrt(sum_vr / double(r.tested));
     r.mean_difference = sum_diff / double(r.tested);
-    r.bias_z = sum_var > 0.0 ? std::abs(sum_diff) / std::sqrt(sum_var) : (sum_diff == 0.0 ? 0.0 : INFINITY);
+    r.bias_z = sum_var > 0.0 ? std::abs(sum_diff) / std::sqrt(sum_var)
+                             : (sum_diff == 0.0 ? 0.0 : INFINITY);
     // Benjamini-Hochberg: the largest k with p_(k) <= k q / m; the k smallest are rejected.
     std::sort(pvalues.begin(), pvalues.end());
     const double m = double(pvalues.size());

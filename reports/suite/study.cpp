@@ -3,9 +3,9 @@
 #include "core/image/image_io.h"
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
+#include "reports/metrics/metrics.h"
 #include "reports/suite/evaluate.h"
 #include "reports/suite/junit.h"
-#include "reports/metrics/metrics.h"
 #include "reports/suite/outputs.h"
 
 #include <fmt/format.h>
@@ -45,8 +45,12 @@ std::optional<double> parse_number(const std::string& s) {
     return v;
 }
 
-std::string knob_of(const std::string& kv) { return kv.substr(0, kv.find('=')); }
-std::string value_of(const std::string& kv) { return kv.substr(kv.find('=') + 1); }
+std::string knob_of(const std::string& kv) {
+    return kv.substr(0, kv.find('='));
+}
+std::string value_of(const std::string& kv) {
+    return kv.substr(kv.find('=') + 1);
+}
 
 /// Seeds of the truth: far from the points' seeds 0..S-1, so the truth's noise is
 /// independent of every point's (the same Sobol scramble would correlate them).
@@ -64,10 +68,12 @@ Expected<Sweep> expand_sweeps(const std::vector<std::string>& sweeps) {
     for (const auto& sw : sweeps) {
         const auto eq = sw.find('=');
         if (eq == std::string::npos || eq == 0 || eq + 1 >= sw.size())
-            return make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("--sweep '{}': expected knob=v1,v2,...", sw));
+            return make_error(SourceLoc{"<command line>", 0, 0},
+                              fmt::format("--sweep '{}': expected knob=v1,v2,...", sw));
         const std::string knob = sw.substr(0, eq);
         if (std::find(s.axes.begin(), s.axes.end(), knob) != s.axes.end())
-            return make_error(SourceLoc{"<command line>", 0, 0}, fmt::format("knob '{}' is swept twice", knob));
+            return make_error(SourceLoc{"<command line>", 0, 0},
+                              fmt::format("knob '{}' is swept twice", knob));
         std::vector<std::string> values;
         for (size_t b = eq + 1; b <= sw.size();) {
             const size_t e = std::min(sw.find(',', b), sw.size());
@@ -117,12 +123,14 @@ std::optional<size_t> most_accurate_point(const std::vector<Knob>& knobs, const 
 }
 
 bool names_knob(const std::vector<std::string>& kvs, const std::string& knob) {
-    return std::any_of(kvs.begin(), kvs.end(), [&](const std::string& kv) { return knob_of(kv) == knob; });
+    return std::any_of(kvs.begin(), kvs.end(),
+                       [&](const std::string& kv) { return knob_of(kv) == knob; });
 }
 
 Image mean_of(const Image& a, const Image& b) {
     Image m = a;
-    for (size_t k = 0; k < m.data().size(); ++k) m.data()[k] = 0.5f * (a.data()[k] + b.data()[k]);
+    for (size_t k = 0; k < m.data().size(); ++k)
+        m.data()[k] = 0.5f * (a.data()[k] + b.data()[k]);
     return m;
 }
 
@@ -198,7 +206,8 @@ class MethodSubject final : public Subject {
 
 class OracleSubject final : public Subject {
   public:
-    OracleSubject(std::unique_ptr<Registry> uncached, const Oracle& o, const Scene& scene, Quality q)
+    OracleSubject(std::unique_ptr<Registry> uncached, const Oracle& o, const Scene& scene,
+                  Quality q)
         : m_registry(std::move(uncached)), m_oracle(o), m_scene(scene), m_quality(q) {}
     std::string name() const override { return m_oracle.name(); }
     bool takes_seeds() const override { return false; }
@@ -222,19 +231,22 @@ class OracleSubject final : public Subject {
         return run;
     }
     std::string clock() const override {
-        return m_whole_run ? fmt::format("{}'s whole run, start-up included (it reports no render clock)",
-                                         m_oracle.name())
-                           : fmt::format("{}'s own render clock per image, without its start-up and scene "
-                                         "build",
-                                         m_oracle.name());
+        return m_whole_run
+                   ? fmt::format("{}'s whole run, start-up included (it reports no render clock)",
+                                 m_oracle.name())
+                   : fmt::format("{}'s own render clock per image, without its start-up and scene "
+                                 "build",
+                                 m_oracle.name());
     }
 
   private:
     std::map<std::string, SettingValue> settings_with(const std::vector<std::string>& sets) const {
         std::map<std::string, SettingValue> out;
-        if (auto it = m_scene.check.settings.find(m_oracle.name()); it != m_scene.check.settings.end())
+        if (auto it = m_scene.check.settings.find(m_oracle.name());
+            it != m_scene.check.settings.end())
             out = it->second;
-        for (const auto& kv : sets) out[knob_of(kv)] = SettingValue{value_of(kv), {"<study>", 0, 0}};
+        for (const auto& kv : sets)
+            out[knob_of(kv)] = SettingValue{value_of(kv), {"<study>", 0, 0}};
         return out;
     }
     std::unique_ptr<Registry> m_registry; ///< owns m_oracle
@@ -255,15 +267,18 @@ Expected<std::unique_ptr<Subject>> make_subject(const Registry& registry, const 
         if (!oracle) return make_error(where, fmt::format("unknown oracle '{}'", o.method));
         if (auto r = oracle->unsupported(scene); !r.empty())
             return make_error(SourceLoc{scene.file.string(), 0, 0},
-                              fmt::format("oracle '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
+                              fmt::format("oracle '{}' cannot render this scene: {}", o.method,
+                                          fmt::join(r, "; ")));
         const Oracle& ref = *oracle;
-        return std::unique_ptr<Subject>(std::make_unique<OracleSubject>(std::move(uncached), ref, scene, o.quality));
+        return std::unique_ptr<Subject>(
+            std::make_unique<OracleSubject>(std::move(uncached), ref, scene, o.quality));
     }
     const Method* m = registry.method(o.method);
     if (!m) return make_error(where, fmt::format("unknown method '{}'", o.method));
     if (auto r = m->unsupported(scene); !r.empty())
-        return make_error(SourceLoc{scene.file.string(), 0, 0},
-                          fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
+        return make_error(
+            SourceLoc{scene.file.string(), 0, 0},
+            fmt::format("method '{}' cannot render this scene: {}", o.method, fmt::join(r, "; ")));
     return std::unique_ptr<Subject>(std::make_unique<MethodSubject>(*m, scene));
 }
 
@@ -274,19 +289,21 @@ Expected<StudyTruth> subject_truth(const Subject& subject, const StudyRequest& o
     all.insert(all.end(), o.truth_sets.begin(), o.truth_sets.end());
     const bool seeded = subject.takes_seeds() && !names_knob(all, "seed");
     StudyTruth t;
-    t.name = fmt::format("{} at {} (the {}'s own reference)", subject.name(), fmt::join(o.truth_sets, " "),
-                         o.is_oracle ? "oracle" : "method");
+    t.name = fmt::format("{} at {} (the {}'s own reference)", subject.name(),
+                         fmt::join(o.truth_sets, " "), o.is_oracle ? "oracle" : "method");
     std::vector<Image> images;
     for (int s = 0; s < (seeded ? 2 : 1); ++s) {
         Expected<SubjectRun> r = subject.render(all, seeded ? k_truth_seed + s : -1);
         if (!r) return r.error();
-        for (auto& im : r->images) images.push_back(std::move(im));
+        for (auto& im : r->images)
+            images.push_back(std::move(im));
     }
     if (images.size() >= 2) {
         set_two_seed_truth(t, images[0], images[1]);
     } else {
         t.image = std::move(images[0]);
-        t.how = "not estimated: one deterministic render at a finer setting; no point is marked truth-limited";
+        t.how = "not estimated: one deterministic render at a finer setting; no point is marked "
+                "truth-limited";
     }
     return t;
 }
@@ -311,9 +328,9 @@ StudyTruth oracle_truth(const Reference& ref, const std::string& name) {
 }
 
 /// The truth of a study, or nothing when none runs (the last point then stands in).
-Expected<std::optional<StudyTruth>> study_truth(const Registry& registry, const Scene& scene, const Subject& subject,
-                                                const StudyRequest& o, const Sweep& sweep,
-                                                const Reference* plan_truth) {
+Expected<std::optional<StudyTruth>> study_truth(const Registry& registry, const Scene& scene,
+                                                const Subject& subject, const StudyRequest& o,
+                                                const Sweep& sweep, const Reference* plan_truth) {
     if (!o.truth_sets.empty()) {
         auto t = subject_truth(subject, o);
         if (!t) return t.error();
@@ -330,26 +347,29 @@ Expected<std::optional<StudyTruth>> study_truth(const Registry& registry, const 
     for (size_t a = 0; a < sweep.axes.size() && !o.is_oracle; ++a)
         if (sweep.axes[a] == "samples")
             for (const auto& v : sweep.values[a])
-                if (auto n = parse_number(v)) truth_scene.image.samples = std::max(truth_scene.image.samples, int(*n));
+                if (auto n = parse_number(v))
+                    truth_scene.image.samples = std::max(truth_scene.image.samples, int(*n));
     if (plan_truth && truth_scene.image.samples == scene.image.samples)
         return std::optional<StudyTruth>(oracle_truth(*plan_truth, oracle->name()));
     Expected<Reference> ref = [&]() -> Expected<Reference> {
-        const TempPath work(fs::temp_directory_path() / fmt::format("crosslight-study-{}", ::getpid()));
+        const TempPath work(fs::temp_directory_path() /
+                            fmt::format("crosslight-study-{}", ::getpid()));
         if (Status s = make_folders(work.path()); !s) return s.error();
         return oracle->render(truth_scene, Quality::full, work.path());
     }();
     if (!ref) return ref.error();
     const std::string name = truth_scene.image.samples == scene.image.samples
                                  ? oracle->name()
-                                 : fmt::format("{} (pixel integral: {} samples)", oracle->name(), truth_scene.image.samples);
+                                 : fmt::format("{} (pixel integral: {} samples)", oracle->name(),
+                                               truth_scene.image.samples);
     return std::optional<StudyTruth>(oracle_truth(*ref, name));
 }
 
 /// Renders one point: `seeds` seeds (when the subject takes them), each `repeat` times.
 /// Returns the first image of each seed (an oracle may render several seeds per call);
 /// repeats must reproduce it bit for bit (noted if not).
-std::vector<Image> render_point(const Subject& subject, const std::vector<std::string>& sets, int seeds, int repeat,
-                                StudyPoint& p) {
+std::vector<Image> render_point(const Subject& subject, const std::vector<std::string>& sets,
+                                int seeds, int repeat, StudyPoint& p) {
     std::vector<Image> images;
     std::vector<double> walls, cpus;
     for (int s = 0; s < seeds; ++s) {
@@ -366,14 +386,17 @@ std::vector<Image> render_point(const Subject& subject, const std::vector<std::s
             if (std::isfinite(res->cpu_seconds)) cpus.push_back(res->cpu_seconds);
             if (r == 0) {
                 first = std::move(res->images);
-            } else if ((res->images.empty() || first.empty() || res->images[0].data() != first[0].data()) &&
+            } else if ((res->images.empty() || first.empty() ||
+                        res->images[0].data() != first[0].data()) &&
                        p.note.empty()) {
-                p.note = fmt::format("repeat {} of seed {} differs from its first run: the renderer is not "
-                                     "deterministic for a fixed seed",
-                                     r, s);
+                p.note = fmt::format(
+                    "repeat {} of seed {} differs from its first run: the renderer is not "
+                    "deterministic for a fixed seed",
+                    r, s);
             }
         }
-        for (auto& im : first) images.push_back(std::move(im));
+        for (auto& im : first)
+            images.push_back(std::move(im));
     }
     p.seconds = summarize_times(walls);
     p.cpu_seconds = cpus.empty() ? NAN : summarize_times(cpus).median;
@@ -409,7 +432,8 @@ void measure_point(StudyPoint& p, const std::vector<Image>& images, const StudyT
     p.max_rel = mean_spread(max_rel).mean;
     // The truth's own error bounds what can be measured; a point equal to the truth (its own
     // settings) measures nothing.
-    p.truth_limited = p.rmse == 0.0 || (std::isfinite(truth.rmse) && p.rmse <= k_truth_limited_factor * truth.rmse);
+    p.truth_limited = p.rmse == 0.0 ||
+                      (std::isfinite(truth.rmse) && p.rmse <= k_truth_limited_factor * truth.rmse);
 }
 
 /// "knob=value" strings as a JSON object, numbers as numbers.
@@ -422,15 +446,19 @@ json settings_json(const std::vector<std::string>& kvs) {
     return settings;
 }
 
-std::string settings_text(const std::vector<std::string>& s) { return fmt::format("{}", fmt::join(s, " ")); }
+std::string settings_text(const std::vector<std::string>& s) {
+    return fmt::format("{}", fmt::join(s, " "));
+}
 
 } // namespace
 
-bool numeric_axis(const Method& m, const std::string& knob, const std::vector<std::string>& values) {
+bool numeric_axis(const Method& m, const std::string& knob,
+                  const std::vector<std::string>& values) {
     const auto knobs = m.knobs();
     const Knob* k = find_knob(knobs, knob);
-    const bool numbers = std::all_of(values.begin(), values.end(),
-                                     [](const std::string& v) { return parse_number(v).has_value(); });
+    const bool numbers = std::all_of(values.begin(), values.end(), [](const std::string& v) {
+        return parse_number(v).has_value();
+    });
     if (!k || k->type == KnobType::text) return numbers; // legacy: undeclared type
     return k->numeric() && numbers;                      // a word ("all") is no point on an axis
 }
@@ -442,8 +470,9 @@ std::vector<StudyFit> fit_study(const StudyOutcome& o) {
             StudyFit f;
             f.axis = o.axes[a];
             f.against = o.axes[a];
-            f.fit.reason = "categorical: a choice or on/off knob (or a word among the values), so the "
-                           "points are grouped by value and never fitted";
+            f.fit.reason =
+                "categorical: a choice or on/off knob (or a word among the values), so the "
+                "points are grouped by value and never fitted";
             fits.push_back(f);
             continue;
         }
@@ -478,9 +507,10 @@ std::vector<StudyFit> fit_study(const StudyOutcome& o) {
             if (increasing(times) || increasing(reversed)) {
                 by_time.fit = fit_order(vt);
             } else {
-                by_time.fit.reason = fmt::format("time is not monotone along {} (median seconds {:.3g}): timer noise "
-                                                 "or fixed costs dominate, so no order against time",
-                                                 o.axes[a], fmt::join(times, ", "));
+                by_time.fit.reason = fmt::format(
+                    "time is not monotone along {} (median seconds {:.3g}): timer noise "
+                    "or fixed costs dominate, so no order against time",
+                    o.axes[a], fmt::join(times, ", "));
             }
             fits.push_back(std::move(by_knob));
             fits.push_back(std::move(by_time));
@@ -489,15 +519,17 @@ std::vector<StudyFit> fit_study(const StudyOutcome& o) {
     return fits;
 }
 
-const StudyFit* find_fit(const StudyOutcome& o, const std::string& axis, const std::string& against) {
+const StudyFit* find_fit(const StudyOutcome& o, const std::string& axis,
+                         const std::string& against) {
     const std::string want = against == "knob" ? axis : against;
     for (const auto& f : o.fits)
         if (f.axis == axis && f.against == want) return &f;
     return nullptr;
 }
 
-Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene, const StudyRequest& o,
-                                     const Reference* plan_truth, std::shared_ptr<const StudyTruth>* figure_truth) {
+Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scene,
+                                     const StudyRequest& o, const Reference* plan_truth,
+                                     std::shared_ptr<const StudyTruth>* figure_truth) {
     Expected<std::unique_ptr<Subject>> made = make_subject(registry, scene, o);
     if (!made) return made.error();
     const Subject& subject = **made;
@@ -536,18 +568,20 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
         StudyPoint p;
         p.settings = c;
         images.push_back(render_point(subject, all, out.seeds, out.repeat, p));
-        std::fprintf(stderr, "  %s: %.3f s median of %zu run(s)%s\n", settings_text(c).c_str(), p.seconds.median,
-                     p.runs.size(), p.error.empty() ? "" : " (failed)");
+        std::fprintf(stderr, "  %s: %.3f s median of %zu run(s)%s\n", settings_text(c).c_str(),
+                     p.seconds.median, p.runs.size(), p.error.empty() ? "" : " (failed)");
         out.points.push_back(std::move(p));
     }
     out.clock = subject.clock();
     if (!truth)
-        if (const auto i = most_accurate_point(method ? method->knobs() : std::vector<Knob>{}, *sweep, images)) {
+        if (const auto i = most_accurate_point(method ? method->knobs() : std::vector<Knob>{},
+                                               *sweep, images)) {
             StudyTruth t;
             t.image = images[*i].front();
-            t.name = fmt::format("{} at {} (no truth oracle runs on this scene; the most accurate sweep point "
-                                 "stands in, so its own error reads 0)",
-                                 o.method, settings_text(out.points[*i].settings));
+            t.name = fmt::format(
+                "{} at {} (no truth oracle runs on this scene; the most accurate sweep point "
+                "stands in, so its own error reads 0)",
+                o.method, settings_text(out.points[*i].settings));
             t.how = "not known: the truth is the study's own most accurate point";
             truth = std::make_shared<const StudyTruth>(std::move(t));
         }
@@ -573,30 +607,46 @@ json study_json(const StudyOutcome& o) {
     j["clock"] = o.clock;
     j["axes"] = json::array();
     for (size_t a = 0; a < o.axes.size(); ++a)
-        j["axes"].push_back({{"name", o.axes[a]}, {"type", o.numeric[a] ? "numeric" : "categorical"}});
+        j["axes"].push_back(
+            {{"name", o.axes[a]}, {"type", o.numeric[a] ? "numeric" : "categorical"}});
     j["points"] = json::array();
     j["rows"] = json::array();
     for (size_t i = 0; i < o.points.size(); ++i) {
         const StudyPoint& p = o.points[i];
         const json settings = settings_json(p.settings);
         json runs = json::array();
-        for (double t : p.seconds.runs) runs.push_back(number(t));
+        for (double t : p.seconds.runs)
+            runs.push_back(number(t));
         j["points"].push_back({{"settings", settings},
-                               {"seconds", {{"median", number(p.seconds.median)}, {"min", number(p.seconds.min)},
-                                            {"max", number(p.seconds.max)}, {"runs", runs}}},
-                               {"cpu_seconds", number(p.cpu_seconds)}, {"rmse", number(p.rmse)},
-                               {"mean_rel", number(p.mean_rel)}, {"max_rel", number(p.max_rel)},
-                               {"spread", number(p.spread)}, {"truth_limited", p.truth_limited},
-                               {"error", p.error}, {"note", p.note}});
+                               {"seconds",
+                                {{"median", number(p.seconds.median)},
+                                 {"min", number(p.seconds.min)},
+                                 {"max", number(p.seconds.max)},
+                                 {"runs", runs}}},
+                               {"cpu_seconds", number(p.cpu_seconds)},
+                               {"rmse", number(p.rmse)},
+                               {"mean_rel", number(p.mean_rel)},
+                               {"max_rel", number(p.max_rel)},
+                               {"spread", number(p.spread)},
+                               {"truth_limited", p.truth_limited},
+                               {"error", p.error},
+                               {"note", p.note}});
         for (const StudyRun& r : p.runs)
-            j["rows"].push_back({{"point", i}, {"settings", settings}, {"seed", r.seed}, {"repeat", r.repeat},
-                                 {"wall_seconds", number(r.wall_seconds)}, {"cpu_seconds", number(r.cpu_seconds)},
-                                 {"rmse", number(r.rmse)}, {"mean_rel", number(r.mean_rel)},
+            j["rows"].push_back({{"point", i},
+                                 {"settings", settings},
+                                 {"seed", r.seed},
+                                 {"repeat", r.repeat},
+                                 {"wall_seconds", number(r.wall_seconds)},
+                                 {"cpu_seconds", number(r.cpu_seconds)},
+                                 {"rmse", number(r.rmse)},
+                                 {"mean_rel", number(r.mean_rel)},
                                  {"max_rel", number(r.max_rel)}});
     }
     j["fits"] = json::array();
     for (const StudyFit& f : o.fits) {
-        json jf{{"axis", f.axis}, {"against", f.against == "time" ? "time" : f.against}, {"group", f.group},
+        json jf{{"axis", f.axis},
+                {"against", f.against == "time" ? "time" : f.against},
+                {"group", f.group},
                 {"points", f.fit.points}};
         if (f.fit.fitted()) {
             jf["order"] = f.fit.order;
@@ -612,18 +662,22 @@ json study_json(const StudyOutcome& o) {
 std::string study_csv(const StudyOutcome& o) {
     auto quoted = [](std::string s) {
         std::string q = "\"";
-        for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+        for (char c : s)
+            q += c == '"' ? std::string("\"\"") : std::string(1, c);
         return q + "\"";
     };
-    std::string csv = "point,settings,seed,repeat,wall_seconds,cpu_seconds,rmse,mean_rel,max_rel,truth_limited\n";
+    std::string csv =
+        "point,settings,seed,repeat,wall_seconds,cpu_seconds,rmse,mean_rel,max_rel,truth_limited\n";
     for (size_t i = 0; i < o.points.size(); ++i) {
         const StudyPoint& p = o.points[i];
         for (const StudyRun& r : p.runs)
-            csv += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", i, quoted(settings_text(p.settings)), r.seed,
-                               r.repeat, r.wall_seconds, r.cpu_seconds, r.rmse, r.mean_rel, r.max_rel,
-                               p.truth_limited ? 1 : 0);
+            csv +=
+                fmt::format("{},{},{},{},{},{},{},{},{},{}\n", i, quoted(settings_text(p.settings)),
+                            r.seed, r.repeat, r.wall_seconds, r.cpu_seconds, r.rmse, r.mean_rel,
+                            r.max_rel, p.truth_limited ? 1 : 0);
         if (p.runs.empty())
-            csv += fmt::format("{},{},,,,,,,,{}\n", i, quoted(settings_text(p.settings)), p.truth_limited ? 1 : 0);
+            csv += fmt::format("{},{},,,,,,,,{}\n", i, quoted(settings_text(p.settings)),
+                               p.truth_limited ? 1 : 0);
     }
     return csv;
 }
@@ -631,7 +685,8 @@ std::string study_csv(const StudyOutcome& o) {
 namespace {
 
 /// Series colours of every study plot, in order.
-constexpr const char* colours[] = {"#1565c0", "#c62828", "#2e7d32", "#6a1b9a", "#ef6c00", "#00838f", "#4e342e"};
+constexpr const char* colours[] = {"#1565c0", "#c62828", "#2e7d32", "#6a1b9a",
+                                   "#ef6c00", "#00838f", "#4e342e"};
 
 /// A log-log SVG frame over [x0, x1] x [y0, y1] (log10 units), padded to whole decades so the
 /// axes read as powers of ten, with its grid and axis labels.
@@ -639,8 +694,8 @@ struct LogFrame {
     static constexpr double W = 560, H = 360, L = 60, B = 40;
     double x0, x1, y0, y1;
     LogFrame(double lx0, double lx1, double ly0, double ly1)
-        : x0(std::floor(lx0)), x1(std::max(std::ceil(lx1), std::floor(lx0) + 1)), y0(std::floor(ly0)),
-          y1(std::max(std::ceil(ly1), std::floor(ly0) + 1)) {}
+        : x0(std::floor(lx0)), x1(std::max(std::ceil(lx1), std::floor(lx0) + 1)),
+          y0(std::floor(ly0)), y1(std::max(std::ceil(ly1), std::floor(ly0) + 1)) {}
     double px(double lx) const { return L + (lx - x0) / (x1 - x0) * (W - L - 10); }
     double py(double ly) const { return H - B - (ly - y0) / (y1 - y0) * (H - B - 10); }
     /// The opening tag, the grid and the labels; the caller closes with "</svg>".
@@ -649,15 +704,17 @@ struct LogFrame {
                                     "style='background:#fff;border:1px solid #ccc'>",
                                     W, H);
         for (double d = x0; d <= x1; d += 1)
-            s += fmt::format("<line x1={0} x2={0} y1=10 y2={1} stroke='#eee'/><text x={0} y={2} font-size=11 "
-                             "text-anchor=middle>1e{3}</text>",
-                             px(d), H - B, H - B + 15, int(d));
+            s += fmt::format(
+                "<line x1={0} x2={0} y1=10 y2={1} stroke='#eee'/><text x={0} y={2} font-size=11 "
+                "text-anchor=middle>1e{3}</text>",
+                px(d), H - B, H - B + 15, int(d));
         for (double d = y0; d <= y1; d += 1)
-            s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#eee'/><text x={3} y={2} font-size=11 "
-                             "text-anchor=end>1e{4}</text>",
-                             L, W - 10, py(d), L - 4, int(d));
-        s += fmt::format("<text x={} y={} font-size=12 text-anchor=middle>{}</text>", (L + W) / 2, H - 5,
-                         xml_escape(x_label));
+            s += fmt::format(
+                "<line x1={0} x2={1} y1={2} y2={2} stroke='#eee'/><text x={3} y={2} font-size=11 "
+                "text-anchor=end>1e{4}</text>",
+                L, W - 10, py(d), L - 4, int(d));
+        s += fmt::format("<text x={} y={} font-size=12 text-anchor=middle>{}</text>", (L + W) / 2,
+                         H - 5, xml_escape(x_label));
         s += fmt::format("<text x=12 y={0} font-size=12 transform='rotate(-90 12 {0})' "
                          "text-anchor=middle>RMSE</text>",
                          H / 2);
@@ -672,7 +729,8 @@ struct LogFrame {
 std::string study_svg(const StudyOutcome& o, const std::string& against) {
     const bool by_time = against == "time";
     const size_t none = o.axes.size();
-    const size_t axis = by_time ? none : size_t(std::find(o.axes.begin(), o.axes.end(), against) - o.axes.begin());
+    const size_t axis =
+        by_time ? none : size_t(std::find(o.axes.begin(), o.axes.end(), against) - o.axes.begin());
     // Points form series along one axis (the plotted knob, or on the time plot the first
     // numeric knob); each series is one setting of the other axes, as the fits are grouped.
     size_t series_axis = axis;
@@ -696,7 +754,8 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
             y0 = std::min(y0, std::log10(p.rmse));
             y1 = std::max(y1, std::log10(p.rmse));
         }
-    if (!std::isfinite(x0)) return "<p>No point has a positive value and error on this axis: nothing to plot.</p>";
+    if (!std::isfinite(x0))
+        return "<p>No point has a positive value and error on this axis: nothing to plot.</p>";
     if (o.truth_rmse > 0) y0 = std::min(y0, std::log10(o.truth_rmse));
     const LogFrame frame(x0, x1, y0, y1);
     auto px = [&](double lx) { return frame.px(lx); };
@@ -704,12 +763,14 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
     const double W = LogFrame::W, L = LogFrame::L;
     std::string s = frame.open(against == "time" ? std::string("wall time (s), median") : against);
     if (o.truth_rmse > 0)
-        s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 3'><title>the truth's "
+        s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 "
+                         "3'><title>the truth's "
                          "own RMSE {3:.3g}</title></line>",
                          L, W - 10, py(std::log10(o.truth_rmse)), o.truth_rmse);
     std::vector<std::string> labels;
     for (const auto& p : o.points)
-        if (std::find(labels.begin(), labels.end(), label_of(p)) == labels.end()) labels.push_back(label_of(p));
+        if (std::find(labels.begin(), labels.end(), label_of(p)) == labels.end())
+            labels.push_back(label_of(p));
     for (size_t g = 0; g < labels.size(); ++g) {
         const char* colour = colours[g % std::size(colours)];
         std::string path;
@@ -717,10 +778,12 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
             if (label_of(p) != labels[g] || !(x_of(p) > 0) || !(p.rmse > 0)) continue;
             const double X = px(std::log10(x_of(p))), Y = py(std::log10(p.rmse));
             path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
-            s += fmt::format("<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{}: {:.3g} s, RMSE "
-                             "{:.3g}{}</title></circle>",
-                             X, Y, p.truth_limited ? "#fff" : colour, colour, xml_escape(settings_text(p.settings)),
-                             p.seconds.median, p.rmse, p.truth_limited ? " (truth-limited, not fitted)" : "");
+            s += fmt::format(
+                "<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{}: {:.3g} s, RMSE "
+                "{:.3g}{}</title></circle>",
+                X, Y, p.truth_limited ? "#fff" : colour, colour,
+                xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
+                p.truth_limited ? " (truth-limited, not fitted)" : "");
         }
         s += fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.3/>", path, colour);
         // The fitted line over the fitted points' range, and the interval's fan about its centre.
@@ -738,9 +801,10 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
             const double mid = 0.5 * (lo + hi), ymid = f.fit.log_c + f.fit.order * mid;
             auto line = [&](double slope, const char* dash) {
                 const double ya = ymid + slope * (lo - mid), yb = ymid + slope * (hi - mid);
-                s += fmt::format("<line x1={:.1f} y1={:.1f} x2={:.1f} y2={:.1f} stroke='{}' stroke-dasharray='{}'/>",
-                                 px(lo / std::log(10.0)), py(ya / std::log(10.0)), px(hi / std::log(10.0)),
-                                 py(yb / std::log(10.0)), colour, dash);
+                s += fmt::format("<line x1={:.1f} y1={:.1f} x2={:.1f} y2={:.1f} stroke='{}' "
+                                 "stroke-dasharray='{}'/>",
+                                 px(lo / std::log(10.0)), py(ya / std::log(10.0)),
+                                 px(hi / std::log(10.0)), py(yb / std::log(10.0)), colour, dash);
             };
             line(f.fit.order, "0");
             line(f.fit.lo, "2 3");
@@ -750,8 +814,9 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
     }
     std::string legend;
     for (size_t g = 0; g < labels.size(); ++g)
-        legend += fmt::format("<span style='color:{}'>&#9679; {}</span> ", colours[g % std::size(colours)],
-                              xml_escape(labels[g].empty() ? std::string("all points") : labels[g]));
+        legend += fmt::format(
+            "<span style='color:{}'>&#9679; {}</span> ", colours[g % std::size(colours)],
+            xml_escape(labels[g].empty() ? std::string("all points") : labels[g]));
     return s + "</svg><div style='font-size:12px'>" + legend +
            "&#9675; truth-limited (not fitted); dashed: the fit's 95% interval</div>";
 }
@@ -763,26 +828,31 @@ std::string fmt_or(double v, const char* none = "&ndash;") {
 } // namespace
 
 std::string study_html(const StudyOutcome& o) {
-    std::string h = fmt::format("<p>error against: {}; the truth's own RMSE: {} ({}). {} timed run(s) per point and "
-                                "seed, {} seed(s); time is the {}.</p>",
-                                xml_escape(o.truth), fmt_or(o.truth_rmse, "unknown"), xml_escape(o.truth_rmse_how),
-                                o.repeat, o.seeds, xml_escape(o.clock));
+    std::string h = fmt::format(
+        "<p>error against: {}; the truth's own RMSE: {} ({}). {} timed run(s) per point and "
+        "seed, {} seed(s); time is the {}.</p>",
+        xml_escape(o.truth), fmt_or(o.truth_rmse, "unknown"), xml_escape(o.truth_rmse_how),
+        o.repeat, o.seeds, xml_escape(o.clock));
     h += "<div style='display:flex;flex-wrap:wrap;gap:1em'>";
     h += "<figure>" + study_svg(o, "time") + "<figcaption>RMSE against time</figcaption></figure>";
     for (size_t a = 0; a < o.axes.size(); ++a)
         if (o.numeric[a])
             h += "<figure>" + study_svg(o, o.axes[a]) +
-                 fmt::format("<figcaption>RMSE against {}</figcaption></figure>", xml_escape(o.axes[a]));
+                 fmt::format("<figcaption>RMSE against {}</figcaption></figure>",
+                             xml_escape(o.axes[a]));
     h += "</div>";
-    h += "<table><tr><th>axis</th><th>against</th><th>group</th><th>order</th><th>95% interval</th><th>points</th>"
+    h += "<table><tr><th>axis</th><th>against</th><th>group</th><th>order</th><th>95% "
+         "interval</th><th>points</th>"
          "<th>why not fitted</th></tr>";
     for (const auto& f : o.fits)
-        h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
-                         "<td class=num>{}</td><td>{}</td></tr>",
-                         xml_escape(f.axis), xml_escape(f.against), xml_escape(settings_text(f.group)),
-                         fmt_or(f.fit.order),
-                         f.fit.fitted() ? fmt::format("[{:.4g}, {:.4g}]", f.fit.lo, f.fit.hi) : std::string("&ndash;"),
-                         f.fit.points, xml_escape(f.fit.reason));
+        h += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
+            "<td class=num>{}</td><td>{}</td></tr>",
+            xml_escape(f.axis), xml_escape(f.against), xml_escape(settings_text(f.group)),
+            fmt_or(f.fit.order),
+            f.fit.fitted() ? fmt::format("[{:.4g}, {:.4g}]", f.fit.lo, f.fit.hi)
+                           : std::string("&ndash;"),
+            f.fit.points, xml_escape(f.fit.reason));
     h += "</table>";
     // Time to reach an error: read off each fit against time, at the errors the study spans.
     double lo = INFINITY, hi = 0;
@@ -795,30 +865,39 @@ std::string study_html(const StudyOutcome& o) {
     if (std::isfinite(lo))
         for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
             for (double m : {1.0, 2.0, 5.0})
-                if (const double t = m * std::pow(10.0, d); t >= lo && t <= hi) targets.push_back(t);
+                if (const double t = m * std::pow(10.0, d); t >= lo && t <= hi)
+                    targets.push_back(t);
     bool any_time_fit = false;
-    for (const auto& f : o.fits) any_time_fit |= f.against == "time" && f.fit.fitted();
+    for (const auto& f : o.fits)
+        any_time_fit |= f.against == "time" && f.fit.fitted();
     if (!targets.empty() && any_time_fit) {
-        h += "<table><caption>time to reach an RMSE (seconds, on the fitted line)</caption><tr><th>fit</th>";
-        for (double t : targets) h += fmt::format("<th>{:.3g}</th>", t);
+        h += "<table><caption>time to reach an RMSE (seconds, on the fitted "
+             "line)</caption><tr><th>fit</th>";
+        for (double t : targets)
+            h += fmt::format("<th>{:.3g}</th>", t);
         h += "</tr>";
         for (const auto& f : o.fits) {
             if (f.against != "time" || !f.fit.fitted()) continue;
-            h += fmt::format("<tr><td>{} {}</td>", xml_escape(f.axis), xml_escape(settings_text(f.group)));
-            for (double t : targets) h += fmt::format("<td class=num>{}</td>", fmt_or(time_to_error(f.fit, t)));
+            h += fmt::format("<tr><td>{} {}</td>", xml_escape(f.axis),
+                             xml_escape(settings_text(f.group)));
+            for (double t : targets)
+                h += fmt::format("<td class=num>{}</td>", fmt_or(time_to_error(f.fit, t)));
             h += "</tr>";
         }
         h += "</table>";
     }
-    h += "<table><tr><th>settings</th><th>time (s) median [min, max]</th><th>RMSE</th><th>spread</th>"
+    h += "<table><tr><th>settings</th><th>time (s) median [min, "
+         "max]</th><th>RMSE</th><th>spread</th>"
          "<th>mean rel</th><th>max rel</th><th>note</th></tr>";
     for (const auto& p : o.points)
-        h += fmt::format("<tr><td>{}</td><td class=num>{} [{}, {}]</td><td class=num>{}</td><td class=num>{}</td>"
+        h += fmt::format("<tr><td>{}</td><td class=num>{} [{}, {}]</td><td class=num>{}</td><td "
+                         "class=num>{}</td>"
                          "<td class=num>{}</td><td class=num>{}</td><td>{}</td></tr>",
-                         xml_escape(settings_text(p.settings)), fmt_or(p.seconds.median), fmt_or(p.seconds.min),
-                         fmt_or(p.seconds.max), fmt_or(p.rmse), fmt_or(p.spread), fmt_or(p.mean_rel),
-                         fmt_or(p.max_rel),
-                         (p.truth_limited ? std::string("truth-limited; ") : std::string()) + xml_escape(p.note) +
+                         xml_escape(settings_text(p.settings)), fmt_or(p.seconds.median),
+                         fmt_or(p.seconds.min), fmt_or(p.seconds.max), fmt_or(p.rmse),
+                         fmt_or(p.spread), fmt_or(p.mean_rel), fmt_or(p.max_rel),
+                         (p.truth_limited ? std::string("truth-limited; ") : std::string()) +
+                             xml_escape(p.note) +
                              (p.error.empty() ? "" : "<pre>" + xml_escape(p.error) + "</pre>"));
     return h + "</table>";
 }
@@ -849,7 +928,8 @@ const StudyFit* fastest_time_fit(const StudyOutcome& o, double target, double& s
 double measured_time_to_error(const StudyOutcome& o, double target) {
     double best = NAN;
     for (const auto& p : o.points)
-        if (on_front_candidate(p) && p.rmse <= target && !(p.seconds.median >= best)) best = p.seconds.median;
+        if (on_front_candidate(p) && p.rmse <= target && !(p.seconds.median >= best))
+            best = p.seconds.median;
     return best;
 }
 
@@ -860,10 +940,13 @@ std::vector<ParetoPoint> pareto_front(const std::vector<FigureMember>& members) 
     for (size_t m = 0; m < members.size(); ++m)
         for (size_t i = 0; i < members[m].outcome->points.size(); ++i)
             if (on_front_candidate(members[m].outcome->points[i])) all.push_back({m, i});
-    auto at = [&](const ParetoPoint& q) -> const StudyPoint& { return members[q.member].outcome->points[q.point]; };
+    auto at = [&](const ParetoPoint& q) -> const StudyPoint& {
+        return members[q.member].outcome->points[q.point];
+    };
     std::sort(all.begin(), all.end(), [&](const ParetoPoint& a, const ParetoPoint& b) {
         const StudyPoint &pa = at(a), &pb = at(b);
-        return pa.seconds.median != pb.seconds.median ? pa.seconds.median < pb.seconds.median : pa.rmse < pb.rmse;
+        return pa.seconds.median != pb.seconds.median ? pa.seconds.median < pb.seconds.median
+                                                      : pa.rmse < pb.rmse;
     });
     // Sweeping by time, a point is on the front when it beats the best error of every faster one.
     std::vector<ParetoPoint> front;
@@ -881,12 +964,14 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
     const StudyOutcome& first = *members.front().outcome;
     const std::vector<ParetoPoint> front = pareto_front(members);
     auto is_front = [&](size_t m, size_t i) {
-        return std::any_of(front.begin(), front.end(), [&](const ParetoPoint& q) { return q.member == m && q.point == i; });
+        return std::any_of(front.begin(), front.end(),
+                           [&](const ParetoPoint& q) { return q.member == m && q.point == i; });
     };
-    std::string h = fmt::format("<section class=figure><h3>figure: {}</h3><p>every study of this figure against one "
-                                "truth: {}; its own RMSE: {} ({}). Time per member: ",
-                                xml_escape(name), xml_escape(first.truth), fmt_or(first.truth_rmse, "unknown"),
-                                xml_escape(first.truth_rmse_how));
+    std::string h = fmt::format(
+        "<section class=figure><h3>figure: {}</h3><p>every study of this figure against one "
+        "truth: {}; its own RMSE: {} ({}). Time per member: ",
+        xml_escape(name), xml_escape(first.truth), fmt_or(first.truth_rmse, "unknown"),
+        xml_escape(first.truth_rmse_how));
     for (size_t m = 0; m < members.size(); ++m)
         h += fmt::format("{}{}: the {}", m ? "; " : "", xml_escape(members[m].label),
                          xml_escape(members[m].outcome->clock));
@@ -906,50 +991,61 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
     const LogFrame frame(x0, x1, y0, y1);
     std::string svg = frame.open("time (s), median");
     if (first.truth_rmse > 0)
-        svg += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 3'><title>the truth's "
+        svg += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 "
+                           "3'><title>the truth's "
                            "own RMSE {3:.3g}</title></line>",
-                           LogFrame::L, LogFrame::W - 10, frame.py(std::log10(first.truth_rmse)), first.truth_rmse);
+                           LogFrame::L, LogFrame::W - 10, frame.py(std::log10(first.truth_rmse)),
+                           first.truth_rmse);
     std::string legend;
     for (size_t m = 0; m < members.size(); ++m) {
         const char* colour = colours[m % std::size(colours)];
         std::string path;
         for (const auto& p : members[m].outcome->points) {
             if (!(p.seconds.median > 0) || !(p.rmse > 0)) continue;
-            const double X = frame.px(std::log10(p.seconds.median)), Y = frame.py(std::log10(p.rmse));
+            const double X = frame.px(std::log10(p.seconds.median)),
+                         Y = frame.py(std::log10(p.rmse));
             path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
-            svg += fmt::format("<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{} {}: {:.3g} s, RMSE "
+            svg += fmt::format("<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{} "
+                               "{}: {:.3g} s, RMSE "
                                "{:.3g}{}</title></circle>",
-                               X, Y, p.truth_limited ? "#fff" : colour, colour, xml_escape(members[m].label),
-                               xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
-                               p.truth_limited ? " (truth-limited)" : "");
+                               X, Y, p.truth_limited ? "#fff" : colour, colour,
+                               xml_escape(members[m].label), xml_escape(settings_text(p.settings)),
+                               p.seconds.median, p.rmse, p.truth_limited ? " (truth-limited)" : "");
         }
         svg += fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.4/>", path, colour);
-        legend += fmt::format("<span style='color:{}'>&#9679; {}</span> ", colour, xml_escape(members[m].label));
+        legend += fmt::format("<span style='color:{}'>&#9679; {}</span> ", colour,
+                              xml_escape(members[m].label));
     }
     std::string front_path;
     for (const auto& q : front) {
         const StudyPoint& p = members[q.member].outcome->points[q.point];
-        front_path += fmt::format("{}{:.1f},{:.1f} ", front_path.empty() ? "M" : "L",
-                                  frame.px(std::log10(p.seconds.median)), frame.py(std::log10(p.rmse)));
+        front_path +=
+            fmt::format("{}{:.1f},{:.1f} ", front_path.empty() ? "M" : "L",
+                        frame.px(std::log10(p.seconds.median)), frame.py(std::log10(p.rmse)));
     }
-    svg += fmt::format("<path d='{}' fill=none stroke='#000' stroke-width=1.5 stroke-dasharray='6 3'/></svg>",
-                       front_path);
+    svg += fmt::format(
+        "<path d='{}' fill=none stroke='#000' stroke-width=1.5 stroke-dasharray='6 3'/></svg>",
+        front_path);
     h += "<figure>" + svg + "<figcaption style='font-size:12px'>RMSE against time. " + legend +
-         "&#9675; truth-limited; black dashes: the Pareto front (no point of any member is both faster and more "
+         "&#9675; truth-limited; black dashes: the Pareto front (no point of any member is both "
+         "faster and more "
          "accurate)</figcaption></figure>";
 
-    h += "<table><caption>order of RMSE against time (95% interval)</caption><tr><th>member</th><th>axis</th>"
+    h += "<table><caption>order of RMSE against time (95% "
+         "interval)</caption><tr><th>member</th><th>axis</th>"
          "<th>group</th><th>order</th><th>95% interval</th><th>why not fitted</th></tr>";
     for (const auto& mem : members)
         for (const auto& f : mem.outcome->fits)
             if (f.against == "time")
-                h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
-                                 "<td>{}</td></tr>",
-                                 xml_escape(mem.label), xml_escape(f.axis), xml_escape(settings_text(f.group)),
-                                 fmt_or(f.fit.order),
-                                 f.fit.fitted() ? fmt::format("[{:.3g}, {:.3g}]", f.fit.lo, f.fit.hi)
-                                                : std::string("&ndash;"),
-                                 xml_escape(f.fit.reason));
+                h +=
+                    fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td "
+                                "class=num>{}</td>"
+                                "<td>{}</td></tr>",
+                                xml_escape(mem.label), xml_escape(f.axis),
+                                xml_escape(settings_text(f.group)), fmt_or(f.fit.order),
+                                f.fit.fitted() ? fmt::format("[{:.3g}, {:.3g}]", f.fit.lo, f.fit.hi)
+                                               : std::string("&ndash;"),
+                                xml_escape(f.fit.reason));
     h += "</table>";
 
     // Time to reach an RMSE: on the fitted line (the fastest group) and the fastest point
@@ -965,46 +1061,57 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
     if (std::isfinite(lo))
         for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
             for (double mult : {1.0, 2.0, 5.0})
-                if (const double t = mult * std::pow(10.0, d); t >= lo && t <= hi) targets.push_back(t);
+                if (const double t = mult * std::pow(10.0, d); t >= lo && t <= hi)
+                    targets.push_back(t);
     if (!targets.empty()) {
-        h += "<table><caption>seconds to reach an RMSE: fitted line / fastest measured point (&ndash;: not "
+        h += "<table><caption>seconds to reach an RMSE: fitted line / fastest measured point "
+             "(&ndash;: not "
              "reached)</caption><tr><th>member</th>";
-        for (double t : targets) h += fmt::format("<th>{:.3g}</th>", t);
+        for (double t : targets)
+            h += fmt::format("<th>{:.3g}</th>", t);
         h += "</tr>";
         for (const auto& mem : members) {
             h += fmt::format("<tr><td>{}</td>", xml_escape(mem.label));
             for (double t : targets) {
                 double fitted = NAN;
                 fastest_time_fit(*mem.outcome, t, fitted);
-                h += fmt::format("<td class=num>{} / {}</td>", fmt_or(fitted), fmt_or(measured_time_to_error(*mem.outcome, t)));
+                h += fmt::format("<td class=num>{} / {}</td>", fmt_or(fitted),
+                                 fmt_or(measured_time_to_error(*mem.outcome, t)));
             }
             h += "</tr>";
         }
         h += "</table>";
     }
 
-    h += "<table><caption>every point</caption><tr><th>member</th><th>settings</th><th>RMSE</th><th>seconds median "
+    h += "<table><caption>every "
+         "point</caption><tr><th>member</th><th>settings</th><th>RMSE</th><th>seconds median "
          "[min, max]</th><th>Pareto</th><th>note</th></tr>";
     for (size_t m = 0; m < members.size(); ++m)
         for (size_t i = 0; i < members[m].outcome->points.size(); ++i) {
             const StudyPoint& p = members[m].outcome->points[i];
-            h += fmt::format("<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{} [{}, {}]</td><td>{}</td>"
+            h += fmt::format("<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{} [{}, "
+                             "{}]</td><td>{}</td>"
                              "<td>{}</td></tr>",
-                             xml_escape(members[m].label), xml_escape(settings_text(p.settings)), fmt_or(p.rmse),
-                             fmt_or(p.seconds.median), fmt_or(p.seconds.min), fmt_or(p.seconds.max),
-                             is_front(m, i) ? "&#10003;" : "",
-                             p.truth_limited ? "truth-limited" : !p.error.empty() ? "failed" : "");
+                             xml_escape(members[m].label), xml_escape(settings_text(p.settings)),
+                             fmt_or(p.rmse), fmt_or(p.seconds.median), fmt_or(p.seconds.min),
+                             fmt_or(p.seconds.max), is_front(m, i) ? "&#10003;" : "",
+                             p.truth_limited    ? "truth-limited"
+                             : !p.error.empty() ? "failed"
+                                                : "");
         }
     return h + "</table></section>";
 }
 
-std::vector<std::pair<std::string, std::vector<FigureMember>>> scene_figures(const SceneRecord& scene) {
+std::vector<std::pair<std::string, std::vector<FigureMember>>>
+scene_figures(const SceneRecord& scene) {
     std::vector<std::pair<std::string, std::vector<FigureMember>>> figures;
     for (const auto& st : scene.studies) {
         if (st.figure.empty() || !st.error.empty()) continue;
-        auto it = std::find_if(figures.begin(), figures.end(), [&](const auto& f) { return f.first == st.figure; });
+        auto it = std::find_if(figures.begin(), figures.end(),
+                               [&](const auto& f) { return f.first == st.figure; });
         if (it == figures.end()) it = figures.insert(figures.end(), {st.figure, {}});
-        const std::string label = st.set.empty() ? st.method : fmt::format("{} {}", st.method, fmt::join(st.set, " "));
+        const std::string label =
+            st.set.empty() ? st.method : fmt::format("{} {}", st.method, fmt::join(st.set, " "));
         it->second.push_back({label, &st.outcome});
     }
     return figures;
@@ -1012,7 +1119,8 @@ std::vector<std::pair<std::string, std::vector<FigureMember>>> scene_figures(con
 
 json figure_json(const std::string& name, const std::vector<FigureMember>& members) {
     json j{{"name", name}, {"members", json::array()}, {"pareto", json::array()}};
-    for (const auto& m : members) j["members"].push_back(m.label);
+    for (const auto& m : members)
+        j["members"].push_back(m.label);
     if (!members.empty()) {
         j["truth"] = members.front().outcome->truth;
         j["truth_rmse"] = number(members.front().outcome->truth_rmse);
@@ -1020,8 +1128,11 @@ json figure_json(const std::string& name, const std::vector<FigureMember>& membe
     for (const auto& q : pareto_front(members)) {
         const StudyPoint& p = members[q.member].outcome->points[q.point];
         const json settings = settings_json(p.settings);
-        j["pareto"].push_back({{"member", q.member}, {"point", q.point}, {"label", members[q.member].label},
-                               {"settings", settings}, {"seconds", number(p.seconds.median)},
+        j["pareto"].push_back({{"member", q.member},
+                               {"point", q.point},
+                               {"label", members[q.member].label},
+                               {"settings", settings},
+                               {"seconds", number(p.seconds.median)},
                                {"rmse", number(p.rmse)}});
     }
     return j;
@@ -1032,9 +1143,10 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     if (!scene) return fail_with(scene.error());
     // The study folder is crosslight's, replaced whole: checked before anything is measured.
     if (Status s = check_output_folder(o.out, {o.scene}, "--out"); !s) return fail_with(s.error());
-    Expected<StudyOutcome> outcome = measure_study(
-        registry, *scene,
-        StudyRequest{o.method, o.is_oracle, o.quality, o.sweeps, o.sets, o.truth_sets, o.repeat, o.seeds});
+    Expected<StudyOutcome> outcome =
+        measure_study(registry, *scene,
+                      StudyRequest{o.method, o.is_oracle, o.quality, o.sweeps, o.sets, o.truth_sets,
+                                   o.repeat, o.seeds});
     if (!outcome) return fail_with(outcome.error());
     json j = study_json(*outcome);
     j["scene"] = scene->name;
@@ -1042,10 +1154,13 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     j["command"] = o.command_line;
     const std::string html = fmt::format(
         "<!doctype html><html><head><meta charset=utf-8><title>crosslight study</title><style>"
-        "body{{font:14px system-ui,sans-serif;margin:1.5em}} table{{border-collapse:collapse;margin:1em 0}} "
-        "td,th{{border:1px solid #ccc;padding:3px 6px}} .num{{text-align:right;font-variant-numeric:tabular-nums}}"
+        "body{{font:14px system-ui,sans-serif;margin:1.5em}} "
+        "table{{border-collapse:collapse;margin:1em 0}} "
+        "td,th{{border:1px solid #ccc;padding:3px 6px}} "
+        ".num{{text-align:right;font-variant-numeric:tabular-nums}}"
         "</style></head><body><h1>{} on {}</h1>{}<p><code>{}</code></p></body></html>\n",
-        xml_escape(o.method), xml_escape(scene->name), study_html(*outcome), xml_escape(o.command_line));
+        xml_escape(o.method), xml_escape(scene->name), study_html(*outcome),
+        xml_escape(o.command_line));
 
     // Outputs, into a staging folder renamed into place when complete.
     auto staging = StagedFolder::create(o.out);
@@ -1062,9 +1177,10 @@ int run_study(const Registry& registry, const StudyOptions& o) {
     for (const auto& f : outcome->fits)
         print_error(fmt::format("  {} vs {}{}: {}\n", f.axis, f.against,
                                 f.group.empty() ? "" : " [" + settings_text(f.group) + "]",
-                                f.fit.fitted() ? fmt::format("order {:.3f} [{:.3f}, {:.3f}] over {} points",
-                                                             f.fit.order, f.fit.lo, f.fit.hi, f.fit.points)
-                                               : f.fit.reason));
+                                f.fit.fitted()
+                                    ? fmt::format("order {:.3f} [{:.3f}, {:.3f}] over {} points",
+                                                  f.fit.order, f.fit.lo, f.fit.hi, f.fit.points)
+                                    : f.fit.reason));
     if (o.json) std::printf("%s\n", json_text.c_str());
     for (const auto& p : outcome->points)
         if (!p.error.empty()) return 3;

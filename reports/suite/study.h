@@ -55,9 +55,9 @@ int run_study(const Registry& registry, const StudyOptions& options);
 /// What a study's error is against: an image, its mask, and its own error.
 struct StudyTruth {
     Image image, mask;
-    std::string name;   ///< in words: which renderer at which settings
-    double rmse = NAN;  ///< its own RMSE estimate; NaN: not known
-    std::string how;    ///< how that was estimated, or why it is not known
+    std::string name;  ///< in words: which renderer at which settings
+    double rmse = NAN; ///< its own RMSE estimate; NaN: not known
+    std::string how;   ///< how that was estimated, or why it is not known
 };
 
 /// What a study asks for, as `crosslight study` flags or a scene's [[check.study]].
@@ -67,7 +67,7 @@ struct StudyRequest {
     /// tool's own render clock (Provenance::render_seconds), without its start-up.
     std::string method;
     bool is_oracle = false;
-    Quality quality = Quality::full; ///< an oracle subject renders at this quality
+    Quality quality = Quality::full;     ///< an oracle subject renders at this quality
     std::vector<std::string> sweeps;     ///< "knob=v1,v2,..."
     std::vector<std::string> sets;       ///< "knob=value"
     std::vector<std::string> truth_sets; ///< "knob=value"; non-empty: the method's own truth
@@ -90,14 +90,16 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
 /// declaration: integer and real knobs are numeric, choice and on/off knobs categorical, whatever
 /// the values look like; a numeric knob swept over its word ("all", "scene") is categorical. A
 /// legacy `text` knob (core/scene/knob.h) is numeric when every value is a number.
-bool numeric_axis(const Method& method, const std::string& knob, const std::vector<std::string>& values);
+bool numeric_axis(const Method& method, const std::string& knob,
+                  const std::vector<std::string>& values);
 
 /// The fits of every axis of a measured study (measure_study calls it; exposed for tests).
 std::vector<StudyFit> fit_study(const StudyOutcome& outcome);
 
 /// The fit along `axis` against `against` ("knob" means the axis itself, or "time"); the first
 /// group's when there are several. Null when the study has no such fit.
-const StudyFit* find_fit(const StudyOutcome& outcome, const std::string& axis, const std::string& against);
+const StudyFit* find_fit(const StudyOutcome& outcome, const std::string& axis,
+                         const std::string& against);
 
 /// results.json / --json form: {points, fits, rows, truth, ...} (the interface other tools read).
 nlohmann::json study_json(const StudyOutcome& outcome);
@@ -126,7 +128,8 @@ std::vector<ParetoPoint> pareto_front(const std::vector<FigureMember>& members);
 std::string figure_html(const std::string& name, const std::vector<FigureMember>& members);
 /// The figures of a scene's studies, in first-appearance order: each with its members (studies
 /// that ran without error), labelled by subject and fixed settings.
-std::vector<std::pair<std::string, std::vector<FigureMember>>> scene_figures(const SceneRecord& scene);
+std::vector<std::pair<std::string, std::vector<FigureMember>>>
+scene_figures(const SceneRecord& scene);
 /// results.json form of a figure: {name, members: [label], pareto: [{member, point}]}.
 nlohmann::json figure_json(const std::string& name, const std::vector<FigureMember>& members);
 

@@ -53,8 +53,8 @@ struct SceneWork {
     Scene scene;
     Plan plan;
     SceneRecord record;
-    std::vector<RenderResult> results;            ///< parallel to record.renders
-    std::vector<std::optional<Reference>> refs;   ///< parallel to record.references
+    std::vector<RenderResult> results;          ///< parallel to record.renders
+    std::vector<std::optional<Reference>> refs; ///< parallel to record.references
 };
 
 struct Cell {
@@ -75,13 +75,14 @@ class Progress {
         if (m_tty) {
             const int width = 30;
             const int filled = int(width * m_done / std::max<size_t>(m_total, 1));
-            std::fprintf(stderr, "\r[%s%s] %zu/%zu %-40.40s", std::string(size_t(filled), '#').c_str(),
+            std::fprintf(stderr, "\r[%s%s] %zu/%zu %-40.40s",
+                         std::string(size_t(filled), '#').c_str(),
                          std::string(size_t(width - filled), '.').c_str(), m_done, m_total,
                          terminal_safe(what).c_str());
             if (m_done == m_total) std::fprintf(stderr, "\n");
         } else {
-            std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", m_done, m_total, terminal_safe(what).c_str(),
-                         ok ? "done" : "FAILED", seconds);
+            std::fprintf(stderr, "[%zu/%zu] %s %s (%.2f s)\n", m_done, m_total,
+                         terminal_safe(what).c_str(), ok ? "done" : "FAILED", seconds);
         }
         std::fflush(stderr);
     }
@@ -95,7 +96,8 @@ class Progress {
 std::string shell_quote(const std::string& s) {
     if (s.find_first_of(" \t'\"\\$`!*?;&|<>()") == std::string::npos) return s;
     std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    for (char c : s)
+        q += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return q + "'";
 }
 
@@ -119,7 +121,8 @@ double display_exposure(const Image& ref) {
 Image exposed(const Image& img, double exposure) {
     Image out(img.width(), img.height(), 3);
     for (int y = 0; y < img.height(); ++y)
-        for (int x = 0; x < img.width(); ++x) out.set_rgb(x, y, img.rgb(x, y) * float(exposure));
+        for (int x = 0; x < img.width(); ++x)
+            out.set_rgb(x, y, img.rgb(x, y) * float(exposure));
     return out;
 }
 
@@ -178,7 +181,8 @@ void cross_noise_test(ComparisonRecord& c, const Scene& scene, const RenderResul
     if (test_noisy && other_noisy) {
         variance = tv->second;
         if (!variance.same_shape(ov->second)) return;
-        for (size_t k = 0; k < variance.data().size(); ++k) variance.data()[k] += ov->second.data()[k];
+        for (size_t k = 0; k < variance.data().size(); ++k)
+            variance.data()[k] += ov->second.data()[k];
     } else {
         variance = test_noisy ? tv->second : ov->second;
     }
@@ -212,20 +216,22 @@ void check_coverage(ComparisonRecord& c, const RenderResult& test, const Referen
     int64_t differ = 0;
     const auto& x = a->second.data();
     const auto& y = b->second.data();
-    for (size_t k = 0; k < x.size(); ++k) differ += x[k] != y[k];
+    for (size_t k = 0; k < x.size(); ++k)
+        differ += x[k] != y[k];
     c.metrics["coverage_mismatch"] = double(differ);
     if (differ > 0 && (c.verdict == Verdict::pass || c.verdict == Verdict::warn)) {
         c.verdict = Verdict::fail;
-        c.reason = fmt::format("coverage differs in {} pixel(s): the same rasterization rules must cover the "
-                               "same pixels; {}",
-                               differ, c.reason);
+        c.reason = fmt::format(
+            "coverage differs in {} pixel(s): the same rasterization rules must cover the "
+            "same pixels; {}",
+            differ, c.reason);
     }
 }
 
-void compare_judged(ComparisonRecord& c, const std::optional<ToleranceSpec>& tol, const Image& test, const Image& ref,
-                    const Image& mask, ImageWriter& images, const std::string& prefix,
-                    std::vector<std::string>& notes, const Image* test_variance = nullptr,
-                    const Image* ref_second = nullptr) {
+void compare_judged(ComparisonRecord& c, const std::optional<ToleranceSpec>& tol, const Image& test,
+                    const Image& ref, const Image& mask, ImageWriter& images,
+                    const std::string& prefix, std::vector<std::string>& notes,
+                    const Image* test_variance = nullptr, const Image* ref_second = nullptr) {
     CompareOptions opts;
     opts.mask = mask;
     if (tol) opts.threshold = tol->threshold;
@@ -242,7 +248,8 @@ void compare_judged(ComparisonRecord& c, const std::optional<ToleranceSpec>& tol
     if (ref_second) {
         NoiseTestOptions no;
         no.mask = mask;
-        if (auto nt = two_sample_test(test, test_variance ? *test_variance : Image(), ref, *ref_second, no)) {
+        if (auto nt = two_sample_test(test, test_variance ? *test_variance : Image(), ref,
+                                      *ref_second, no)) {
             cmp->metrics["bias_z"] = nt->bias_z;
             cmp->metrics["fdr_fraction"] = nt->fdr_fraction;
             cmp->metrics["noise_rmse"] = nt->noise_rmse;
@@ -273,15 +280,15 @@ void compare_pair(ComparisonRecord& c, const Scene& scene, const Image& test, co
                   const Image& mask, ImageWriter& images, const std::string& prefix,
                   std::vector<std::string>& notes, const Image* test_variance = nullptr,
                   const Image* ref_second = nullptr) {
-    compare_judged(c, tolerance_for(scene, c.method, c.against), test, ref, mask, images, prefix, notes,
-                   test_variance, ref_second);
+    compare_judged(c, tolerance_for(scene, c.method, c.against), test, ref, mask, images, prefix,
+                   notes, test_variance, ref_second);
 }
 
 /// One [[check.study]] of a scene, after its cells: the plan's truth reference is reused when
 /// the cells rendered it.
 /// The studies of one figure share its first study's truth through `figure_truth`.
-StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const StudySpec& spec, Quality quality,
-                            std::shared_ptr<const StudyTruth>* figure_truth) {
+StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const StudySpec& spec,
+                            Quality quality, std::shared_ptr<const StudyTruth>* figure_truth) {
     StudyRecord rec;
     rec.method = spec.method;
     rec.is_oracle = spec.is_oracle;
@@ -291,9 +298,12 @@ StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const 
     req.method = spec.method;
     req.is_oracle = spec.is_oracle;
     req.quality = quality;
-    for (const auto& v : spec.sweeps) req.sweeps.push_back(v.text);
-    for (const auto& v : spec.sets) req.sets.push_back(v.text);
-    for (const auto& v : spec.truth_sets) req.truth_sets.push_back(v.text);
+    for (const auto& v : spec.sweeps)
+        req.sweeps.push_back(v.text);
+    for (const auto& v : spec.sets)
+        req.sets.push_back(v.text);
+    for (const auto& v : spec.truth_sets)
+        req.truth_sets.push_back(v.text);
     req.repeat = spec.repeat;
     req.seeds = spec.seeds;
     rec.sweep = req.sweeps;
@@ -305,8 +315,10 @@ StudyRecord run_scene_study(const Registry& registry, const SceneWork& w, const 
             plan_truth = &*w.refs[i];
     print_error(fmt::format("study {}: {}\n", w.scene.name, spec.method));
     Expected<StudyOutcome> out = measure_study(registry, w.scene, req, plan_truth, figure_truth);
-    if (!out) rec.error = out.error().format();
-    else rec.outcome = std::move(*out);
+    if (!out)
+        rec.error = out.error().format();
+    else
+        rec.outcome = std::move(*out);
     return rec;
 }
 
@@ -317,7 +329,7 @@ ComparisonRecord study_verdict(const StudySpec& spec, const StudyRecord& rec) {
     ComparisonRecord c;
     c.kind = "study";
     c.method = spec.method;
-    const std::string axis = !spec.expect_axis.empty() ? spec.expect_axis
+    const std::string axis = !spec.expect_axis.empty()  ? spec.expect_axis
                              : rec.outcome.axes.empty() ? std::string()
                                                         : rec.outcome.axes.front();
     const std::string against = spec.expect_against == "time" ? "time" : axis;
@@ -337,18 +349,21 @@ ComparisonRecord study_verdict(const StudySpec& spec, const StudyRecord& rec) {
     for (const StudyFit& f : rec.outcome.fits) {
         if (f.axis != axis || f.against != against) continue;
         ++fits;
-        const std::string where = f.group.empty() ? "" : fmt::format(" [{}]", fmt::join(f.group, " "));
+        const std::string where =
+            f.group.empty() ? "" : fmt::format(" [{}]", fmt::join(f.group, " "));
         if (!f.fit.fitted()) {
             c.verdict = Verdict::fail;
             c.reason += fmt::format("no order{}: {}; ", where, f.fit.reason);
             continue;
         }
-        if (!std::isfinite(c.value) || std::abs(f.fit.order - 0.5 * (lo + hi)) > std::abs(c.value - 0.5 * (lo + hi)))
+        if (!std::isfinite(c.value) ||
+            std::abs(f.fit.order - 0.5 * (lo + hi)) > std::abs(c.value - 0.5 * (lo + hi)))
             c.value = f.fit.order; // the group furthest from the expected range's centre
         const bool inside = f.fit.order >= lo && f.fit.order <= hi;
         if (!inside) c.verdict = Verdict::fail;
-        c.reason += fmt::format("order{} {:.3f} [95%: {:.3f}, {:.3f}] {} [{}, {}]; ", where, f.fit.order, f.fit.lo,
-                                f.fit.hi, inside ? "within" : "OUTSIDE", lo, hi);
+        c.reason +=
+            fmt::format("order{} {:.3f} [95%: {:.3f}, {:.3f}] {} [{}, {}]; ", where, f.fit.order,
+                        f.fit.lo, f.fit.hi, inside ? "within" : "OUTSIDE", lo, hi);
     }
     if (fits == 0) {
         c.verdict = Verdict::error;
@@ -382,7 +397,8 @@ Status check_run_outputs(const SuiteOptions& o, const std::vector<fs::path>& inp
 
 /// Loads and plans every scene (phase 1): a bad scene stops the run before anything is
 /// written. Prints each diagnostic; nullopt when any scene failed or two share a name.
-std::optional<std::vector<SceneWork>> load_scenes(const Registry& registry, const std::vector<fs::path>& files) {
+std::optional<std::vector<SceneWork>> load_scenes(const Registry& registry,
+                                                  const std::vector<fs::path>& files) {
     std::vector<SceneWork> work;
     int load_errors = 0;
     for (const fs::path& f : files) {
@@ -392,7 +408,8 @@ std::optional<std::vector<SceneWork>> load_scenes(const Registry& registry, cons
             ++load_errors;
             continue;
         }
-        Expected<Plan> plan = make_plan(*scene, registry.method_list(), registry.candidates(*scene));
+        Expected<Plan> plan =
+            make_plan(*scene, registry.method_list(), registry.candidates(*scene));
         if (!plan) {
             print_error(plan.error().format());
             ++load_errors;
@@ -424,15 +441,17 @@ std::optional<std::vector<SceneWork>> load_scenes(const Registry& registry, cons
         work.push_back(std::move(w));
     }
     if (load_errors > 0) {
-        std::fprintf(stderr, "crosslight: %d scene(s) failed to load; nothing was run or written\n", load_errors);
+        std::fprintf(stderr, "crosslight: %d scene(s) failed to load; nothing was run or written\n",
+                     load_errors);
         return std::nullopt;
     }
     // Scene names are the keys of goldens, history rows and report anchors: they must be unique.
     for (size_t i = 0; i < work.size(); ++i)
         for (size_t j = 0; j < i; ++j)
             if (work[i].scene.name == work[j].scene.name) {
-                print_error(fmt::format("{}: error: scene name '{}' is also used by {}\n", work[i].record.file,
-                                        work[i].scene.name, work[j].record.file));
+                print_error(fmt::format("{}: error: scene name '{}' is also used by {}\n",
+                                        work[i].record.file, work[i].scene.name,
+                                        work[j].record.file));
                 return std::nullopt;
             }
     return work;
@@ -444,10 +463,11 @@ bool run_render_cell(const Registry& registry, SceneWork& w, size_t index, Image
     RenderRecord& r = w.record.renders[index];
     label = w.scene.name + " " + r.method;
     const Method* m = registry.method(r.method);
-    r.command = fmt::format("crosslight render {} --method {} -o {}.{}.exr", shell_quote(w.record.file), r.method,
-                            w.scene.name, r.method);
+    r.command = fmt::format("crosslight render {} --method {} -o {}.{}.exr",
+                            shell_quote(w.record.file), r.method, w.scene.name, r.method);
     Expected<Options> opts = method_options(w.scene, *m, {});
-    Expected<RenderResult> res = opts ? m->render(w.scene, *opts) : Expected<RenderResult>(opts.error());
+    Expected<RenderResult> res =
+        opts ? m->render(w.scene, *opts) : Expected<RenderResult>(opts.error());
     if (!res) {
         r.error = res.error().format();
         return false;
@@ -472,8 +492,9 @@ bool run_reference_cell(const Registry& registry, SceneWork& w, size_t index, co
     ReferenceRecord& r = w.record.references[index];
     label = w.scene.name + " " + r.oracle;
     const Oracle* o = registry.oracle(r.oracle);
-    r.command = fmt::format("crosslight reference {} --oracle {} --quality {} -o {}.{}.exr",
-                            shell_quote(w.record.file), r.oracle, run.quality, w.scene.name, r.oracle);
+    r.command =
+        fmt::format("crosslight reference {} --oracle {} --quality {} -o {}.{}.exr",
+                    shell_quote(w.record.file), r.oracle, run.quality, w.scene.name, r.oracle);
     const TempPath work_dir(images.root() / "work" / w.scene.name / r.oracle);
     if (Status s = make_folders(work_dir.path()); !s) {
         r.error = s.error().format();
@@ -509,8 +530,10 @@ void run_cells(const Registry& registry, const SuiteOptions& options, const RunR
                std::vector<SceneWork>& work, ImageWriter& images) {
     std::vector<Cell> cells;
     for (size_t s = 0; s < work.size(); ++s) {
-        for (size_t i = 0; i < work[s].record.renders.size(); ++i) cells.push_back({s, true, i});
-        for (size_t i = 0; i < work[s].record.references.size(); ++i) cells.push_back({s, false, i});
+        for (size_t i = 0; i < work[s].record.renders.size(); ++i)
+            cells.push_back({s, true, i});
+        for (size_t i = 0; i < work[s].record.references.size(); ++i)
+            cells.push_back({s, false, i});
     }
     Progress progress(cells.size(), options.progress);
     parallel_jobs(int64_t(cells.size()), options.jobs, [&](int64_t k) {
@@ -519,17 +542,17 @@ void run_cells(const Registry& registry, const SuiteOptions& options, const RunR
         SceneWork& w = work[cell.scene];
         Stopwatch sw;
         std::string label;
-        const bool ok = cell.is_render
-                            ? run_render_cell(registry, w, cell.index, images, label)
-                            : run_reference_cell(registry, w, cell.index, run, options.quality, images, label);
+        const bool ok = cell.is_render ? run_render_cell(registry, w, cell.index, images, label)
+                                       : run_reference_cell(registry, w, cell.index, run,
+                                                            options.quality, images, label);
         progress.done(label, sw.wall_seconds(), ok);
     });
 }
 
 /// One comparison the plan asks for: regression against the golden, method against method, or
 /// method against oracle.
-ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc, ImageWriter& images,
-                                 std::vector<std::string>& notes) {
+ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc,
+                                 ImageWriter& images, std::vector<std::string>& notes) {
     ComparisonRecord c;
     c.method = pc.method;
     c.against = pc.against;
@@ -544,14 +567,16 @@ ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc
         return c;
     }
     const Image& test = w.results[rix].image;
-    const std::string prefix = fmt::format("images/{}/{}-vs-{}", w.scene.name, pc.method, pc.against);
+    const std::string prefix =
+        fmt::format("images/{}/{}-vs-{}", w.scene.name, pc.method, pc.against);
     if (pc.kind == "regression") {
         const fs::path golden = golden_path(w.record.file, w.scene.name, pc.method);
         c.command = fmt::format("crosslight accept {}", shell_quote(w.record.file));
         if (!fs::exists(golden)) {
             c.verdict = Verdict::na;
-            c.reason = fmt::format("no golden yet ({}); `crosslight accept {}` makes the current output the golden",
-                                   golden.string(), shell_quote(w.record.file));
+            c.reason = fmt::format(
+                "no golden yet ({}); `crosslight accept {}` makes the current output the golden",
+                golden.string(), shell_quote(w.record.file));
         } else if (Expected<Image> g = read_image(golden.string()); !g) {
             c.verdict = Verdict::error;
             c.reason = g.error().format();
@@ -563,22 +588,24 @@ ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc
         const auto oi = std::find_if(w.record.renders.begin(), w.record.renders.end(),
                                      [&](const RenderRecord& r) { return r.method == pc.against; });
         const size_t oix = size_t(oi - w.record.renders.begin());
-        c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name, pc.method, w.scene.name,
-                                pc.against);
+        c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name, pc.method,
+                                w.scene.name, pc.against);
         if (oi == w.record.renders.end() || !oi->ok) {
             c.verdict = Verdict::error;
-            c.reason = "render failed: " + (oi == w.record.renders.end() ? std::string("not run") : oi->error);
+            c.reason = "render failed: " +
+                       (oi == w.record.renders.end() ? std::string("not run") : oi->error);
         } else {
             const RenderResult& other = w.results[oix];
             compare_pair(c, w.scene, test, other.image, Image(), images, prefix, notes);
             cross_noise_test(c, w.scene, w.results[rix], other, notes);
         }
     } else {
-        const auto fi = std::find_if(w.record.references.begin(), w.record.references.end(),
-                                     [&](const ReferenceRecord& r) { return r.oracle == pc.against; });
+        const auto fi =
+            std::find_if(w.record.references.begin(), w.record.references.end(),
+                         [&](const ReferenceRecord& r) { return r.oracle == pc.against; });
         const size_t fix = size_t(fi - w.record.references.begin());
-        c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name, pc.method, w.scene.name,
-                                pc.against);
+        c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name, pc.method,
+                                w.scene.name, pc.against);
         if (!fi->ok) {
             c.verdict = Verdict::error;
             c.reason = "oracle error: " + fi->error;
@@ -596,8 +623,9 @@ ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc
 
 /// Calibration: every other oracle against the closed form, where the closed form runs.
 void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::string>& notes) {
-    const auto analytic = std::find_if(w.record.references.begin(), w.record.references.end(),
-                                       [](const ReferenceRecord& r) { return r.oracle == "analytic"; });
+    const auto analytic =
+        std::find_if(w.record.references.begin(), w.record.references.end(),
+                     [](const ReferenceRecord& r) { return r.oracle == "analytic"; });
     if (analytic == w.record.references.end()) return;
     const size_t aix = size_t(analytic - w.record.references.begin());
     for (size_t i = 0; i < w.record.references.size(); ++i) {
@@ -608,7 +636,8 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
         c.against = "analytic";
         c.kind = "calibration";
         c.wall_seconds = r.wall_seconds;
-        c.command = fmt::format("crosslight compare {}.{}.exr {}.analytic.exr", w.scene.name, r.oracle, w.scene.name);
+        c.command = fmt::format("crosslight compare {}.{}.exr {}.analytic.exr", w.scene.name,
+                                r.oracle, w.scene.name);
         if (!r.ok || !analytic->ok) {
             c.verdict = Verdict::error;
             c.reason = "oracle error: " + (r.ok ? analytic->error : r.error);
@@ -617,12 +646,14 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
             const Reference& ref = *w.refs[aix];
             const Reference& orc = *w.refs[i];
             compare_pair(c, w.scene, orc.image, ref.image, ref.mask, images,
-                         fmt::format("images/{}/{}-vs-analytic", w.scene.name, r.oracle), notes, nullptr, nullptr);
+                         fmt::format("images/{}/{}-vs-analytic", w.scene.name, r.oracle), notes,
+                         nullptr, nullptr);
             if (orc.second_seed) {
                 NoiseTestOptions no;
                 no.mask = ref.mask;
                 // Test = analytic, reference = the oracle: its seed difference is the noise.
-                if (auto nt = two_sample_test(ref.image, Image(), orc.image, *orc.second_seed, no)) {
+                if (auto nt =
+                        two_sample_test(ref.image, Image(), orc.image, *orc.second_seed, no)) {
                     c.metrics["bias_z"] = nt->bias_z;
                     c.metrics["fdr_fraction"] = nt->fdr_fraction;
                     c.metrics["noise_rmse"] = nt->noise_rmse;
@@ -640,10 +671,11 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
 /// One metamorphic relation for one renderer: the weighted sum of its images of the derived
 /// scenes against base_weight x its image of the scene (the cell's), with the relation's own
 /// tolerance.
-ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec, const MetamorphicCase& mc,
-                                const std::string& subject, const Image& base,
-                                const std::function<Expected<Image>(const Scene&)>& render, ImageWriter& images,
-                                std::vector<std::string>& notes) {
+ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
+                                const MetamorphicCase& mc, const std::string& subject,
+                                const Image& base,
+                                const std::function<Expected<Image>(const Scene&)>& render,
+                                ImageWriter& images, std::vector<std::string>& notes) {
     ComparisonRecord c;
     c.kind = "metamorphic";
     c.method = subject;
@@ -657,8 +689,8 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
         Expected<Image> im = render(mc.scenes[k]);
         if (!im) {
             c.verdict = Verdict::error;
-            c.reason = fmt::format("the derived scene {} of {} did not render: {}", k + 1, mc.scenes.size(),
-                                   im.error().format());
+            c.reason = fmt::format("the derived scene {} of {} did not render: {}", k + 1,
+                                   mc.scenes.size(), im.error().format());
             return c;
         }
         if (sum.empty()) sum = Image(im->width(), im->height(), im->channels());
@@ -667,7 +699,8 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
     }
     c.wall_seconds = sw.wall_seconds();
     Image expected = base;
-    for (float& v : expected.data()) v = float(mc.base_weight * v);
+    for (float& v : expected.data())
+        v = float(mc.base_weight * v);
     compare_judged(c, tol, sum, expected, Image(), images,
                    fmt::format("images/{}/{}-{}", w.scene.name, subject, spec.relation), notes);
     return c;
@@ -682,8 +715,9 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
         for (size_t i = 0; i < w.record.renders.size(); ++i) {
             const RenderRecord& r = w.record.renders[i];
             const Method* m = registry.method(r.method);
-            const bool listed = !spec.methods || std::find(spec.methods->begin(), spec.methods->end(), r.method) !=
-                                                     spec.methods->end();
+            const bool listed =
+                !spec.methods || std::find(spec.methods->begin(), spec.methods->end(), r.method) !=
+                                     spec.methods->end();
             if (!r.ok || !m || !listed) continue;
             auto render = [&](const Scene& s) -> Expected<Image> {
                 Expected<Options> opt = method_options(s, *m, {});
@@ -692,23 +726,27 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
                 if (!res) return res.error();
                 return std::move(res->image);
             };
-            w.record.comparisons.push_back(judge_relation(w, spec, mc, r.method, w.results[i].image, render, images,
-                                                          notes));
+            w.record.comparisons.push_back(
+                judge_relation(w, spec, mc, r.method, w.results[i].image, render, images, notes));
         }
         for (const std::string& name : spec.oracles) {
-            const auto fi = std::find_if(w.record.references.begin(), w.record.references.end(),
-                                         [&](const ReferenceRecord& r) { return r.oracle == name; });
+            const auto fi =
+                std::find_if(w.record.references.begin(), w.record.references.end(),
+                             [&](const ReferenceRecord& r) { return r.oracle == name; });
             const Oracle* o = registry.oracle(name);
-            if (fi == w.record.references.end() || !fi->ok || !o) continue; // not in the plan, or failed (reported)
+            if (fi == w.record.references.end() || !fi->ok || !o)
+                continue; // not in the plan, or failed (reported)
             const Reference& base = *w.refs[size_t(fi - w.record.references.begin())];
             auto render = [&](const Scene& s) -> Expected<Image> {
-                const TempPath work(images.root() / "work" / w.scene.name / (name + "-metamorphic"));
+                const TempPath work(images.root() / "work" / w.scene.name /
+                                    (name + "-metamorphic"));
                 if (Status st = make_folders(work.path()); !st) return st.error();
                 Expected<Reference> ref = o->render(s, quality, work.path());
                 if (!ref) return ref.error();
                 return std::move(ref->image);
             };
-            w.record.comparisons.push_back(judge_relation(w, spec, mc, name, base.image, render, images, notes));
+            w.record.comparisons.push_back(
+                judge_relation(w, spec, mc, name, base.image, render, images, notes));
         }
     }
 }
@@ -724,15 +762,16 @@ bool study_runs(const SceneWork& w, const StudySpec& spec, Quality quality) {
                        [&](const PlannedMethod& m) { return m.name == spec.method && m.runs; });
 }
 
-void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, std::vector<std::string>& notes,
-                   Quality quality) {
+void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images,
+                   std::vector<std::string>& notes, Quality quality) {
     for (size_t i = 0; i < w.record.renders.size(); ++i) {
         const RenderRecord& r = w.record.renders[i];
         if (!r.ok) continue;
         auto probes = check_probes(w.scene, r.method, w.results[i].image);
         w.record.probes.insert(w.record.probes.end(), probes.begin(), probes.end());
     }
-    for (const PlannedComparison& pc : w.plan.comparisons) w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
+    for (const PlannedComparison& pc : w.plan.comparisons)
+        w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
     calibrate_oracles(w, images, notes);
     check_metamorphic(registry, w, quality, images, notes);
     // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
@@ -740,8 +779,10 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images, 
     for (const StudySpec& spec : w.scene.check.studies) {
         if (!study_runs(w, spec, quality)) continue;
         w.record.studies.push_back(
-            run_scene_study(registry, w, spec, quality, spec.figure.empty() ? nullptr : &figure_truths[spec.figure]));
-        if (spec.expect_order) w.record.comparisons.push_back(study_verdict(spec, w.record.studies.back()));
+            run_scene_study(registry, w, spec, quality,
+                            spec.figure.empty() ? nullptr : &figure_truths[spec.figure]));
+        if (spec.expect_order)
+            w.record.comparisons.push_back(study_verdict(spec, w.record.studies.back()));
     }
     // Failures first, within a scene too.
     std::stable_sort(w.record.comparisons.begin(), w.record.comparisons.end(),
@@ -762,8 +803,8 @@ void distrust_uncalibrated_oracles(RunRecord& run) {
         for (auto& c : s.comparisons)
             if (c.kind == "oracle" && untrusted.count(c.against) &&
                 (c.verdict == Verdict::fail || c.verdict == Verdict::pass)) {
-                c.reason = fmt::format("{} [oracle '{}' is untrusted: it failed calibration on {}]", c.reason,
-                                       c.against, untrusted.at(c.against));
+                c.reason = fmt::format("{} [oracle '{}' is untrusted: it failed calibration on {}]",
+                                       c.reason, c.against, untrusted.at(c.against));
                 if (c.verdict == Verdict::fail) c.verdict = Verdict::warn;
             }
 }
@@ -775,7 +816,8 @@ void distrust_uncalibrated_oracles(RunRecord& run) {
 Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<std::string>& notes,
                StagedFolder& staging) {
     const std::string junit_text = render_junit(run);
-    if (Status s = write_text_atomic(staging.path() / "index.html", render_html(run, notes)); !s) return s;
+    if (Status s = write_text_atomic(staging.path() / "index.html", render_html(run, notes)); !s)
+        return s;
     if (Status s = write_text_atomic(staging.path() / "junit.xml", junit_text); !s) return s;
     std::optional<TempPath> junit;
     if (o.junit) {
@@ -790,14 +832,17 @@ Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<st
     if (!s) {
         Diagnostic d = s.error();
         if (Status undo = remove_history_run(o.history, *id); !undo)
-            d.notes.push_back(fmt::format("the history keeps run {}, which no report shows: {}", *id,
-                                          undo.error().format()));
+            d.notes.push_back(fmt::format("the history keeps run {}, which no report shows: {}",
+                                          *id, undo.error().format()));
         return d;
     }
     if (junit) {
         std::error_code ec;
         fs::rename(junit->path(), *o.junit, ec);
-        if (ec) return io_error(o.junit->string(), "cannot move into place (the report and history are written): " + ec.message());
+        if (ec)
+            return io_error(o.junit->string(),
+                            "cannot move into place (the report and history are written): " +
+                                ec.message());
         junit->release();
     }
     return Ok{};
@@ -805,21 +850,25 @@ Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<st
 
 void print_summary(const RunRecord& run, const SuiteOptions& options) {
     const auto t = run.totals();
-    std::fprintf(stderr, "crosslight validate: %zu scene(s), %d pass, %d warn, %d fail, %d n.a., %d error in %.1f s\n",
-                 run.scenes.size(), t.at("pass"), t.at("warn"), t.at("fail"), t.at("n.a."), t.at("error"),
-                 run.wall_seconds);
+    std::fprintf(stderr,
+                 "crosslight validate: %zu scene(s), %d pass, %d warn, %d fail, %d n.a., %d error "
+                 "in %.1f s\n",
+                 run.scenes.size(), t.at("pass"), t.at("warn"), t.at("fail"), t.at("n.a."),
+                 t.at("error"), run.wall_seconds);
     for (const auto& s : run.scenes) {
         for (const auto& c : s.comparisons)
             if (c.verdict == Verdict::fail || c.verdict == Verdict::error)
-                print_error(fmt::format("  {} {}: {} vs {}: {}\n", verdict_name(c.verdict), s.name, c.method, c.against,
-                                        c.reason));
+                print_error(fmt::format("  {} {}: {} vs {}: {}\n", verdict_name(c.verdict), s.name,
+                                        c.method, c.against, c.reason));
         for (const auto& p : s.probes)
             if (!p.pass)
-                print_error(fmt::format("  fail {}: {} probe ({}, {}): got {:.7g} {:.7g} {:.7g}, expected {:.7g} {:.7g} {:.7g}\n",
-                                        s.name, p.method, p.x, p.y, p.got[0], p.got[1], p.got[2], p.expected[0],
-                                        p.expected[1], p.expected[2]));
+                print_error(fmt::format("  fail {}: {} probe ({}, {}): got {:.7g} {:.7g} {:.7g}, "
+                                        "expected {:.7g} {:.7g} {:.7g}\n",
+                                        s.name, p.method, p.x, p.y, p.got[0], p.got[1], p.got[2],
+                                        p.expected[0], p.expected[1], p.expected[2]));
     }
-    print_error(fmt::format("report: {}\nhistory: {}\n", (fs::absolute(options.out) / "index.html").string(),
+    print_error(fmt::format("report: {}\nhistory: {}\n",
+                            (fs::absolute(options.out) / "index.html").string(),
                             fs::absolute(options.history).string()));
 }
 
@@ -831,10 +880,14 @@ Expected<std::vector<fs::path>> collect_scene_files(const std::vector<fs::path>&
         std::error_code ec;
         if (fs::is_directory(in, ec)) {
             std::vector<fs::path> found;
-            for (auto it = fs::recursive_directory_iterator(in, ec); !ec && it != fs::end(it); it.increment(ec))
-                if (it->is_regular_file() && it->path().extension() == ".toml") found.push_back(it->path());
+            for (auto it = fs::recursive_directory_iterator(in, ec); !ec && it != fs::end(it);
+                 it.increment(ec))
+                if (it->is_regular_file() && it->path().extension() == ".toml")
+                    found.push_back(it->path());
             if (ec) return io_error(in.string(), "cannot list the folder: " + ec.message());
-            if (found.empty()) return make_error(SourceLoc{in.string(), 0, 0}, fmt::format("no scene files in {}", in.string()));
+            if (found.empty())
+                return make_error(SourceLoc{in.string(), 0, 0},
+                                  fmt::format("no scene files in {}", in.string()));
             std::sort(found.begin(), found.end());
             files.insert(files.end(), found.begin(), found.end());
         } else if (fs::is_regular_file(in, ec)) {
@@ -845,8 +898,9 @@ Expected<std::vector<fs::path>> collect_scene_files(const std::vector<fs::path>&
     }
     for (const fs::path& f : files)
         if (!is_valid_utf8(f.string()))
-            return make_error(SourceLoc{f.string(), 0, 0},
-                              "the scene's path is not UTF-8: rename it (reports and JSON carry UTF-8 only)");
+            return make_error(
+                SourceLoc{f.string(), 0, 0},
+                "the scene's path is not UTF-8: rename it (reports and JSON carry UTF-8 only)");
     return files;
 }
 
@@ -869,7 +923,8 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
     };
 
     // 1. Inputs, outputs and scenes: anything wrong stops the run before anything is written.
-    const std::vector<fs::path> inputs = options.inputs.empty() ? std::vector<fs::path>{"scenes"} : options.inputs;
+    const std::vector<fs::path> inputs =
+        options.inputs.empty() ? std::vector<fs::path>{"scenes"} : options.inputs;
     auto files = collect_scene_files(inputs);
     if (!files) return fail(files.error());
     if (Status s = check_run_outputs(options, inputs); !s) return fail(s.error());
@@ -893,9 +948,12 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
     std::error_code ec;
     fs::remove_all(images.root() / "work", ec);
     if (images.failed()) {
-        for (const Diagnostic& d : images.errors()) print_error(d.format());
-        std::fprintf(stderr, "crosslight: the report could not be written; the previous report and the history "
-                             "are unchanged\n");
+        for (const Diagnostic& d : images.errors())
+            print_error(d.format());
+        std::fprintf(
+            stderr,
+            "crosslight: the report could not be written; the previous report and the history "
+            "are unchanged\n");
         return 2;
     }
     distrust_uncalibrated_oracles(run);

@@ -27,8 +27,8 @@ struct SuiteOptions {
 
 /// Scene files named by `inputs`: files as given, folders searched recursively for *.toml
 /// (sorted, so runs list scenes in the same order). A missing input is bad_input.
-Expected<std::vector<std::filesystem::path>> collect_scene_files(
-    const std::vector<std::filesystem::path>& inputs);
+Expected<std::vector<std::filesystem::path>>
+collect_scene_files(const std::vector<std::filesystem::path>& inputs);
 
 /// Where the accepted regression output of a method on a scene lives: beside the scene,
 /// golden/<scene>.<method>.exr.

@@ -80,10 +80,10 @@ TEST(ClosedForms, FurnaceRAD6) {
 /// halving the panel count: the results agree to that).
 double view_factor_by_quadrature(double x0, double x1, double y0, double y1, double h,
                                  int panels = 64) {
-    static constexpr double gx[4] = {0.1834346424956498, 0.5255324099163290,
-                                     0.7966664774136267, 0.9602898564975363};
-    static constexpr double gw[4] = {0.3626837833783620, 0.3137066458778873,
-                                     0.2223810344533745, 0.1012285362903763};
+    static constexpr double gx[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
+                                     0.9602898564975363};
+    static constexpr double gw[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
+                                     0.1012285362903763};
     const double pi = 3.14159265358979323846;
     double sum = 0;
     const double dx = (x1 - x0) / panels, dy = (y1 - y0) / panels;
@@ -93,7 +93,8 @@ double view_factor_by_quadrature(double x0, double x1, double y0, double y1, dou
                 for (int j = 0; j < 8; ++j) {
                     const double u = i < 4 ? -gx[3 - i] : gx[i - 4], wu = gw[i < 4 ? 3 - i : i - 4];
                     const double v = j < 4 ? -gx[3 - j] : gx[j - 4], wv = gw[j < 4 ? 3 - j : j - 4];
-                    const double x = x0 + dx * (a + 0.5 + 0.5 * u), y = y0 + dy * (b + 0.5 + 0.5 * v);
+                    const double x = x0 + dx * (a + 0.5 + 0.5 * u),
+                                 y = y0 + dy * (b + 0.5 + 0.5 * v);
                     const double r2 = x * x + y * y + h * h;
                     sum += wu * wv * 0.25 * dx * dy * h * h / (pi * r2 * r2);
                 }
@@ -119,12 +120,14 @@ TEST(ClosedForms, ParallelRectangleViewFactorMatchesQuadrature) {
     }
     // Published corner values: unit square at unit height, F = atan(1/sqrt 2) / (sqrt(2) pi)
     // = 0.1385316; an infinite quadrant sees a quarter of the hemisphere: F -> 1/4.
-    EXPECT_NEAR(analytic::corner_view_factor(1, 1, 1), std::atan(1 / std::sqrt(2.0)) / (std::sqrt(2.0) * 3.14159265358979323846), 1e-15);
+    EXPECT_NEAR(analytic::corner_view_factor(1, 1, 1),
+                std::atan(1 / std::sqrt(2.0)) / (std::sqrt(2.0) * 3.14159265358979323846), 1e-15);
     EXPECT_NEAR(analytic::corner_view_factor(1e9, 1e9, 1), 0.25, 1e-9);
     // A 1% larger emitter side is visible: the closed form is not flat in its arguments.
     const double f = analytic::parallel_rectangle_view_factor(-0.4, 0.4, -0.25, 0.25, 1.0);
-    EXPECT_GT(std::fabs(analytic::parallel_rectangle_view_factor(-0.404, 0.404, -0.25, 0.25, 1.0) - f),
-              1e3 * view_factor_tol * f);
+    EXPECT_GT(
+        std::fabs(analytic::parallel_rectangle_view_factor(-0.404, 0.404, -0.25, 0.25, 1.0) - f),
+        1e3 * view_factor_tol * f);
 }
 
 // scenes/calibration/area-light.toml built in code: the oracle's image at the probes, whose
@@ -172,7 +175,8 @@ TEST(AnalyticOracle, CameraGridIsThePointSampledProjection) {
         const Reference w = render(wrong);
         int n = 0;
         for (int j = 0; j < 48; ++j)
-            for (int i = 0; i < 64; ++i) n += w.image.rgb(i, j) != r.image.rgb(i, j) ? 1 : 0;
+            for (int i = 0; i < 64; ++i)
+                n += w.image.rgb(i, j) != r.image.rgb(i, j) ? 1 : 0;
         return n;
     };
     Scene shifted = s; // one pixel to the right: the eye and target move by one pixel's width
@@ -184,8 +188,9 @@ TEST(AnalyticOracle, CameraGridIsThePointSampledProjection) {
     Scene wide = s;
     wide.camera.fov = 40 * 1.02;
     EXPECT_GE(changed(wide), 4); // r2's outer column (4 rows) at least
-    Scene horizontal = s; // the vertical fov mistaken for the horizontal one
-    horizontal.camera.fov = 2 * std::atan(std::tan(20 * 3.14159265358979323846 / 180) * 0.75) * 180 / 3.14159265358979323846;
+    Scene horizontal = s;        // the vertical fov mistaken for the horizontal one
+    horizontal.camera.fov = 2 * std::atan(std::tan(20 * 3.14159265358979323846 / 180) * 0.75) *
+                            180 / 3.14159265358979323846;
     EXPECT_GE(changed(horizontal), 20);
 }
 
@@ -335,7 +340,8 @@ TEST(AnalyticOracle, FurnaceIsEmissionOverOneMinusAlbedo) {
     std::get<Quad>(gap.objects[4].shape).u = {1.9, 0, 0}; // narrower than the box's back face
     EXPECT_NE(reason(gap).find("gap"), std::string::npos) << reason(gap);
     Scene outward = furnace();
-    std::swap(std::get<Quad>(outward.objects[0].shape).u, std::get<Quad>(outward.objects[0].shape).v);
+    std::swap(std::get<Quad>(outward.objects[0].shape).u,
+              std::get<Quad>(outward.objects[0].shape).v);
     EXPECT_NE(reason(outward).find("furnace:"), std::string::npos);
     EXPECT_FALSE(reason(outward).empty());
     Scene white = furnace({1.0, 0.4, 0.25});

@@ -85,7 +85,8 @@ inline Scene phong_highlight() {
 }
 
 inline Scene blinn_phong_highlight() {
-    return highlight_scene("blinn-phong-highlight", BlinnPhong{{0.6, 0.5, 0.4}, {0.5, 0.5, 0.5}, 80.0});
+    return highlight_scene("blinn-phong-highlight",
+                           BlinnPhong{{0.6, 0.5, 0.4}, {0.5, 0.5, 0.5}, 80.0});
 }
 
 inline Scene mirror_emitter() {
@@ -167,8 +168,8 @@ struct GridRect {
 };
 
 inline std::vector<GridRect> camera_grid_rects() {
-    return {{10, 14, 8, 11, 2.0, {1.0, 0.2, 0.1}}, {40, 43, 30, 32, 3.5, {0.1, 0.9, 0.3}},
-            {55, 60, 3, 7, 5.0, {0.2, 0.3, 1.2}},  {1, 3, 40, 41, 1.5, {0.7, 0.7, 0.2}},
+    return {{10, 14, 8, 11, 2.0, {1.0, 0.2, 0.1}},  {40, 43, 30, 32, 3.5, {0.1, 0.9, 0.3}},
+            {55, 60, 3, 7, 5.0, {0.2, 0.3, 1.2}},   {1, 3, 40, 41, 1.5, {0.7, 0.7, 0.2}},
             {28, 32, 21, 24, 4.2, {0.5, 0.5, 0.5}}, {60, 63, 44, 46, 2.7, {0.9, 0.1, 0.8}},
             {30, 35, 22, 26, 6.0, {0.3, 0.6, 0.9}}};
 }
@@ -197,7 +198,8 @@ inline Scene camera_grid() {
     int k = 0;
     for (const GridRect& g : camera_grid_rects()) {
         const double x0 = ix(g.i0), x1 = ix(g.i1), y0 = iy(g.j1), y1 = iy(g.j0);
-        const Vec3 c = s.camera.position + (f + r * (0.5 * (x0 + x1)) + u * (0.5 * (y0 + y1))) * g.depth;
+        const Vec3 c =
+            s.camera.position + (f + r * (0.5 * (x0 + x1)) + u * (0.5 * (y0 + y1))) * g.depth;
         const std::string name = "e" + std::to_string(k);
         s.materials.push_back(make_material(name, Lambert{{0, 0, 0}}, g.emission));
         s.objects.push_back(
@@ -234,14 +236,17 @@ inline std::vector<CalibrationCase> sampled_calibration_cases() {
 /// Calibration scenes of the empirical models with an ambient term: pathtrace refuses them
 /// (ambient would count the indirect light twice), so they stay out of calibration_cases().
 inline std::vector<CalibrationCase> highlight_calibration_cases() {
-    return {{"phong_highlight", &phong_highlight, 1e-6}, {"blinn_phong_highlight", &blinn_phong_highlight, 1e-6}};
+    return {{"phong_highlight", &phong_highlight, 1e-6},
+            {"blinn_phong_highlight", &blinn_phong_highlight, 1e-6}};
 }
 
 /// Every calibration file's in-code copy (raytrace_calibration_files_test.cpp).
 inline std::vector<CalibrationCase> all_calibration_cases() {
     auto all = calibration_cases();
-    for (auto& c : sampled_calibration_cases()) all.push_back(c);
-    for (auto& c : highlight_calibration_cases()) all.push_back(c);
+    for (auto& c : sampled_calibration_cases())
+        all.push_back(c);
+    for (auto& c : highlight_calibration_cases())
+        all.push_back(c);
     return all;
 }
 

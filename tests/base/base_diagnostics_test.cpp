@@ -10,11 +10,13 @@
 using namespace cl;
 
 TEST(Diagnostic, FormatHasPositionSourceLineAndCaret) {
-    const auto file = std::filesystem::temp_directory_path() / ("cl-diag-" + std::to_string(::getpid()) + ".toml");
+    const auto file = std::filesystem::temp_directory_path() /
+                      ("cl-diag-" + std::to_string(::getpid()) + ".toml");
     std::ofstream(file) << "first line\nradius = -1.0\n";
     Diagnostic d = make_error(SourceLoc{file.string(), 2, 10}, "radius must be > 0");
     const std::string text = d.format();
-    EXPECT_EQ(text, file.string() + ":2:10: error: radius must be > 0\n    radius = -1.0\n             ^\n");
+    EXPECT_EQ(text, file.string() +
+                        ":2:10: error: radius must be > 0\n    radius = -1.0\n             ^\n");
     std::filesystem::remove(file);
 }
 
@@ -39,8 +41,9 @@ TEST(Expected, HoldsValueOrError) {
 }
 
 TEST(Rng, SameSampleSameNumbersDifferentSampleDifferent) {
-    Rng a = Rng::for_sample(3, 7, 11, 0), b = Rng::for_sample(3, 7, 11, 0), c = Rng::for_sample(3, 7, 12, 0),
-        d = Rng::for_sample(4, 7, 11, 0), e = Rng::for_sample(3, 7, 11, 1);
+    Rng a = Rng::for_sample(3, 7, 11, 0), b = Rng::for_sample(3, 7, 11, 0),
+        c = Rng::for_sample(3, 7, 12, 0), d = Rng::for_sample(4, 7, 11, 0),
+        e = Rng::for_sample(3, 7, 11, 1);
     const uint32_t va = a.next_u32();
     EXPECT_EQ(va, b.next_u32());
     EXPECT_NE(va, c.next_u32());
@@ -67,7 +70,8 @@ TEST(Rng, FloatsInUnitIntervalWithPlausibleMean) {
 // FIPS 180-4 / NIST CSRC example vectors.
 TEST(Sha256, NistVectors) {
     EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-    EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    EXPECT_EQ(sha256_hex("abc"),
+              "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
     EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
               "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
     Sha256 h; // a million 'a', fed in uneven pieces

@@ -1,7 +1,7 @@
 /// cl_bench: the ray tracer's throughput as ratios against peers measured in the same run
-/// (ARCHITECTURE.md "Performance"). Google Benchmark prints each case with a rays/s counter; the custom
-/// main() then prints the ratios, which are the figures that matter (absolute times depend on
-/// the machine). Every case runs on 2 threads (cl::set_thread_count(2), which also caps the TBB
+/// (ARCHITECTURE.md "Performance"). Google Benchmark prints each case with a rays/s counter; the
+/// custom main() then prints the ratios, which are the figures that matter (absolute times depend
+/// on the machine). Every case runs on 2 threads (cl::set_thread_count(2), which also caps the TBB
 /// workers Embree builds and traces with), split into the renderer's 16 x 16 pixel tiles.
 ///
 /// Cases
@@ -43,8 +43,8 @@
 #include "core/raytrace/whitted.h"
 #include "core/scene/tessellate.h"
 #include "oracles/povray/povray.h"
-#include "reports/metrics/metrics.h"
 #include "raster_bench.h"
+#include "reports/metrics/metrics.h"
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -139,8 +139,8 @@ Scene mesh_scene(bool with_light) {
     sp.radius = 1.0;
     sp.segments = sphere_segments;
     s.objects.push_back(mesh_object(tessellate_sphere(sp), "sphere.obj", "grey", 0));
-    s.objects.push_back(
-        mesh_object(tessellate_quad(Quad{{0, 0, 0}, {10, 0, 0}, {0, 0, -10}}), "floor.obj", "grey", 0));
+    s.objects.push_back(mesh_object(tessellate_quad(Quad{{0, 0, 0}, {10, 0, 0}, {0, 0, -10}}),
+                                    "floor.obj", "grey", 0));
     if (with_light) {
         Light l;
         l.name = "key";
@@ -161,15 +161,17 @@ struct BareEmbree {
         rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
         for (const TriangleMesh& m : meshes) {
             RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-            auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
-                g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), m.positions.size()));
+            auto* v = static_cast<float*>(
+                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                        3 * sizeof(float), m.positions.size()));
             for (size_t i = 0; i < m.positions.size(); ++i) {
                 v[3 * i] = m.positions[i].x;
                 v[3 * i + 1] = m.positions[i].y;
                 v[3 * i + 2] = m.positions[i].z;
             }
-            auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-                g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), m.triangle_count()));
+            auto* idx = static_cast<uint32_t*>(
+                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                        3 * sizeof(uint32_t), m.triangle_count()));
             std::copy(m.indices.begin(), m.indices.end(), idx);
             rtcCommitGeometry(g);
             rtcAttachGeometry(scene, g);
@@ -212,13 +214,13 @@ std::vector<DRay> camera_rays(const Scene& s) {
 
 /// Everything the mesh cases share, built once.
 struct MeshFixture {
-    Scene scene;         ///< with the point light
-    Scene scene_unlit;   ///< no lights, black background
+    Scene scene;       ///< with the point light
+    Scene scene_unlit; ///< no lights, black background
     std::unique_ptr<EmbreeScene> ours;
     std::unique_ptr<BareEmbree> bare;
     std::vector<DRay> rays;
     std::vector<RtRay> frays;
-    std::vector<RtRay> shadow;         ///< per pixel
+    std::vector<RtRay> shadow; ///< per pixel
     std::vector<unsigned char> has_shadow;
     int64_t shadow_count = 0;
     int64_t triangles = 0;
@@ -366,7 +368,8 @@ void BM_EmbreeBare_Intersect16(benchmark::State& state) {
                     for (int k = 0; k < 16; ++k) {
                         const int x = bx + (k & 3), y = by + (k >> 2);
                         valid[k] = (x < x1 && y < y1) ? -1 : 0;
-                        const RtRay& r = f.frays[size_t(std::min(y, H - 1)) * W + std::min(x, W - 1)];
+                        const RtRay& r =
+                            f.frays[size_t(std::min(y, H - 1)) * W + std::min(x, W - 1)];
                         set_lane(p.ray, k, r);
                         p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                         p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
@@ -631,7 +634,8 @@ void BM_Ours_ShadowRays16(benchmark::State& state) {
 
 // ---- POV-Ray peer ---------------------------------------------------------------------------
 
-/// The peer scene of ARCHITECTURE.md "Performance": 3 spheres + a plane, one point light, 512^2, no AA.
+/// The peer scene of ARCHITECTURE.md "Performance": 3 spheres + a plane, one point light, 512^2, no
+/// AA.
 Scene whitted_scene() {
     Scene s;
     s.name = "bench-whitted";
@@ -662,7 +666,8 @@ std::optional<double> parse_trace_time(const std::string& text) {
     std::smatch m;
     if (std::regex_search(text, m, std::regex(R"(\(\s*([0-9.]+)\s*seconds\s*\))")))
         return std::stod(m[1]);
-    if (std::regex_search(text, m, std::regex(R"(([0-9]+)\s*hours\s*([0-9]+)\s*minutes\s*([0-9.]+)\s*seconds)")))
+    if (std::regex_search(
+            text, m, std::regex(R"(([0-9]+)\s*hours\s*([0-9]+)\s*minutes\s*([0-9.]+)\s*seconds)")))
         return std::stod(m[1]) * 3600 + std::stod(m[2]) * 60 + std::stod(m[3]);
     return std::nullopt;
 }
@@ -718,7 +723,8 @@ void BM_Povray_Whitted(benchmark::State& state) {
             return;
         }
         const auto it = r->provenance.settings.find("trace_time");
-        const auto t = it == r->provenance.settings.end() ? std::nullopt : parse_trace_time(it->second);
+        const auto t =
+            it == r->provenance.settings.end() ? std::nullopt : parse_trace_time(it->second);
         if (!t) {
             state.SkipWithError("povray's log has no parsable Trace Time");
             return;
@@ -738,8 +744,10 @@ void BM_Povray_Whitted(benchmark::State& state) {
     std::optional<double> pov_cpu;
     {
         std::smatch m;
-        if (std::regex_search(ref->provenance.log, m,
-                              std::regex(R"(Trace Time:[^\n]*\n\s*using \d+ thread\(s\) with ([0-9.]+) CPU-seconds)")))
+        if (std::regex_search(
+                ref->provenance.log, m,
+                std::regex(
+                    R"(Trace Time:[^\n]*\n\s*using \d+ thread\(s\) with ([0-9.]+) CPU-seconds)")))
             pov_cpu = std::stod(m[1]);
     }
 
@@ -750,23 +758,25 @@ void BM_Povray_Whitted(benchmark::State& state) {
         "  {}\n"
         "  ours: render() wall {:.4f} s (min of {} runs, incl. BVH build + AOVs), {:.0f} camera + "
         "{:.0f} shadow rays = {:.2f} Mrays/s\n"
-        "  POV : Trace Time {:.4f} s (min of 3; POV process wall {:.2f} s incl. start-up), {:.0f} rays = "
+        "  POV : Trace Time {:.4f} s (min of 3; POV process wall {:.2f} s incl. start-up), {:.0f} "
+        "rays = "
         "{:.2f} Mrays/s{}\n"
-        "  speed ratio ours/POV (POV trace time / our render time): {:.2f}x   [ARCHITECTURE.md target >= 4x]\n",
+        "  speed ratio ours/POV (POV trace time / our render time): {:.2f}x   [ARCHITECTURE.md "
+        "target >= 4x]\n",
         version, ours_best, state.iterations(), ours.counters["rays_camera"],
-        ours.counters["rays_shadow"], our_rays / ours_best * 1e-6, pov_best,
-        pov_wall, pov_ray_count, pov_ray_count / pov_best * 1e-6,
+        ours.counters["rays_shadow"], our_rays / ours_best * 1e-6, pov_best, pov_wall,
+        pov_ray_count, pov_ray_count / pov_best * 1e-6,
         pov_rays && pov_shadow ? fmt::format(" (from POV's log: {:.0f} rays + {:.0f} shadow tests)",
                                              *pov_rays, *pov_shadow)
                                : " (POV log had no ray counts: our count used)",
         pov_best / ours_best);
     if (cmp) {
         const auto& m = cmp->metrics;
-        note += fmt::format("  image agreement ours vs POV (compare_images defaults: rel_floor 0.01, "
-                            "threshold 1%): max_rel {:.4g}, fraction_over {:.4g}, mean_rel {:.4g}, "
-                            "rmse {:.4g}, gain {:.5f}\n",
-                            m.at("max_rel"), m.at("fraction_over"), m.at("mean_rel"), m.at("rmse"),
-                            cmp->gain);
+        note += fmt::format(
+            "  image agreement ours vs POV (compare_images defaults: rel_floor 0.01, "
+            "threshold 1%): max_rel {:.4g}, fraction_over {:.4g}, mean_rel {:.4g}, "
+            "rmse {:.4g}, gain {:.5f}\n",
+            m.at("max_rel"), m.at("fraction_over"), m.at("mean_rel"), m.at("rmse"), cmp->gain);
         state.counters["max_rel"] = m.at("max_rel");
         state.counters["fraction_over"] = m.at("fraction_over");
     } else {
@@ -775,8 +785,9 @@ void BM_Povray_Whitted(benchmark::State& state) {
     if (pov_cpu && ours_cpu > 0) {
         g_cpu_rate["Ours_Whitted"] = our_rays / ours_cpu;
         g_cpu_rate["Povray_Whitted"] = pov_ray_count / *pov_cpu;
-        note += fmt::format("  CPU time: ours {:.4f} CPU-s, POV trace {:.4f} CPU-s (its log): ratio {:.2f}x\n",
-                            ours_cpu, *pov_cpu, *pov_cpu / ours_cpu);
+        note += fmt::format(
+            "  CPU time: ours {:.4f} CPU-s, POV trace {:.4f} CPU-s (its log): ratio {:.2f}x\n",
+            ours_cpu, *pov_cpu, *pov_cpu / ours_cpu);
     } else {
         note += "  CPU time: POV's log has no trace CPU-seconds\n";
     }
@@ -786,18 +797,66 @@ void BM_Povray_Whitted(benchmark::State& state) {
     state.counters["speed_ratio"] = pov_best / ours_best;
 }
 
-BENCHMARK(BM_EmbreeBare_Intersect1)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_EmbreeBare_Intersect16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_Intersect)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_Intersect16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_PrimaryRays16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_ShadowRays16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_PrimaryRays)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_RenderNoLights)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_EmbreeBare_Occluded1)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_EmbreeBare_Occluded16)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Ours_ShadowRays)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->DisplayAggregatesOnly(true);
-BENCHMARK(BM_Povray_Whitted)->Iterations(5)->Repetitions(1)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EmbreeBare_Intersect1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_EmbreeBare_Intersect16)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_Intersect)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_Intersect16)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_PrimaryRays16)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_ShadowRays16)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_PrimaryRays)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_RenderNoLights)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_EmbreeBare_Occluded1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_EmbreeBare_Occluded16)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Ours_ShadowRays)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->DisplayAggregatesOnly(true);
+BENCHMARK(BM_Povray_Whitted)
+    ->Iterations(5)
+    ->Repetitions(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 /// The console output, plus the median over repetitions of each case's counters for the summary
 /// (a case run once, e.g. under a filter with --benchmark_repetitions=1, keeps its one run).
@@ -812,7 +871,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
             const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
             const bool single = r.run_type == Run::RT_Iteration;
             if (!median && !(single && !m_median.count(name))) continue;
-            if (auto it = r.counters.find("rays/s"); it != r.counters.end()) g_rate[name] = it->second.value;
+            if (auto it = r.counters.find("rays/s"); it != r.counters.end())
+                g_rate[name] = it->second.value;
             if (auto it = r.counters.find("rays/cpu_s"); it != r.counters.end())
                 g_cpu_rate[name] = it->second.value;
             if (median) m_median.insert(name);
@@ -825,7 +885,8 @@ class SummaryReporter : public benchmark::ConsoleReporter {
 
 /// num / den (den2: the faster of den and den2), per wall second and per CPU second.
 void ratio(const char* label, const char* num, const char* den, const char* den2 = nullptr) {
-    auto pick = [&](const std::map<std::string, double>& m, std::string& which) -> std::optional<double> {
+    auto pick = [&](const std::map<std::string, double>& m,
+                    std::string& which) -> std::optional<double> {
         const auto n = m.find(num);
         auto d = m.find(den);
         if (den2) {
@@ -847,15 +908,18 @@ void ratio(const char* label, const char* num, const char* den, const char* den2
 }
 
 void print_summary() {
-    std::printf("\n==== cl_bench summary: %d threads (cl::set_thread_count), ratios, not absolute times ====\n",
+    std::printf("\n==== cl_bench summary: %d threads (cl::set_thread_count), ratios, not absolute "
+                "times ====\n",
                 thread_count());
-    std::printf("Mrays per wall second (median of repetitions) | Mrays per process-CPU second (both threads):\n");
+    std::printf("Mrays per wall second (median of repetitions) | Mrays per process-CPU second "
+                "(both threads):\n");
     for (const auto& [k, v] : g_rate) {
         const auto c = g_cpu_rate.find(k);
         std::printf("  %-28s %8.2f | %8.2f\n", k.c_str(), v * 1e-6,
                     c == g_cpu_rate.end() ? NAN : c->second * 1e-6);
     }
-    std::printf("primary rays, %lld triangles, %dx%d:\n", static_cast<long long>(g_triangles), W, H);
+    std::printf("primary rays, %lld triangles, %dx%d:\n", static_cast<long long>(g_triangles), W,
+                H);
     ratio("ours(intersect+surface) / bare Intersect1", "Ours_PrimaryRays", "EmbreeBare_Intersect1");
     ratio("ours(intersect+surface) / best bare API", "Ours_PrimaryRays", "EmbreeBare_Intersect1",
           "EmbreeBare_Intersect16");
@@ -869,14 +933,16 @@ void print_summary() {
     ratio("ours(full render, no lights) / best bare API", "Ours_RenderNoLights",
           "EmbreeBare_Intersect1", "EmbreeBare_Intersect16");
     ratio("bare Intersect16 / bare Intersect1", "EmbreeBare_Intersect16", "EmbreeBare_Intersect1");
-    std::printf("shadow rays (%lld rays toward one point light):\n", static_cast<long long>(g_shadow_rays));
+    std::printf("shadow rays (%lld rays toward one point light):\n",
+                static_cast<long long>(g_shadow_rays));
     ratio("ours occluded / bare Occluded1", "Ours_ShadowRays", "EmbreeBare_Occluded1");
     ratio("ours occluded / best bare API", "Ours_ShadowRays", "EmbreeBare_Occluded1",
           "EmbreeBare_Occluded16");
     ratio("ours packets(occluded16) / bare Occluded16", "Ours_ShadowRays16",
           "EmbreeBare_Occluded16");
-    std::printf("POV-Ray peer (3 Lambert spheres + floor quad, point light, 512^2, 1 ray/pixel):\n%s",
-                g_note.count("povray") ? g_note["povray"].c_str() : "  n/a (case not run)\n");
+    std::printf(
+        "POV-Ray peer (3 Lambert spheres + floor quad, point light, 512^2, 1 ray/pixel):\n%s",
+        g_note.count("povray") ? g_note["povray"].c_str() : "  n/a (case not run)\n");
     cl::bench::print_raster_summary();
 }
 
@@ -890,7 +956,8 @@ int main(int argc, char** argv) {
     static char interleave[] = "--benchmark_enable_random_interleaving=true";
     bool chosen = false;
     for (int i = 1; i < argc; ++i)
-        chosen = chosen || std::string(argv[i]).rfind("--benchmark_enable_random_interleaving", 0) == 0;
+        chosen =
+            chosen || std::string(argv[i]).rfind("--benchmark_enable_random_interleaving", 0) == 0;
     if (!chosen) args.push_back(interleave);
     int n = int(args.size());
     benchmark::Initialize(&n, args.data());

@@ -20,7 +20,9 @@ namespace {
 
 using cl::cli_test::slurp;
 
-void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+void spit(const fs::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+}
 
 using cl::cli_test::Result;
 
@@ -31,7 +33,9 @@ class Scratch : public cl::cli_test::Scratch {
     Scratch() : cl::cli_test::Scratch(Flags::given_flags) {}
     fs::path cache() const { return dir() / "cache"; }
 
-    Result cache_verb(const std::string& args) const { return crosslight("--cache cache cache " + args); }
+    Result cache_verb(const std::string& args) const {
+        return crosslight("--cache cache cache " + args);
+    }
 
     /// Stores a small synthetic reference; returns its entry folder.
     fs::path store(const std::string& oracle, const std::string& seed) const {
@@ -50,13 +54,18 @@ class Scratch : public cl::cli_test::Scratch {
 /// Ages a file or folder by `hours`.
 void age(const fs::path& p, double hours) {
     fs::last_write_time(p, fs::file_time_type::clock::now() -
-                               std::chrono::duration_cast<fs::file_time_type::duration>(std::chrono::duration<double>(hours * 3600.0)));
+                               std::chrono::duration_cast<fs::file_time_type::duration>(
+                                   std::chrono::duration<double>(hours * 3600.0)));
 }
 
 /// Makes an entry bad: its image replaced by other (valid-looking) bytes.
-void damage(const fs::path& entry) { spit(entry / "image.exr", "not the stored image"); }
+void damage(const fs::path& entry) {
+    spit(entry / "image.exr", "not the stored image");
+}
 
-std::string key_of(const fs::path& entry) { return entry.filename().string(); }
+std::string key_of(const fs::path& entry) {
+    return entry.filename().string();
+}
 
 } // namespace
 
@@ -71,14 +80,17 @@ TEST(CacheVerb, VerifyPassesOnAGoodCache) {
 
 TEST(CacheVerb, VerifyPrintsOneLinePerBadEntryAndExitsOne) {
     Scratch s;
-    const fs::path good = s.store("povray", "a"), bad = s.store("povray", "b"), unkeyed = s.store("cycles", "c");
+    const fs::path good = s.store("povray", "a"), bad = s.store("povray", "b"),
+                   unkeyed = s.store("cycles", "c");
     damage(bad);
-    fs::rename(unkeyed, unkeyed.parent_path() / std::string(64, 'f')); // folder name no longer its key
+    fs::rename(unkeyed,
+               unkeyed.parent_path() / std::string(64, 'f')); // folder name no longer its key
     const Result r = s.cache_verb("verify");
     EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_NE(r.err.find("bad povray/" + key_of(bad) + ": image.exr: "), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("bad cycles/" + std::string(64, 'f') + ": provenance.json: key " + key_of(unkeyed) +
-                         " is not the folder's name"),
+    EXPECT_NE(r.err.find("bad povray/" + key_of(bad) + ": image.exr: "), std::string::npos)
+        << r.err;
+    EXPECT_NE(r.err.find("bad cycles/" + std::string(64, 'f') + ": provenance.json: key " +
+                         key_of(unkeyed) + " is not the folder's name"),
               std::string::npos)
         << r.err;
     EXPECT_EQ(r.err.find(key_of(good)), std::string::npos) << r.err;
@@ -108,12 +120,14 @@ TEST(CacheVerb, EntriesWithoutHashesAreReportedAndPruned) {
 
 TEST(CacheVerb, PruneRemovesOnlyBadEntriesAndSaysWhatItFreed) {
     Scratch s;
-    const fs::path good = s.store("povray", "a"), bad = s.store("povray", "b"), no_provenance = s.store("cycles", "c");
+    const fs::path good = s.store("povray", "a"), bad = s.store("povray", "b"),
+                   no_provenance = s.store("cycles", "c");
     damage(bad);
     fs::remove(no_provenance / "provenance.json");
-    const uintmax_t bytes = fs::file_size(bad / "image.exr") + fs::file_size(bad / "second_seed.exr") +
-                            fs::file_size(bad / "provenance.json") + fs::file_size(no_provenance / "image.exr") +
-                            fs::file_size(no_provenance / "second_seed.exr");
+    const uintmax_t bytes =
+        fs::file_size(bad / "image.exr") + fs::file_size(bad / "second_seed.exr") +
+        fs::file_size(bad / "provenance.json") + fs::file_size(no_provenance / "image.exr") +
+        fs::file_size(no_provenance / "second_seed.exr");
     const Result r = s.cache_verb("prune --json");
     EXPECT_EQ(r.code, 0) << r.err;
     const auto doc = nlohmann::json::parse(r.out);
@@ -126,7 +140,9 @@ TEST(CacheVerb, PruneRemovesOnlyBadEntriesAndSaysWhatItFreed) {
     damage(good);
     const Result h = s.cache_verb("prune --bad");
     EXPECT_EQ(h.code, 0) << h.err;
-    EXPECT_NE(h.err.find("removed povray/" + key_of(good) + " (bad: image.exr: "), std::string::npos) << h.err;
+    EXPECT_NE(h.err.find("removed povray/" + key_of(good) + " (bad: image.exr: "),
+              std::string::npos)
+        << h.err;
     EXPECT_NE(h.err.find("removed 1, freed"), std::string::npos) << h.err;
     EXPECT_EQ(s.cache_verb("verify").code, 0);
 }
@@ -139,13 +155,15 @@ TEST(CacheVerb, PruneNeverRemovesWhatCrosslightDidNotWrite) {
     fs::create_directories(s.cache() / "povray" / "photos");
     spit(s.cache() / "povray" / "photos" / "image.exr", "mine");
     spit(s.cache() / "README", "mine");
-    const fs::path fake_key = s.cache() / "povray" / std::string(64, 'e'); // key-named, but holds a foreign file
+    const fs::path fake_key =
+        s.cache() / "povray" / std::string(64, 'e'); // key-named, but holds a foreign file
     fs::create_directories(fake_key);
     spit(fake_key / "thesis.tex", "mine");
     const Result r = s.cache_verb("prune --all");
     EXPECT_EQ(r.code, 1) << r.err; // asked to remove entries it could not: not a success
     EXPECT_NE(r.err.find("left povray/" + key_of(bad)), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("my-notes.txt, which crosslight does not write"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("my-notes.txt, which crosslight does not write"), std::string::npos)
+        << r.err;
     EXPECT_TRUE(fs::exists(bad / "my-notes.txt"));
     EXPECT_TRUE(fs::exists(bad / "image.exr"));
     EXPECT_TRUE(fs::exists(s.cache() / "povray" / "photos" / "image.exr"));

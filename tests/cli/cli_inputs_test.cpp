@@ -37,7 +37,8 @@ void write_text(const fs::path& p, const std::string& text) {
 std::string position_of(const fs::path& file, const std::string& text, const std::string& needle) {
     const size_t at = text.find(needle);
     if (at == std::string::npos) return "<" + needle + " not in the scene>";
-    const size_t line_start = text.rfind('\n', at) == std::string::npos ? 0 : text.rfind('\n', at) + 1;
+    const size_t line_start =
+        text.rfind('\n', at) == std::string::npos ? 0 : text.rfind('\n', at) + 1;
     const long line = std::count(text.begin(), text.begin() + long(at), '\n') + 1;
     return file.string() + ":" + std::to_string(line) + ":" + std::to_string(at - line_start + 1) +
            ": error: ";
@@ -102,13 +103,15 @@ TEST(HostileInputs, HugeTextureHeaderStopsEveryVerbAtTheTexture) {
     const std::string text = slurp(k_source / "scenes/calibration/texture-nearest.toml");
     const fs::path scene = s / "scene/texture-nearest.toml";
     write_text(scene, text);
-    fs::copy_file(k_corpus / "textures/header_65535x65535.png", s / "scene/textures/texture-grid.png");
+    fs::copy_file(k_corpus / "textures/header_65535x65535.png",
+                  s / "scene/textures/texture-grid.png");
     const std::string at = position_of(scene, text, "\"textures/texture-grid.png\"");
     const std::string message = "texture 'textures/texture-grid.png' is 65535 x 65535 texels";
     for (const std::string verb : {"plan", "render --method raytrace -o out.exr",
                                    "validate --out rep --history h.sqlite --no-progress"}) {
-        const std::string args = verb.substr(0, verb.find(' ')) + " '" + scene.string() + "'" +
-                                 (verb.find(' ') == std::string::npos ? "" : verb.substr(verb.find(' ')));
+        const std::string args =
+            verb.substr(0, verb.find(' ')) + " '" + scene.string() + "'" +
+            (verb.find(' ') == std::string::npos ? "" : verb.substr(verb.find(' ')));
         const Result r = s.crosslight(args);
         EXPECT_EQ(r.code, 2) << verb << "\n" << r.err;
         EXPECT_EQ(r.err.rfind(at, 0), 0u) << verb << ": expected " << at << "\n" << r.err;
@@ -184,7 +187,8 @@ TEST(HostileInputs, PlanRejectsTheIssuesCorpusScenesAtTheirPosition) {
         ASSERT_TRUE(std::regex_search(first, m, std::regex(R"(expect:\s*(\d+):(\d+):)"))) << scene;
         const Result r = s.crosslight("plan '" + scene.string() + "'");
         EXPECT_EQ(r.code, 2) << scene << "\n" << r.err;
-        const std::string prefix = scene.string() + ":" + m[1].str() + ":" + m[2].str() + ": error: ";
+        const std::string prefix =
+            scene.string() + ":" + m[1].str() + ":" + m[2].str() + ": error: ";
         EXPECT_EQ(r.err.rfind(prefix, 0), 0u) << "expected " << prefix << "\n" << r.err;
     }
 }
@@ -215,7 +219,8 @@ TEST(HostileInputs, PerPixelSampleKnobsAreBoundedByTheWorkLimit) {
 
     const fs::path scene = s / "scenes/textured.toml";
     const std::string text =
-        replaced(k_textured, "oracles = []\n", "oracles = []\n[check.settings.raytrace]\nsamples = 20000000\n");
+        replaced(k_textured, "oracles = []\n",
+                 "oracles = []\n[check.settings.raytrace]\nsamples = 20000000\n");
     write_text(scene, text);
     const std::string at = position_of(fs::path("scenes/textured.toml"), text, "20000000");
     for (const std::string verb : {"plan scenes/textured.toml",
@@ -255,7 +260,8 @@ TEST(HostileInputs, CompareSeesAnOffsetDataWindow) {
     const Result shifted = s.crosslight("compare b.exr a.exr --metric max_abs --max 0");
     EXPECT_EQ(shifted.code, 1) << shifted.err;
     std::smatch m;
-    ASSERT_TRUE(std::regex_search(shifted.err, m, std::regex(R"(max_abs = ([0-9.eE+-]+))"))) << shifted.err;
+    ASSERT_TRUE(std::regex_search(shifted.err, m, std::regex(R"(max_abs = ([0-9.eE+-]+))")))
+        << shifted.err;
     // Columns 0..4 of b are the zero fill: the largest difference is a's green in the bottom
     // row, 7/8 (the shifted columns differ by 5/16 in red).
     EXPECT_EQ(std::stod(m[1]), 0.875) << shifted.err;

@@ -12,8 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
-#include <sstream>
 #include <regex>
+#include <sstream>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -34,7 +34,8 @@ const char* const k_mirror = "rt-10c-mirror-sphere-invisible.toml";
 fs::path copy_cases(const Scratch& s) {
     const fs::path dst = s / "stress";
     fs::create_directories(dst);
-    for (const char* f : {k_planet, k_mirror}) fs::copy_file(k_stress / f, dst / f);
+    for (const char* f : {k_planet, k_mirror})
+        fs::copy_file(k_stress / f, dst / f);
     return dst;
 }
 
@@ -50,13 +51,15 @@ void perturb_probes(const fs::path& scene) {
         const double tol = std::stod((*it)[2].str());
         std::string values = (*it)[1].str(), scaled;
         const std::regex number(R"([0-9.e+-]+)");
-        for (auto n = std::sregex_iterator(values.begin(), values.end(), number); n != std::sregex_iterator(); ++n)
-        {
+        for (auto n = std::sregex_iterator(values.begin(), values.end(), number);
+             n != std::sregex_iterator(); ++n) {
             std::ostringstream v;
-            v << std::setprecision(17) << std::stod(n->str()) * (1 + 2 * tol); // to_string keeps 6 digits only
+            v << std::setprecision(17)
+              << std::stod(n->str()) * (1 + 2 * tol); // to_string keeps 6 digits only
             scaled += (scaled.empty() ? "" : ", ") + v.str();
         }
-        out += text.substr(last, it->position() - last) + "value = [" + scaled + "]\nrel_tol = " + (*it)[2].str();
+        out += text.substr(last, it->position() - last) + "value = [" + scaled +
+               "]\nrel_tol = " + (*it)[2].str();
         last = it->position() + it->length();
     }
     std::ofstream(scene) << out + text.substr(last);

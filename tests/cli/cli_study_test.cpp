@@ -38,7 +38,8 @@ const nlohmann::json* find_study(const nlohmann::json& scene, const std::string&
 TEST(StudyAtlas, CornellFigurePutsEveryRendererOnOneTruth) {
     Scratch s;
     copy_scenes(s, "studies");
-    const Result r = s.crosslight("validate scenes/studies/cornell-gi.toml --out rep --no-progress");
+    const Result r =
+        s.crosslight("validate scenes/studies/cornell-gi.toml --out rep --no-progress");
     ASSERT_LE(r.code, 1) << r.err;
     const auto j = nlohmann::json::parse(slurp(s / "rep/results.json"));
     const auto& scene = j["scenes"][0];
@@ -53,7 +54,8 @@ TEST(StudyAtlas, CornellFigurePutsEveryRendererOnOneTruth) {
         const nlohmann::json* st = find_study(scene, oracle);
         ASSERT_NE(st, nullptr) << oracle;
         EXPECT_EQ((*st)["subject"], "oracle");
-        EXPECT_NE((*st)["clock"].get<std::string>().find("own render clock"), std::string::npos) << (*st)["clock"];
+        EXPECT_NE((*st)["clock"].get<std::string>().find("own render clock"), std::string::npos)
+            << (*st)["clock"];
         for (const auto& p : (*st)["points"]) {
             EXPECT_EQ(p["error"], "") << p.dump();
             EXPECT_GT(p["rmse"].get<double>(), 0.0);
@@ -100,7 +102,8 @@ TEST(StudyAtlas, SoftShadowOrderFailsWhenTheSamplerLosesItsStratification) {
                   nlohmann::json({"raytrace", "pathtrace", "raster"}));
     }
     text = slurp(f);
-    replace_once(text, "sweep = [\"spp=4,16,64\"]", "sweep = [\"spp=4,16,64\"]\nset = [\"sampler=random\"]");
+    replace_once(text, "sweep = [\"spp=4,16,64\"]",
+                 "sweep = [\"spp=4,16,64\"]\nset = [\"sampler=random\"]");
     std::ofstream(f) << text;
     const Result r = s.crosslight("validate --out bad" + only);
     EXPECT_EQ(r.code, 1) << r.err;
@@ -115,14 +118,16 @@ TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
     const fs::path dir = copy_scenes(s, "studies");
     {
         const Result r =
-            s.crosslight("validate --out good --no-progress scenes/studies/shadow-map.toml scenes/studies/aa-edges.toml");
+            s.crosslight("validate --out good --no-progress scenes/studies/shadow-map.toml "
+                         "scenes/studies/aa-edges.toml");
         ASSERT_EQ(r.code, 0) << r.err;
     }
     const fs::path f = dir / "shadow-map.toml";
     std::string text = slurp(f);
     replace_once(text, "\"bias=slope,normal\"", "\"bias=constant\"");
     std::ofstream(f) << text;
-    const Result r = s.crosslight("validate --out bad --no-progress scenes/studies/shadow-map.toml");
+    const Result r =
+        s.crosslight("validate --out bad --no-progress scenes/studies/shadow-map.toml");
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("flat"), std::string::npos) << r.err;
     // The anti-aliasing order fails when its truth is too coarse to resolve the edges it
@@ -131,7 +136,8 @@ TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
     text = slurp(aa);
     replace_once(text, "truth_set = [\"samples=256\"]", "truth_set = [\"samples=4\"]");
     std::ofstream(aa) << text;
-    const Result coarse = s.crosslight("validate --out coarse --no-progress scenes/studies/aa-edges.toml");
+    const Result coarse =
+        s.crosslight("validate --out coarse --no-progress scenes/studies/aa-edges.toml");
     EXPECT_EQ(coarse.code, 1) << coarse.err;
 }
 
@@ -140,17 +146,23 @@ TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
 TEST(StudyCli, OracleStudyTimesTheToolsOwnRenderClock) {
     Scratch s;
     copy_scenes(s, "studies");
-    // The truth is POV-Ray's own at a larger count: the plan's (Cycles at full) would cost a minute.
-    const Result r = s.crosslight("study scenes/studies/cornell-gi.toml --oracle povray --sweep count=20,40 "
-                                  "--truth-set count=100 --repeat 1 --out st --json");
+    // The truth is POV-Ray's own at a larger count: the plan's (Cycles at full) would cost a
+    // minute.
+    const Result r =
+        s.crosslight("study scenes/studies/cornell-gi.toml --oracle povray --sweep count=20,40 "
+                     "--truth-set count=100 --repeat 1 --out st --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
-    EXPECT_NE(j["clock"].get<std::string>().find("povray's own render clock"), std::string::npos) << j["clock"];
+    EXPECT_NE(j["clock"].get<std::string>().find("povray's own render clock"), std::string::npos)
+        << j["clock"];
     ASSERT_EQ(j["points"].size(), 2u);
-    for (const auto& p : j["points"]) EXPECT_GT(p["seconds"]["median"].get<double>(), 0.0) << p.dump();
-    EXPECT_FALSE(fs::exists(s / ".cache/povray")) << "a study's oracle renders must not come from or go to the cache";
-    const Result both = s.crosslight("study scenes/studies/cornell-gi.toml --method pathtrace --oracle povray "
-                                     "--sweep spp=4,16 --out st2");
+    for (const auto& p : j["points"])
+        EXPECT_GT(p["seconds"]["median"].get<double>(), 0.0) << p.dump();
+    EXPECT_FALSE(fs::exists(s / ".cache/povray"))
+        << "a study's oracle renders must not come from or go to the cache";
+    const Result both =
+        s.crosslight("study scenes/studies/cornell-gi.toml --method pathtrace --oracle povray "
+                     "--sweep spp=4,16 --out st2");
     EXPECT_EQ(both.code, 2) << both.err;
     EXPECT_FALSE(fs::exists(s / "st2"));
 }

@@ -21,8 +21,8 @@
 #include <map>
 #include <optional>
 #include <regex>
-#include <sstream>
 #include <set>
+#include <sstream>
 #include <string>
 #include <sys/mount.h>
 #include <sys/wait.h>
@@ -33,9 +33,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using cl::cli_test::copy_scenes;
 using cl::cli_test::Result;
 using cl::cli_test::Scratch;
-using cl::cli_test::copy_scenes;
 using cl::cli_test::slurp;
 
 const fs::path k_source = CL_SOURCE_DIR;
@@ -57,7 +57,8 @@ Expectation expectation_of(const fs::path& file) {
         e.line = std::stoi(m[1]);
         e.col = std::stoi(m[2]);
         e.message = m[3];
-        while (!e.message.empty() && std::isspace(static_cast<unsigned char>(e.message.back()))) e.message.pop_back();
+        while (!e.message.empty() && std::isspace(static_cast<unsigned char>(e.message.back())))
+            e.message.pop_back();
     }
     return e;
 }
@@ -83,7 +84,8 @@ TEST_P(MalformedScene, RejectedWithPositionAndNothingWritten) {
     ASSERT_GT(e.line, 0) << scene << " lacks its '# expect: LINE:COL: message' first line";
     const Result r = s.crosslight("render '" + scene.string() + "' --method raytrace -o out.exr");
     EXPECT_EQ(r.code, 2) << r.err;
-    const std::string prefix = scene.string() + ":" + std::to_string(e.line) + ":" + std::to_string(e.col) + ": error: ";
+    const std::string prefix =
+        scene.string() + ":" + std::to_string(e.line) + ":" + std::to_string(e.col) + ": error: ";
     EXPECT_EQ(r.err.rfind(prefix, 0), 0u) << "expected prefix " << prefix << "\ngot:\n" << r.err;
     EXPECT_NE(r.err.find(e.message), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("^"), std::string::npos) << "no caret line:\n" << r.err;
@@ -101,7 +103,8 @@ TEST(MalformedCorpus, ValidateReportsEveryFileAndWritesNothing) {
     EXPECT_EQ(v.code, 2);
     for (const fs::path& scene : malformed_scenes()) {
         const Expectation e = expectation_of(scene);
-        const std::string at = scene.string() + ":" + std::to_string(e.line) + ":" + std::to_string(e.col) + ": error: ";
+        const std::string at = scene.string() + ":" + std::to_string(e.line) + ":" +
+                               std::to_string(e.col) + ": error: ";
         EXPECT_NE(v.err.find(at), std::string::npos) << at;
     }
     EXPECT_FALSE(fs::exists(s / "rep"));
@@ -118,14 +121,17 @@ INSTANTIATE_TEST_SUITE_P(Corpus, MalformedScene, ::testing::ValuesIn(malformed_s
                              return n;
                          });
 
-TEST(MalformedCorpus, HasAtLeastTwentyFiveScenes) { EXPECT_GE(malformed_scenes().size(), 25u); }
+TEST(MalformedCorpus, HasAtLeastTwentyFiveScenes) {
+    EXPECT_GE(malformed_scenes().size(), 25u);
+}
 
 TEST(Cli, UnknownVerbAndBadOptionsExitTwo) {
     Scratch s;
     EXPECT_EQ(s.crosslight("frobnicate").code, 2);
     EXPECT_EQ(s.crosslight("render").code, 2);
-    const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
-                               "' --method no-such-method -o x.exr");
+    const Result r =
+        s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
+                     "' --method no-such-method -o x.exr");
     EXPECT_EQ(r.code, 2);
     EXPECT_NE(r.err.find("unknown method 'no-such-method'"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "x.exr"));
@@ -134,13 +140,16 @@ TEST(Cli, UnknownVerbAndBadOptionsExitTwo) {
 // A typed knob's bad value is bad_input at the value, from the declaration (core/scene/knob.h).
 TEST(Cli, BadKnobValueIsBadInputFromItsDeclaration) {
     Scratch s;
-    const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
-                                  "' --method raster --set samples=x -o x.exr");
+    const Result r =
+        s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
+                     "' --method raster --set samples=x -o x.exr");
     EXPECT_EQ(r.code, 2) << r.err;
-    EXPECT_EQ(r.err.rfind("<command line>: error: raster knob samples = 'x': expected an integer in 1..256 or "
-                          "'scene'",
-                          0),
-              0u)
+    EXPECT_EQ(
+        r.err.rfind(
+            "<command line>: error: raster knob samples = 'x': expected an integer in 1..256 or "
+            "'scene'",
+            0),
+        0u)
         << r.err;
     EXPECT_FALSE(fs::exists(s / "x.exr"));
 }
@@ -150,8 +159,10 @@ TEST(Cli, MethodsListsKnobsFromTheirDeclarations) {
     Scratch s;
     Result r = s.crosslight("methods raster");
     EXPECT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("samples = scene  (an integer in 1..256 or 'scene')"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("shading = phong  (one of flat, gouraud, phong)"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("samples = scene  (an integer in 1..256 or 'scene')"), std::string::npos)
+        << r.out;
+    EXPECT_NE(r.out.find("shading = phong  (one of flat, gouraud, phong)"), std::string::npos)
+        << r.out;
     r = s.crosslight("methods --json");
     EXPECT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find("\"cost_axis\": true"), std::string::npos) << r.out;
@@ -162,8 +173,9 @@ TEST(Cli, MethodsListsKnobsFromTheirDeclarations) {
 
 TEST(Cli, BadKnobIsBadInput) {
     Scratch s;
-    const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
-                               "' --method raytrace --set no_such_knob=3 -o x.exr");
+    const Result r =
+        s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
+                     "' --method raytrace --set no_such_knob=3 -o x.exr");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("no knob 'no_such_knob'"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "x.exr"));
@@ -171,7 +183,8 @@ TEST(Cli, BadKnobIsBadInput) {
 
 TEST(Cli, PlanJsonListsMethodsOraclesAndReasons) {
     Scratch s;
-    const Result r = s.crosslight("plan '" + (k_source / "scenes/calibration/lambert-point.toml").string() + "' --json");
+    const Result r = s.crosslight(
+        "plan '" + (k_source / "scenes/calibration/lambert-point.toml").string() + "' --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["scene"], "lambert-point");
@@ -185,7 +198,8 @@ TEST(Cli, PlanJsonListsMethodsOraclesAndReasons) {
 TEST(Cli, CompareIdenticalPassesAndOnePercentBrighterFails) {
     Scratch s;
     cl::Image a(8, 8, 3, 0.25f), b = a;
-    for (float& v : b.data()) v *= 1.01f; // 1% brighter
+    for (float& v : b.data())
+        v *= 1.01f; // 1% brighter
     ASSERT_TRUE(cl::write_image((s / "a.exr").string(), a));
     ASSERT_TRUE(cl::write_image((s / "b.exr").string(), b));
     EXPECT_EQ(s.crosslight("compare a.exr a.exr --metric max_abs --max 0").code, 0);
@@ -204,8 +218,9 @@ TEST(Cli, CompareIdenticalPassesAndOnePercentBrighterFails) {
 
 TEST(Cli, RenderPassesCalibrationProbesAndWritesJson) {
     Scratch s;
-    const Result r = s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
-                               "' --method raytrace -o out.exr --json");
+    const Result r =
+        s.crosslight("render '" + (k_source / "scenes/calibration/lambert-point.toml").string() +
+                     "' --method raytrace -o out.exr --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["probes_failed"], 0);
@@ -217,10 +232,13 @@ TEST(Cli, RenderPassesCalibrationProbesAndWritesJson) {
 // form factors of a 99% closed box lose 0.4% a bounce, -29% in the image). ~1 s: 384 patches.
 TEST(Cli, RenderPrintsTheMethodsEnergyWarning) {
     Scratch s;
-    const Result r = s.crosslight("render '" + (k_source / "scenes/stress/closed-box-99.toml").string() +
-                               "' --method radiosity --set form_factor=raycast -o out.exr --json");
+    const Result r =
+        s.crosslight("render '" + (k_source / "scenes/stress/closed-box-99.toml").string() +
+                     "' --method radiosity --set form_factor=raycast -o out.exr --json");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("warning: energy balance: the raycast form factors lose"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("warning: energy balance: the raycast form factors lose"),
+              std::string::npos)
+        << r.err;
     const auto j = nlohmann::json::parse(r.out);
     ASSERT_EQ(j["warnings"].size(), 1u);
     EXPECT_NE(j["warnings"][0].get<std::string>().find("too dark"), std::string::npos);
@@ -231,9 +249,11 @@ TEST(Cli, RenderPrintsTheMethodsEnergyWarning) {
 TEST(Cli, ValidateWritesReportJunitHistoryAndBadInputKeepsThem) {
     Scratch s;
     const fs::path scenes = copy_scenes(s, "calibration");
-    const Result r = s.crosslight("validate scenes/calibration --out rep --history h.sqlite --junit j.xml --no-progress");
+    const Result r = s.crosslight(
+        "validate scenes/calibration --out rep --history h.sqlite --junit j.xml --no-progress");
     ASSERT_LE(r.code, 1) << r.err;
-    for (const char* f : {"rep/index.html", "rep/results.json", "rep/junit.xml", "j.xml", "h.sqlite"})
+    for (const char* f :
+         {"rep/index.html", "rep/results.json", "rep/junit.xml", "j.xml", "h.sqlite"})
         EXPECT_TRUE(fs::exists(s / f)) << f;
     const auto results = nlohmann::json::parse(slurp(s / "rep/results.json"));
     EXPECT_FALSE(results["scenes"].empty());
@@ -242,7 +262,8 @@ TEST(Cli, ValidateWritesReportJunitHistoryAndBadInputKeepsThem) {
 
     const std::string before = slurp(s / "rep/index.html");
     std::ofstream(scenes / "zz-broken.toml") << "format = 1\nname = \"zz-broken\"\n[image\n";
-    const Result bad = s.crosslight("validate scenes/calibration --out rep --history h.sqlite --no-progress");
+    const Result bad =
+        s.crosslight("validate scenes/calibration --out rep --history h.sqlite --no-progress");
     EXPECT_EQ(bad.code, 2) << bad.err;
     EXPECT_NE(bad.err.find("zz-broken.toml:3:"), std::string::npos) << bad.err;
     EXPECT_EQ(slurp(s / "rep/index.html"), before);
@@ -255,7 +276,8 @@ TEST(Cli, AcceptThenRegressionPassesAndBrighterLightFails) {
     Scratch s;
     const fs::path scenes = copy_scenes(s, "calibration");
     const fs::path scene = scenes / "lambert-point.toml";
-    Result r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history h.sqlite --no-progress");
+    Result r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history "
+                            "h.sqlite --no-progress");
     ASSERT_EQ(r.code, 0) << r.err;
     auto j = nlohmann::json::parse(slurp(s / "rep/results.json"));
     bool saw_na = false;
@@ -265,20 +287,25 @@ TEST(Cli, AcceptThenRegressionPassesAndBrighterLightFails) {
     r = s.crosslight("accept scenes/calibration/lambert-point.toml --report rep");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(fs::exists(scenes / "golden/lambert-point.raytrace.exr"));
-    r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history h.sqlite --no-progress");
+    r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history h.sqlite "
+                     "--no-progress");
     EXPECT_EQ(r.code, 0) << r.err;
 
     // Scale every light intensity by 1.01 in the scene text.
     std::string text = slurp(scene);
     std::smatch m;
-    const std::regex intensity(R"(intensity\s*=\s*\[\s*([0-9.eE+-]+)\s*,\s*([0-9.eE+-]+)\s*,\s*([0-9.eE+-]+)\s*\])");
-    ASSERT_TRUE(std::regex_search(text, m, intensity)) << "scene has no point-light intensity triple";
+    const std::regex intensity(
+        R"(intensity\s*=\s*\[\s*([0-9.eE+-]+)\s*,\s*([0-9.eE+-]+)\s*,\s*([0-9.eE+-]+)\s*\])");
+    ASSERT_TRUE(std::regex_search(text, m, intensity))
+        << "scene has no point-light intensity triple";
     std::ostringstream repl;
     repl.precision(17);
-    repl << "intensity = [" << std::stod(m[1]) * 1.01 << ", " << std::stod(m[2]) * 1.01 << ", " << std::stod(m[3]) * 1.01 << "]";
+    repl << "intensity = [" << std::stod(m[1]) * 1.01 << ", " << std::stod(m[2]) * 1.01 << ", "
+         << std::stod(m[3]) * 1.01 << "]";
     text = m.prefix().str() + repl.str() + m.suffix().str();
     std::ofstream(scene) << text;
-    r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history h.sqlite --no-progress");
+    r = s.crosslight("validate scenes/calibration/lambert-point.toml --out rep --history h.sqlite "
+                     "--no-progress");
     EXPECT_EQ(r.code, 1) << r.err;
     j = nlohmann::json::parse(slurp(s / "rep/results.json"));
     std::string regression;
@@ -296,12 +323,15 @@ TEST(Cli, AcceptThenRegressionPassesAndBrighterLightFails) {
 TEST(Cli, StudyAgainstTheMethodsOwnSupersampledReference) {
     Scratch s;
     const std::string scene = (k_source / "scenes/raster/checker-horizon.toml").string();
-    const Result r = s.crosslight("--no-cache study '" + scene + "' --method raster --sweep filter=nearest,bilinear,trilinear "
-                                  "--truth-set samples=64 --truth-set filter=nearest --out st --json");
+    const Result r =
+        s.crosslight("--no-cache study '" + scene +
+                     "' --method raster --sweep filter=nearest,bilinear,trilinear "
+                     "--truth-set samples=64 --truth-set filter=nearest --out st --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     ASSERT_EQ(j["points"].size(), 3u);
-    const double nearest = j["points"][0]["rmse"], bilinear = j["points"][1]["rmse"], trilinear = j["points"][2]["rmse"];
+    const double nearest = j["points"][0]["rmse"], bilinear = j["points"][1]["rmse"],
+                 trilinear = j["points"][2]["rmse"];
     EXPECT_GT(nearest, bilinear);
     EXPECT_GT(bilinear, trilinear);
     EXPECT_GT(trilinear, 0.0); // a real reference, not the last sweep point standing in
@@ -320,7 +350,8 @@ TEST(Cli, StudyAgainstTheMethodsOwnSupersampledReference) {
 TEST(Cli, StudyFitsOrdersWithIntervalsOverSeeds) {
     Scratch s;
     const std::string scene = (k_source / "scenes/calibration/area-light.toml").string();
-    const Result r = s.crosslight("--no-cache study '" + scene + "' --method pathtrace --sweep spp=4,16,64 "
+    const Result r = s.crosslight("--no-cache study '" + scene +
+                                  "' --method pathtrace --sweep spp=4,16,64 "
                                   "--repeat 2 --seeds 3 --out st --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
@@ -380,8 +411,9 @@ TEST(Cli, ExpectedOrderFailsWhenTheSamplerLosesItsStratification) {
 TEST(Cli, ValidateRunsTheScenesStudyIntoResultsJson) {
     Scratch s;
     const fs::path scenes = copy_scenes(s, "raster");
-    const Result r = s.crosslight("validate scenes/raster/checker-horizon.toml --out rep --history h.sqlite "
-                                  "--no-progress");
+    const Result r =
+        s.crosslight("validate scenes/raster/checker-horizon.toml --out rep --history h.sqlite "
+                     "--no-progress");
     ASSERT_LE(r.code, 1) << r.err;
     const auto results = nlohmann::json::parse(slurp(s / "rep/results.json"));
     ASSERT_EQ(results["scenes"].size(), 1u);
@@ -398,7 +430,8 @@ TEST(Cli, ValidateRunsTheScenesStudyIntoResultsJson) {
     EXPECT_GT(nearest, bilinear);
     EXPECT_GT(bilinear, trilinear);
     EXPECT_GT(trilinear, 0.0);
-    EXPECT_NE(studies[0]["truth"].get<std::string>().find("the method's own reference"), std::string::npos);
+    EXPECT_NE(studies[0]["truth"].get<std::string>().find("the method's own reference"),
+              std::string::npos);
     const std::string html = slurp(s / "rep/index.html");
     EXPECT_NE(html.find("study: raster"), std::string::npos);
     EXPECT_NE(html.find("categorical"), std::string::npos);
@@ -428,7 +461,8 @@ std::vector<std::string> leftovers(const fs::path& dir) {
     std::vector<std::string> v;
     for (const auto& e : fs::recursive_directory_iterator(dir)) {
         const std::string n = e.path().filename().string();
-        if (n.find(".tmp") != std::string::npos || n.find(".old") != std::string::npos) v.push_back(e.path().string());
+        if (n.find(".tmp") != std::string::npos || n.find(".old") != std::string::npos)
+            v.push_back(e.path().string());
     }
     return v;
 }
@@ -453,7 +487,8 @@ class TinyDisk {
         ASSERT_GE(fd, 0);
         const std::string block(4096, 'x');
         off_t size = 0;
-        while (::write(fd, block.data(), block.size()) == ssize_t(block.size())) size += off_t(block.size());
+        while (::write(fd, block.data(), block.size()) == ssize_t(block.size()))
+            size += off_t(block.size());
         ASSERT_EQ(::ftruncate(fd, std::max<off_t>(0, size - off_t(leave_kib) * 1024)), 0);
         ::close(fd);
     }
@@ -464,9 +499,10 @@ class TinyDisk {
     std::string m_why;
 };
 
-#define SKIP_WITHOUT(disk)                                                                                     \
-    if (!(disk).ok())                                                                                          \
-    GTEST_SKIP() << "cannot mount a tmpfs (" << (disk).why() << "): full-disk cases need root and mount rights"
+#define SKIP_WITHOUT(disk)                                                                         \
+    if (!(disk).ok())                                                                              \
+    GTEST_SKIP() << "cannot mount a tmpfs (" << (disk).why()                                       \
+                 << "): full-disk cases need root and mount rights"
 
 /// A history with one run in it, made through the product's own writer.
 void seed_history(const fs::path& db) {
@@ -509,11 +545,12 @@ TEST(OutputSafety, ValidateRefusesInputsHistoryAndFilesAsOut) {
     struct Case {
         std::string args, says;
     };
-    for (const Case& c : {Case{"scenes/quick.toml --out scenes", "contains"},            // the input folder
-                          Case{"scenes/quick.toml --out scenes/quick.toml", "is 'scenes/quick.toml'"}, // the scene
-                          Case{"scenes --out scenes/rep", "lies inside"},                 // inside an input
-                          Case{"scenes/quick.toml --out hist --history hist/h.sqlite", "contains"},
-                          Case{"scenes/quick.toml --out .", "contains"}}) {
+    for (const Case& c :
+         {Case{"scenes/quick.toml --out scenes", "contains"}, // the input folder
+          Case{"scenes/quick.toml --out scenes/quick.toml", "is 'scenes/quick.toml'"}, // the scene
+          Case{"scenes --out scenes/rep", "lies inside"}, // inside an input
+          Case{"scenes/quick.toml --out hist --history hist/h.sqlite", "contains"},
+          Case{"scenes/quick.toml --out .", "contains"}}) {
         fs::create_directories(s / "hist");
         const Result r = s.crosslight("validate " + c.args + " --no-progress");
         EXPECT_EQ(r.code, 2) << c.args << "\n" << r.err;
@@ -533,7 +570,8 @@ TEST(OutputSafety, ValidateReplacesItsOwnReportAndRecordsTheHistoryRun) {
     fs::create_directories(s / "rep.old");
     std::ofstream(s / "rep.old/mine.txt") << "mine\n";
     for (int run = 1; run <= 2; ++run) {
-        const Result r = s.crosslight("validate quick.toml --out rep --history h.sqlite --no-progress");
+        const Result r =
+            s.crosslight("validate quick.toml --out rep --history h.sqlite --no-progress");
         ASSERT_EQ(r.code, 0) << r.err;
         EXPECT_TRUE(fs::exists(s / "rep/.crosslight-report"));
         const auto j = nlohmann::json::parse(slurp(s / "rep/results.json"));
@@ -577,7 +615,8 @@ TEST(OutputSafety, StudyMapsAndAovDirRefuseAFolderTheyDidNotMake) {
         EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
         EXPECT_NE(r.err.find("'p'"), std::string::npos) << args << "\n" << r.err;
         EXPECT_EQ(slurp(s / "p/notes.txt"), "x\n");
-        EXPECT_EQ(std::distance(fs::directory_iterator(s / "p"), fs::directory_iterator()), 1) << args;
+        EXPECT_EQ(std::distance(fs::directory_iterator(s / "p"), fs::directory_iterator()), 1)
+            << args;
         EXPECT_FALSE(fs::exists(s / "out.exr")) << args;
     }
     // Its own folders are replaced whole: maps twice into the same folder.
@@ -598,16 +637,19 @@ TEST(History, BadHistoryPathsFailBeforeRenderingAndWriteNothing) {
     Scratch s;
     quick_scene(s);
     fs::create_directories(s / "adir");
-    std::ofstream(s / "garbage.sqlite") << "this is not a database, it is a text file of some length\n";
+    std::ofstream(s / "garbage.sqlite")
+        << "this is not a database, it is a text file of some length\n";
     seed_history(s / "trunc.sqlite");
     fs::resize_file(s / "trunc.sqlite", fs::file_size(s / "trunc.sqlite") / 2);
     const std::string garbage = slurp(s / "garbage.sqlite"), trunc = slurp(s / "trunc.sqlite");
     struct Case {
         std::string history, says;
     };
-    for (const Case& c : {Case{"missing/h.sqlite", "does not exist"}, Case{"adir", "is a folder"},
-                          Case{"garbage.sqlite", "not a database"}, Case{"trunc.sqlite", "history:"}}) {
-        const Result r = s.crosslight("validate quick.toml --out rep --history " + c.history + " --no-progress");
+    for (const Case& c :
+         {Case{"missing/h.sqlite", "does not exist"}, Case{"adir", "is a folder"},
+          Case{"garbage.sqlite", "not a database"}, Case{"trunc.sqlite", "history:"}}) {
+        const Result r =
+            s.crosslight("validate quick.toml --out rep --history " + c.history + " --no-progress");
         EXPECT_EQ(r.code, 2) << c.history << "\n" << r.err;
         EXPECT_NE(r.err.find(c.history), std::string::npos) << r.err;
         EXPECT_NE(r.err.find(c.says), std::string::npos) << c.history << "\n" << r.err;
@@ -623,11 +665,14 @@ TEST(History, BadHistoryPathsFailBeforeRenderingAndWriteNothing) {
 TEST(History, ForeignDatabaseIsRefused) {
     Scratch s;
     quick_scene(s);
-    ASSERT_EQ(std::system(("sqlite3 '" + (s / "other.sqlite").string() + "' 'CREATE TABLE runs(x);' 2>/dev/null || "
-                           "python3 -c \"import sqlite3; sqlite3.connect('" + (s / "other.sqlite").string() +
-                           "').execute('CREATE TABLE runs(x)')\"").c_str()),
+    ASSERT_EQ(std::system(("sqlite3 '" + (s / "other.sqlite").string() +
+                           "' 'CREATE TABLE runs(x);' 2>/dev/null || "
+                           "python3 -c \"import sqlite3; sqlite3.connect('" +
+                           (s / "other.sqlite").string() + "').execute('CREATE TABLE runs(x)')\"")
+                              .c_str()),
               0);
-    const Result r = s.crosslight("validate quick.toml --out rep --history other.sqlite --no-progress");
+    const Result r =
+        s.crosslight("validate quick.toml --out rep --history other.sqlite --no-progress");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("not a crosslight history"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "rep"));
@@ -643,10 +688,12 @@ TEST(History, FullDiskKeepsThePreviousReportAndHistory) {
     seed_history(s / "full/h.sqlite");
     seed_report(s / "rep");
     disk.fill(0);
-    const Result r = s.crosslight("validate quick.toml --out rep --history full/h.sqlite --no-progress");
+    const Result r =
+        s.crosslight("validate quick.toml --out rep --history full/h.sqlite --no-progress");
     EXPECT_NE(r.code, 0) << r.err;
     EXPECT_NE(r.err.find("full/h.sqlite"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("database or disk is full"), std::string::npos) << r.err; // SQLite's own words
+    EXPECT_NE(r.err.find("database or disk is full"), std::string::npos)
+        << r.err; // SQLite's own words
     EXPECT_EQ(slurp(s / "rep/index.html"), "previous report\n");
     EXPECT_EQ(*cl::history_run_count(s / "full/h.sqlite"), 1);
     EXPECT_TRUE(leftovers(s.dir()).empty());
@@ -660,7 +707,8 @@ TEST(WriteFailures, FullDiskUnderTheReportFailsAndKeepsThePreviousOne) {
     SKIP_WITHOUT(disk);
     seed_report(s / "full/rep");
     disk.fill(8); // room for the staging folder's marker, not for an image
-    const Result r = s.crosslight("validate quick.toml --out full/rep --history h.sqlite --no-progress");
+    const Result r =
+        s.crosslight("validate quick.toml --out full/rep --history h.sqlite --no-progress");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("full/rep.tmp"), std::string::npos) << r.err;
     EXPECT_EQ(slurp(s / "full/rep/index.html"), "previous report\n");
@@ -675,7 +723,8 @@ TEST(WriteFailures, CompareMapsOnAFullDiskFails) {
     // Noise, so the maps do not compress to nothing: each needs more than the room left.
     cl::Image a(128, 128, 3, 0.25f), b = a;
     uint32_t state = 12345;
-    for (float& v : b.data()) v = float((state = state * 1664525u + 1013904223u) >> 8) / float(1 << 24);
+    for (float& v : b.data())
+        v = float((state = state * 1664525u + 1013904223u) >> 8) / float(1 << 24);
     ASSERT_TRUE(cl::write_image((s / "a.exr").string(), a));
     ASSERT_TRUE(cl::write_image((s / "b.exr").string(), b));
     disk.fill(8); // room for the staging folder's marker, not for a map
@@ -698,7 +747,8 @@ TEST(WriteFailures, RenderOutputAndJunitOnAFullDiskFail) {
     EXPECT_NE(r.err.find("full/out.png"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "full/out.png"));
-    r = s.crosslight("validate quick.toml --out rep --history h.sqlite --junit full/j.xml --no-progress");
+    r = s.crosslight(
+        "validate quick.toml --out rep --history h.sqlite --junit full/j.xml --no-progress");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("full/j.xml"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
@@ -738,8 +788,9 @@ TEST(Sandbox, PovrayRefusesToRunWithoutBubblewrap) {
     if (povray.empty()) GTEST_SKIP() << "povray is not installed";
     fs::create_directories(s / "bin");
     fs::create_symlink(povray, s / "bin/povray"); // POV-Ray on PATH, bwrap not
-    const Result r = s.crosslight("--no-cache reference '" + k_lambert + "' --oracle povray -o out.exr",
-                                  "PATH=" + (s / "bin").string());
+    const Result r =
+        s.crosslight("--no-cache reference '" + k_lambert + "' --oracle povray -o out.exr",
+                     "PATH=" + (s / "bin").string());
     EXPECT_EQ(r.code, 3) << r.err;
     EXPECT_NE(r.err.find("install the Debian package bubblewrap"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "out.exr"));
@@ -781,18 +832,22 @@ TEST(BadInput, JunitPathCheckedUpFrontAndKnobsGivenOnce) {
     Scratch s;
     quick_scene(s);
     fs::create_directories(s / "adir");
-    for (const std::string& junit : {std::string("missing/j.xml"), std::string("adir"), std::string("rep/j.xml")}) {
-        const Result r = s.crosslight("validate quick.toml --out rep --history h.sqlite --junit " + junit + " --no-progress");
+    for (const std::string& junit :
+         {std::string("missing/j.xml"), std::string("adir"), std::string("rep/j.xml")}) {
+        const Result r = s.crosslight("validate quick.toml --out rep --history h.sqlite --junit " +
+                                      junit + " --no-progress");
         EXPECT_EQ(r.code, 2) << junit << "\n" << r.err;
         EXPECT_NE(r.err.find("--junit '" + junit + "'"), std::string::npos) << r.err;
         EXPECT_FALSE(fs::exists(s / "rep")) << junit;
         EXPECT_FALSE(fs::exists(s / "h.sqlite")) << junit;
     }
-    Result r = s.crosslight("render quick.toml --method raytrace --set max_depth=1 --set max_depth=2 -o out.exr");
+    Result r = s.crosslight(
+        "render quick.toml --method raytrace --set max_depth=1 --set max_depth=2 -o out.exr");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("knob 'max_depth'"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "out.exr"));
-    r = s.crosslight("study quick.toml --method raytrace --sweep max_depth=1,2 --set max_depth=3 --out st");
+    r = s.crosslight(
+        "study quick.toml --method raytrace --sweep max_depth=1,2 --set max_depth=3 --out st");
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_NE(r.err.find("knob 'max_depth'"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(s / "st"));
@@ -817,8 +872,9 @@ std::optional<ProcInfo> proc_info_or_throw(pid_t pid) {
     p.pid = pid;
     rest >> p.state >> p.ppid;
     std::string skip;
-    for (int field = 5; field < 22; ++field) rest >> skip; // fields 5..21
-    rest >> p.start;                                      // field 22: start time
+    for (int field = 5; field < 22; ++field)
+        rest >> skip; // fields 5..21
+    rest >> p.start;  // field 22: start time
     std::string cmd = slurp("/proc/" + std::to_string(pid) + "/cmdline");
     std::replace(cmd.begin(), cmd.end(), '\0', ' ');
     p.cmdline = cmd;
@@ -870,8 +926,9 @@ TEST(Interrupt, SigtermDuringBlenderStopsEveryToolAndKeepsOutputs) {
         const int out = ::open(".stderr", O_WRONLY | O_CREAT | O_TRUNC, 0644);
         ::dup2(out, 1);
         ::dup2(out, 2);
-        ::execl(CL_CROSSLIGHT_BIN, "crosslight", "--no-cache", "validate", k_lambert.c_str(), "--out", "rep",
-                "--history", "h.sqlite", "--no-progress", static_cast<char*>(nullptr));
+        ::execl(CL_CROSSLIGHT_BIN, "crosslight", "--no-cache", "validate", k_lambert.c_str(),
+                "--out", "rep", "--history", "h.sqlite", "--no-progress",
+                static_cast<char*>(nullptr));
         _exit(121);
     }
     // Wait for Blender's render (its loader script), not only its version probe.
@@ -880,8 +937,9 @@ TEST(Interrupt, SigtermDuringBlenderStopsEveryToolAndKeepsOutputs) {
     bool rendering = false;
     while (!rendering && std::chrono::steady_clock::now() < deadline) {
         tools = descendants(pid);
-        rendering = std::any_of(tools.begin(), tools.end(),
-                                [](const ProcInfo& p) { return p.cmdline.find("loader.py") != std::string::npos; });
+        rendering = std::any_of(tools.begin(), tools.end(), [](const ProcInfo& p) {
+            return p.cmdline.find("loader.py") != std::string::npos;
+        });
         if (!rendering) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     ASSERT_TRUE(rendering) << "no Blender render started within 120 s:\n" << slurp(s / ".stderr");
@@ -893,7 +951,8 @@ TEST(Interrupt, SigtermDuringBlenderStopsEveryToolAndKeepsOutputs) {
     // Every tool it had started is gone (or a zombie waiting to be reaped by init).
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
     tools = descendants(pid);
-    for (const ProcInfo& t : tools) ADD_FAILURE() << "still a descendant: " << t.pid << " " << t.cmdline;
+    for (const ProcInfo& t : tools)
+        ADD_FAILURE() << "still a descendant: " << t.pid << " " << t.cmdline;
     for (const ProcInfo& t : descendants(1))
         if (t.cmdline.find(s.dir().string()) != std::string::npos && t.state != 'Z')
             ADD_FAILURE() << "survivor re-parented: " << t.pid << " " << t.cmdline;
@@ -907,5 +966,6 @@ TEST(Interrupt, SigtermDuringBlenderStopsEveryToolAndKeepsOutputs) {
     }
     EXPECT_EQ(slurp(s / "rep/index.html"), "previous report\n");
     EXPECT_EQ(*cl::history_run_count(s / "h.sqlite"), 1);
-    EXPECT_NE(slurp(s / ".stderr").find("interrupted by SIGTERM"), std::string::npos) << slurp(s / ".stderr");
+    EXPECT_NE(slurp(s / ".stderr").find("interrupted by SIGTERM"), std::string::npos)
+        << slurp(s / ".stderr");
 }

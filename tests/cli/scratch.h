@@ -11,9 +11,9 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <vector>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <vector>
 
 namespace cl::cli_test {
 
@@ -43,10 +43,10 @@ class Scratch : public cl::testing::ScratchDir {
     /// that run only.
     Result crosslight(const std::string& args, const std::string& env = "") const {
         const std::string flags = m_flags == Flags::own_cache ? "--cache .cache " : "";
-        const std::string cmd = "cd '" + dir().string() + "' && " +
-                                (env.empty() ? "" : "/usr/bin/env " + env + " ") + "'" CL_CROSSLIGHT_BIN
-                                "' " + flags + args + " >'" + (dir() / ".stdout").string() +
-                                "' 2>'" + (dir() / ".stderr").string() + "'";
+        const std::string cmd =
+            "cd '" + dir().string() + "' && " + (env.empty() ? "" : "/usr/bin/env " + env + " ") +
+            "'" CL_CROSSLIGHT_BIN "' " + flags + args + " >'" + (dir() / ".stdout").string() +
+            "' 2>'" + (dir() / ".stderr").string() + "'";
         const int status = std::system(cmd.c_str());
         Result r;
         r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -66,10 +66,12 @@ inline std::filesystem::path copy_scenes(const Scratch& s, const std::string& to
     const fs::path dst = s / ("scenes/" + topic);
     fs::create_directories(dst);
     fs::copy(fs::path(CL_SOURCE_DIR) / "scenes" / topic, dst, fs::copy_options::recursive);
-    std::vector<fs::path> goldens; // collected first: removing while iterating invalidates the iterator
+    std::vector<fs::path>
+        goldens; // collected first: removing while iterating invalidates the iterator
     for (auto& e : fs::recursive_directory_iterator(dst))
         if (e.is_directory() && e.path().filename() == "golden") goldens.push_back(e.path());
-    for (const auto& g : goldens) fs::remove_all(g);
+    for (const auto& g : goldens)
+        fs::remove_all(g);
     return dst;
 }
 

@@ -41,17 +41,19 @@ std::string slurp(const fs::path& p) {
 
 /// Text files of the repository: everything but build trees, .git and binary assets.
 std::vector<fs::path> text_files() {
-    static const std::set<std::string> exts = {".h",    ".cpp", ".in",   ".toml", ".md",  ".py",
-                                               ".txt",  ".cmake", ".json", ".sh",  ".yml", ".yaml",
-                                               ".dict", ".supp"};
+    static const std::set<std::string> exts = {".h",   ".cpp",  ".in",    ".toml", ".md",
+                                               ".py",  ".txt",  ".cmake", ".json", ".sh",
+                                               ".yml", ".yaml", ".dict",  ".supp"};
     std::vector<fs::path> out;
-    for (auto it = fs::recursive_directory_iterator(k_root); it != fs::recursive_directory_iterator(); ++it) {
+    for (auto it = fs::recursive_directory_iterator(k_root);
+         it != fs::recursive_directory_iterator(); ++it) {
         const std::string name = it->path().filename().string();
         if (it->is_directory() && (name == ".git" || name.rfind("build", 0) == 0)) {
             it.disable_recursion_pending();
             continue;
         }
-        if (it->is_regular_file() && exts.count(it->path().extension().string())) out.push_back(it->path());
+        if (it->is_regular_file() && exts.count(it->path().extension().string()))
+            out.push_back(it->path());
     }
     return out;
 }
@@ -109,7 +111,8 @@ void scan_line(const std::string& line, const fs::path& dir, const std::string& 
     static const std::regex id(R"(\b(?:RZ|RT|RAD|SM|SV)-[0-9]+\b)");
     // std::regex is slow: each pattern runs only on lines that contain its fixed part.
     const auto has = [&](const char* s) { return line.find(s) != std::string::npos; };
-    const bool maybe_id = !ids.empty() && (has("RZ-") || has("RT-") || has("RAD-") || has("SM-") || has("SV-"));
+    const bool maybe_id =
+        !ids.empty() && (has("RZ-") || has("RT-") || has("RAD-") || has("SM-") || has("SV-"));
     if (!has(".md") && !has("shared") && !has("/wor") && !has("sheet") && !maybe_id) return;
     const std::string no_urls = has("://") ? std::regex_replace(line, url, " ") : line;
     if (has(".md"))
@@ -118,17 +121,22 @@ void scan_line(const std::string& line, const fs::path& dir, const std::string& 
             if (!resolves(dir, cited))
                 out.push_back({where, "cites " + cited + ", which is not in the repository"});
             else if ((*it)[3].matched && !heading_starts_with(resolve(dir, cited), (*it)[3]))
-                out.push_back({where, "cites section \"" + (*it)[3].str() + "\" of " + cited + ", which has no such heading"});
+                out.push_back({where, "cites section \"" + (*it)[3].str() + "\" of " + cited +
+                                          ", which has no such heading"});
         }
-    if (std::regex_search(no_urls, outside)) out.push_back({where, "refers outside the repository"});
-    if (std::regex_search(no_urls, sheet)) out.push_back({where, "cites a \"sheet\" that is not in the repository"});
+    if (std::regex_search(no_urls, outside))
+        out.push_back({where, "refers outside the repository"});
+    if (std::regex_search(no_urls, sheet))
+        out.push_back({where, "cites a \"sheet\" that is not in the repository"});
     if (!maybe_id) return;
     for (std::sregex_iterator it(no_urls.begin(), no_urls.end(), id), end; it != end; ++it)
         if (!ids.count(it->str()))
-            out.push_back({where, "cites stiff case " + it->str() + ", which has no row in scenes/stress/STIFF-CASES.md"});
+            out.push_back({where, "cites stiff case " + it->str() +
+                                      ", which has no row in scenes/stress/STIFF-CASES.md"});
 }
 
-std::vector<Finding> scan_text(const std::string& text, const fs::path& file, const std::set<std::string>& ids) {
+std::vector<Finding> scan_text(const std::string& text, const fs::path& file,
+                               const std::set<std::string>& ids) {
     std::vector<Finding> out;
     const std::string name = fs::relative(file, k_root).string() + ":";
     std::istringstream in(text);
@@ -138,11 +146,14 @@ std::vector<Finding> scan_text(const std::string& text, const fs::path& file, co
     return out;
 }
 
-std::set<std::string> repo_stiff_rows() { return stiff_rows(slurp(k_root / "scenes/stress/STIFF-CASES.md")); }
+std::set<std::string> repo_stiff_rows() {
+    return stiff_rows(slurp(k_root / "scenes/stress/STIFF-CASES.md"));
+}
 
 std::string describe(const std::vector<Finding>& findings) {
     std::string s;
-    for (const Finding& f : findings) s += f.where + ": " + f.what + "\n";
+    for (const Finding& f : findings)
+        s += f.where + ": " + f.what + "\n";
     return s;
 }
 
@@ -150,7 +161,9 @@ std::string describe(const std::vector<Finding>& findings) {
 const fs::path k_probe = k_root / "probe.cpp";
 
 // Assembled at run time, so this file itself cites none of them.
-std::string md(const std::string& stem) { return stem + ".md"; }
+std::string md(const std::string& stem) {
+    return stem + ".md";
+}
 
 } // namespace
 
@@ -162,7 +175,8 @@ TEST(CitationScanner, MissingMarkdownIsAFinding) {
 }
 
 TEST(CitationScanner, ExistingMarkdownAndItsSectionsPass) {
-    const std::string ok = "// scenes/FORMAT.md \"Lights\", oracles/CONVENTIONS.md 'EEVEE lights', ARCHITECTURE.md\n";
+    const std::string ok =
+        "// scenes/FORMAT.md \"Lights\", oracles/CONVENTIONS.md 'EEVEE lights', ARCHITECTURE.md\n";
     EXPECT_TRUE(scan_text(ok, k_probe, {}).empty()) << describe(scan_text(ok, k_probe, {}));
 }
 
@@ -180,7 +194,8 @@ TEST(CitationScanner, OutsideTheRepositoryAndSheetsAreFindings) {
 }
 
 TEST(CitationScanner, UrlsAreNotRepositoryPaths) {
-    EXPECT_TRUE(scan_text("// https://example.org/docs/" + md("GUIDE") + "\n", k_probe, {}).empty());
+    EXPECT_TRUE(
+        scan_text("// https://example.org/docs/" + md("GUIDE") + "\n", k_probe, {}).empty());
 }
 
 TEST(CitationScanner, StiffIdWithoutARowIsAFinding) {
@@ -192,7 +207,8 @@ TEST(CitationScanner, StiffIdWithoutARowIsAFinding) {
 
 TEST(RepositoryDocs, StiffCasesListEveryFamily) {
     const std::set<std::string> ids = repo_stiff_rows();
-    for (const char* first : {"RZ-1", "RT-1", "RAD-1", "SM-1", "SV-1"}) EXPECT_TRUE(ids.count(first)) << first;
+    for (const char* first : {"RZ-1", "RT-1", "RAD-1", "SM-1", "SV-1"})
+        EXPECT_TRUE(ids.count(first)) << first;
 }
 
 TEST(RepositoryDocs, EveryCitationResolvesInsideTheRepository) {
@@ -220,5 +236,6 @@ TEST(RepositoryDocs, TestsNamedInStiffCasesExist) {
     }
     const std::string stiff = slurp(k_root / "scenes/stress/STIFF-CASES.md");
     for (std::sregex_iterator it(stiff.begin(), stiff.end(), cited), end; it != end; ++it)
-        EXPECT_TRUE(tests.count(it->str())) << it->str() << " is named in scenes/stress/STIFF-CASES.md but is no test";
+        EXPECT_TRUE(tests.count(it->str()))
+            << it->str() << " is named in scenes/stress/STIFF-CASES.md but is no test";
 }

@@ -18,7 +18,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path files_dir() { return fs::path(CL_SOURCE_DIR) / "tests" / "malformed" / "files"; }
+fs::path files_dir() {
+    return fs::path(CL_SOURCE_DIR) / "tests" / "malformed" / "files";
+}
 
 std::vector<std::string> file_names() {
     std::vector<std::string> names;

@@ -20,7 +20,8 @@ const std::filesystem::path& scene_file() {
         const std::filesystem::path& dir = cl::fuzz::scratch_dir();
         cl::fuzz::copy_source_file("scenes/raster/meshes/bar0.obj", dir / "meshes/bar0.obj");
         cl::fuzz::copy_source_file("tests/malformed/meshes/broken.obj", dir / "meshes/broken.obj");
-        cl::fuzz::copy_source_file("scenes/radiosity/cornell-box/red.obj", dir / "cornell-box/red.obj");
+        cl::fuzz::copy_source_file("scenes/radiosity/cornell-box/red.obj",
+                                   dir / "cornell-box/red.obj");
         cl::fuzz::copy_source_file("scenes/calibration/textures/texture-grid.png",
                                    dir / "textures/texture-grid.png");
         return dir / "scene.toml";
@@ -47,7 +48,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         (void)scene.error().format();
         return 0;
     }
-    for (const cl::Diagnostic& w : scene->warnings) (void)w.format();
+    for (const cl::Diagnostic& w : scene->warnings)
+        (void)w.format();
     for (const cl::Object& o : scene->objects)
         if (cheap_to_tessellate(o)) (void)cl::tessellate(o);
     return 0;

@@ -22,13 +22,15 @@ TEST(Srgb, KnownValuesAndRoundTrip) {
     EXPECT_DOUBLE_EQ(srgb_to_linear(1.0), 1.0);
     EXPECT_NEAR(srgb_to_linear(0.5), 0.21404114048223255, 1e-15); // ((0.5+0.055)/1.055)^2.4
     EXPECT_NEAR(linear_to_srgb(0.0031308), 0.0031308 * 12.92, 1e-15);
-    for (double v = 0; v <= 1.0; v += 0.01) EXPECT_NEAR(srgb_to_linear(linear_to_srgb(v)), v, 1e-12);
+    for (double v = 0; v <= 1.0; v += 0.01)
+        EXPECT_NEAR(srgb_to_linear(linear_to_srgb(v)), v, 1e-12);
 }
 
 TEST(ImageIo, ExrRoundTripIsExactAndKeepsNan) {
     Image img(5, 3, 3);
     for (int y = 0; y < 3; ++y)
-        for (int x = 0; x < 5; ++x) img.set_rgb(x, y, {0.1f * float(x), 1e6f * float(y), -2.5f});
+        for (int x = 0; x < 5; ++x)
+            img.set_rgb(x, y, {0.1f * float(x), 1e6f * float(y), -2.5f});
     img.at(2, 1, 1) = NAN;
     const fs::path p = temp("rt.exr");
     ASSERT_TRUE(write_image(p.string(), img));
@@ -110,7 +112,8 @@ TEST(ImageIoHostile, TruncatedAndNonImageFilesAreBadInput) {
     auto cut = read_image((k_corpus_textures / "truncated.png").string());
     ASSERT_FALSE(cut);
     EXPECT_EQ(cut.error().kind, ErrorKind::bad_input);
-    EXPECT_NE(cut.error().message.find("PNG is truncated: chunk 'IDAT' at byte 33"), std::string::npos)
+    EXPECT_NE(cut.error().message.find("PNG is truncated: chunk 'IDAT' at byte 33"),
+              std::string::npos)
         << cut.error().message;
     auto text = read_image((k_corpus_textures / "not_an_image.png").string());
     ASSERT_FALSE(text);

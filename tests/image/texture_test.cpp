@@ -220,15 +220,16 @@ TEST(TextureLod, ExtremesClampAndMagnify) {
     // level 8 is the global mean 127.5; levels 0..6 all give 63.5 (affine, interior).
     const Vec2 uv{0.25, 0.5};
     auto at_rho = [&](double rho) {
-        return ramp.sample(uv, {rho / 256, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp).x;
+        return ramp.sample(uv, {rho / 256, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp)
+            .x;
     };
     EXPECT_EQ(at_rho(1e6), 127.5f);                 // lambda 19.93 -> clamped to 8
     EXPECT_EQ(at_rho(INFINITY), 127.5f);            // lambda inf -> 8
     EXPECT_EQ(at_rho(256), 127.5f);                 // lambda exactly 8 = levels - 1
     EXPECT_EQ(at_rho(128 * std::sqrt(2.0)), 95.5f); // lambda 7.5: (63.5 + 127.5) / 2
     EXPECT_EQ(at_rho(0), 63.5f);
-    EXPECT_TRUE(
-        std::isnan(ramp.sample(uv, {NAN, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp).x));
+    EXPECT_TRUE(std::isnan(
+        ramp.sample(uv, {NAN, 0}, {0, 0}, TextureFilter::trilinear, TextureWrap::clamp).x));
 
     // 1-texel checker: level 0 alternates 0/1, every coarser level is 0.5. At the centre of
     // texel (0, 0) (value 1): lambda <= 0 is magnification (level 0 bilinear = 1), lambda 0.5
@@ -274,8 +275,8 @@ TEST(TextureLoad, PngIsSrgbDecodedAndFlippedBottomUp) {
             EXPECT_NEAR(t->level(0).at(x, 1 - y, 2), expect, tol);
         }
     // uv (0.25, 0.25) is the bottom-left texel: file row 1, column 0 (code 128).
-    EXPECT_NEAR(t->sample_nearest({0.25, 0.25}, 0, TextureWrap::clamp).x, srgb_to_linear(128 / 255.0),
-                tol);
+    EXPECT_NEAR(t->sample_nearest({0.25, 0.25}, 0, TextureWrap::clamp).x,
+                srgb_to_linear(128 / 255.0), tol);
     // The code-64 neighbour of code 65 is caught by the tolerance.
     EXPECT_GT(srgb_to_linear(65 / 255.0) - srgb_to_linear(64 / 255.0), 100 * tol);
 }
@@ -308,7 +309,7 @@ const fs::path k_corpus_textures = fs::path(CL_SOURCE_DIR) / "tests/malformed/te
 // fits the default budget, and decoded_bytes is exact (GL level sizes, floor halving).
 TEST(TextureLimits, DecodedBytesAndTheDefaultBudget) {
     EXPECT_EQ(Texture::decoded_bytes(1, 1), 12);
-    EXPECT_EQ(Texture::decoded_bytes(4, 2), (8 + 2 + 1) * 12); // 4x2, 2x1, 1x1
+    EXPECT_EQ(Texture::decoded_bytes(4, 2), (8 + 2 + 1) * 12);  // 4x2, 2x1, 1x1
     EXPECT_EQ(Texture::decoded_bytes(5, 3), (15 + 2 + 1) * 12); // 5x3, 2x1, 1x1
     EXPECT_LE(Texture::decoded_bytes(4096, 4096), k_max_texture_bytes);
     EXPECT_GT(Texture::decoded_bytes(4096, 4097), k_max_texture_bytes);

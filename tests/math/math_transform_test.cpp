@@ -33,7 +33,8 @@ TEST(Transform, InverseTimesMatrixIsIdentity) {
     ASSERT_TRUE(m.inverse(inv));
     const Mat4 p = inv * m;
     for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) EXPECT_NEAR(p(i, j), i == j ? 1.0 : 0.0, k_tol);
+        for (int j = 0; j < 4; ++j)
+            EXPECT_NEAR(p(i, j), i == j ? 1.0 : 0.0, k_tol);
     Mat4 singular = scale({1, 0, 1}), out;
     EXPECT_FALSE(singular.inverse(out));
 }

@@ -28,17 +28,21 @@ struct Scratch : cl::testing::ScratchDir {
         return s ? *s : Scene{};
     }
     /// Draws at ci quality in the work folder `work` (created).
-    Expected<Reference> draw(const Scene& s, const OracleConfig& config, const std::string& work = "work") const {
+    Expected<Reference> draw(const Scene& s, const OracleConfig& config,
+                             const std::string& work = "work") const {
         const std::filesystem::path w = dir() / work;
         std::filesystem::create_directories(w);
         return make_opengl_oracle(config)->render(s, Quality::ci, w);
     }
-    Expected<Reference> draw(const Scene& s, const std::string& work = "work") const { return draw(s, {}, work); }
+    Expected<Reference> draw(const Scene& s, const std::string& work = "work") const {
+        return draw(s, {}, work);
+    }
 };
 
 /// `text` with every `key` replaced by `value`.
 inline std::string with(std::string text, const std::string& key, const std::string& value) {
-    for (size_t at; (at = text.find(key)) != std::string::npos;) text.replace(at, key.size(), value);
+    for (size_t at; (at = text.find(key)) != std::string::npos;)
+        text.replace(at, key.size(), value);
     return text;
 }
 

@@ -872,7 +872,8 @@ TEST(OpenglSupport, RasterKnobsAreReadWithRastersDeclarations) {
     ASSERT_FALSE(r.has_value());
     EXPECT_EQ(r.error().kind, ErrorKind::bad_input);
     EXPECT_GT(r.error().loc.line, 0);
-    EXPECT_EQ(r.error().message, "raster knob samples = 'x': expected an integer in 1..256 or 'scene'");
+    EXPECT_EQ(r.error().message,
+              "raster knob samples = 'x': expected an integer in 1..256 or 'scene'");
     const Scene word = s.scene(with(with(k_plane_scene, "@I@", "1.0"), "@EXTRA@",
                                     "[check.settings.raster]\nsamples = \"scene\"\n"),
                                "word");

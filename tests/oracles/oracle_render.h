@@ -17,8 +17,8 @@ namespace cl::oracle_test {
 inline Expected<Reference> render_fresh(const Oracle& oracle, const Scene& scene,
                                         Quality quality = Quality::ci) {
     namespace fs = std::filesystem;
-    const fs::path work =
-        fs::temp_directory_path() / ("cl-oracle-" + oracle.name() + "-" + std::to_string(::getpid()));
+    const fs::path work = fs::temp_directory_path() /
+                          ("cl-oracle-" + oracle.name() + "-" + std::to_string(::getpid()));
     fs::remove_all(work);
     fs::create_directories(work);
     Expected<Reference> r = oracle.render(scene, quality, work);

@@ -31,18 +31,24 @@ const fs::path k_source = CL_SOURCE_DIR;
 
 using cl::cli_test::slurp;
 
-void spit(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+void spit(const fs::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+}
 
 using RunResult = cl::cli_test::Result;
 
-nlohmann::json json_of(const RunResult& r) { return nlohmann::json::parse(r.out, nullptr, false); }
+nlohmann::json json_of(const RunResult& r) {
+    return nlohmann::json::parse(r.out, nullptr, false);
+}
 
 /// The CLI tests' scratch folder: crosslight runs in it with the cache at ./.cache.
 struct Scratch : cl::cli_test::Scratch {
     fs::path cache() const { return dir() / ".cache"; }
     /// `crosslight reference` of a calibration scene with POV-Ray, written to `out`.
-    RunResult povray(const std::string& scene, const std::string& out, const std::string& extra = "") const {
-        return crosslight("reference '" + (k_source / "scenes/calibration" / (scene + ".toml")).string() +
+    RunResult povray(const std::string& scene, const std::string& out,
+                     const std::string& extra = "") const {
+        return crosslight("reference '" +
+                          (k_source / "scenes/calibration" / (scene + ".toml")).string() +
                           "' --oracle povray -o " + out + " --json " + extra);
     }
     cl::Image image(const std::string& file) const {
@@ -74,7 +80,8 @@ std::vector<fs::path> leftovers(const fs::path& cache, const std::string& oracle
 void brighten(const fs::path& exr, float gain) {
     auto img = cl::read_image(exr.string());
     ASSERT_TRUE(img) << exr;
-    for (float& v : img->data()) v *= gain;
+    for (float& v : img->data())
+        v *= gain;
     ASSERT_TRUE(cl::write_image(exr.string(), *img));
 }
 
@@ -110,7 +117,8 @@ TEST(CacheIntegrity, BrighterImageSwappedInIsAWarnedMissAndTheEntryIsRepaired) {
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_FALSE(json_of(r).value("cache_hit", true)) << "the brighter image was served";
-    EXPECT_NE(r.err.find("warning: reference cache entry " + entry.string()), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("warning: reference cache entry " + entry.string()), std::string::npos)
+        << r.err;
     EXPECT_NE(r.err.find("image.exr: does not match provenance.json"), std::string::npos) << r.err;
     EXPECT_EQ(s.image("b.exr").data(), s.image("a.exr").data());
     expect_repaired(s);
@@ -148,7 +156,8 @@ TEST(CacheIntegrity, MissingProvenanceIsReportedAndRepaired) {
     fs::remove(entry / "provenance.json");
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("warning: reference cache entry " + entry.string() + ": provenance.json: missing"),
+    EXPECT_NE(r.err.find("warning: reference cache entry " + entry.string() +
+                         ": provenance.json: missing"),
               std::string::npos)
         << r.err;
     expect_repaired(s);
@@ -165,7 +174,8 @@ TEST(CacheIntegrity, EntryWithoutHashesIsANoteAndReplaced) {
     const RunResult r = s.povray("lambert-point", "b.exr");
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_FALSE(json_of(r).value("cache_hit", true));
-    EXPECT_NE(r.err.find("note: reference cache entry " + entry.string() + ": entry predates integrity hashes"),
+    EXPECT_NE(r.err.find("note: reference cache entry " + entry.string() +
+                         ": entry predates integrity hashes"),
               std::string::npos)
         << r.err;
     EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err; // a note, not a warning
@@ -185,7 +195,9 @@ TEST(CacheIntegrity, VerifyFailsOnTheBrighterEntryAndPruneBadRemovesOnlyIt) {
 
     const RunResult v = s.crosslight("cache verify");
     EXPECT_EQ(v.code, 1) << v.err;
-    EXPECT_NE(v.err.find("bad povray/" + bad.filename().string() + ": image.exr: does not match provenance.json"), std::string::npos)
+    EXPECT_NE(v.err.find("bad povray/" + bad.filename().string() +
+                         ": image.exr: does not match provenance.json"),
+              std::string::npos)
         << v.err;
     EXPECT_EQ(v.err.find(good.filename().string()), std::string::npos) << v.err;
 
@@ -225,7 +237,8 @@ cl::Reference synthetic(float value) {
 const std::string k_key = cl::reference_key("input", "1", {{"synthetic", "yes"}});
 
 /// load() with its stderr.
-std::pair<std::optional<cl::Reference>, std::string> load_capturing(const cl::ReferenceCache& cache) {
+std::pair<std::optional<cl::Reference>, std::string>
+load_capturing(const cl::ReferenceCache& cache) {
     ::testing::internal::CaptureStderr();
     auto r = cache.load("synthetic", k_key);
     return {std::move(r), ::testing::internal::GetCapturedStderr()};
@@ -245,7 +258,8 @@ TEST(ReferenceCacheIntegrity, RoundTripOfEveryFileKindIsAGoodEntry) {
     EXPECT_EQ(hit->image.data(), synthetic(1.0f).image.data());
     EXPECT_EQ(hit->second_seed->data(), synthetic(1.0f).second_seed->data());
     EXPECT_EQ(hit->aovs.at("shadow:key").data(), synthetic(1.0f).aovs.at("shadow:key").data());
-    const auto j = nlohmann::json::parse(slurp(cache.entry("synthetic", k_key) / "provenance.json"));
+    const auto j =
+        nlohmann::json::parse(slurp(cache.entry("synthetic", k_key) / "provenance.json"));
     EXPECT_EQ(j["files"].size(), 5u) << j.dump(2);
     EXPECT_TRUE(fs::exists(s.cache() / "CACHEDIR.TAG"));
 }
@@ -269,7 +283,8 @@ TEST(ReferenceCacheIntegrity, EveryHostileEntryIsAWarnedMissAndStoreRepairsIt) {
         };
     };
     const std::vector<Hostile> cases{
-        {"brighter image", [](const fs::path& e) { brighten(e / "image.exr", 3.0f); }, "image.exr: does not match provenance.json"},
+        {"brighter image", [](const fs::path& e) { brighten(e / "image.exr", 3.0f); },
+         "image.exr: does not match provenance.json"},
         {"brighter second seed", [](const fs::path& e) { brighten(e / "second_seed.exr", 3.0f); },
          "second_seed.exr: does not match provenance.json"},
         {"seeds swapped",
@@ -288,11 +303,16 @@ TEST(ReferenceCacheIntegrity, EveryHostileEntryIsAWarnedMissAndStoreRepairsIt) {
              f.put(c);
          },
          "image.exr: does not match provenance.json (SHA-256 differs"},
-        {"truncated aov", [](const fs::path& e) { fs::resize_file(e / "aov_depth.exr", 10); }, "aov_depth.exr: does not match provenance.json (10 bytes"},
-        {"empty image", [](const fs::path& e) { fs::resize_file(e / "image.exr", 0); }, "image.exr: does not match provenance.json (0 bytes"},
-        {"listed file missing", [](const fs::path& e) { fs::remove(e / "mask.exr"); }, "mask.exr: missing"},
-        {"unlisted file", [](const fs::path& e) { spit(e / "aov_extra.exr", "x"); }, "aov_extra.exr: not listed"},
-        {"stray file", [](const fs::path& e) { spit(e / "notes.txt", "x"); }, "notes.txt: not listed", true},
+        {"truncated aov", [](const fs::path& e) { fs::resize_file(e / "aov_depth.exr", 10); },
+         "aov_depth.exr: does not match provenance.json (10 bytes"},
+        {"empty image", [](const fs::path& e) { fs::resize_file(e / "image.exr", 0); },
+         "image.exr: does not match provenance.json (0 bytes"},
+        {"listed file missing", [](const fs::path& e) { fs::remove(e / "mask.exr"); },
+         "mask.exr: missing"},
+        {"unlisted file", [](const fs::path& e) { spit(e / "aov_extra.exr", "x"); },
+         "aov_extra.exr: not listed"},
+        {"stray file", [](const fs::path& e) { spit(e / "notes.txt", "x"); },
+         "notes.txt: not listed", true},
         {"image is a folder",
          [](const fs::path& e) {
              fs::remove(e / "image.exr");
@@ -305,20 +325,32 @@ TEST(ReferenceCacheIntegrity, EveryHostileEntryIsAWarnedMissAndStoreRepairsIt) {
              fs::create_symlink(e.parent_path() / "elsewhere.exr", e / "image.exr");
          },
          "image.exr: not a regular file", true},
-        {"provenance missing", [](const fs::path& e) { fs::remove(e / "provenance.json"); }, "provenance.json: missing"},
-        {"provenance not JSON", [](const fs::path& e) { spit(e / "provenance.json", "{\"key\": "); }, "not valid JSON"},
-        {"provenance an array", [](const fs::path& e) { spit(e / "provenance.json", "[]"); }, "not a JSON object"},
+        {"provenance missing", [](const fs::path& e) { fs::remove(e / "provenance.json"); },
+         "provenance.json: missing"},
+        {"provenance not JSON",
+         [](const fs::path& e) { spit(e / "provenance.json", "{\"key\": "); }, "not valid JSON"},
+        {"provenance an array", [](const fs::path& e) { spit(e / "provenance.json", "[]"); },
+         "not a JSON object"},
         {"key of another entry",
-         edit_provenance([](nlohmann::json& j) { j["key"] = std::string(64, 'a'); }), "is not the folder's name"},
-        {"no key", edit_provenance([](nlohmann::json& j) { j.erase("key"); }), "provenance.json: no key"},
-        {"hash edited", edit_provenance([](nlohmann::json& j) { j["files"]["mask.exr"]["sha256"] = std::string(64, '0'); }),
+         edit_provenance([](nlohmann::json& j) { j["key"] = std::string(64, 'a'); }),
+         "is not the folder's name"},
+        {"no key", edit_provenance([](nlohmann::json& j) { j.erase("key"); }),
+         "provenance.json: no key"},
+        {"hash edited", edit_provenance([](nlohmann::json& j) {
+             j["files"]["mask.exr"]["sha256"] = std::string(64, '0');
+         }),
          "mask.exr: does not match provenance.json (SHA-256 differs"},
-        {"file outside the entry listed",
-         edit_provenance([](nlohmann::json& j) { j["files"]["../../x.exr"] = {{"sha256", std::string(64, '0')}, {"bytes", 1}}; }),
+        {"file outside the entry listed", edit_provenance([](nlohmann::json& j) {
+             j["files"]["../../x.exr"] = {{"sha256", std::string(64, '0')}, {"bytes", 1}};
+         }),
          "not a cache file name"},
-        {"image not listed", edit_provenance([](nlohmann::json& j) { j["files"].erase("image.exr"); }), "lists no image.exr"},
-        {"missing field", edit_provenance([](nlohmann::json& j) { j.erase("version"); }), "provenance.json: "},
-        {"legacy", edit_provenance([](nlohmann::json& j) { j.erase("files"); }), "note: reference cache entry"},
+        {"image not listed",
+         edit_provenance([](nlohmann::json& j) { j["files"].erase("image.exr"); }),
+         "lists no image.exr"},
+        {"missing field", edit_provenance([](nlohmann::json& j) { j.erase("version"); }),
+         "provenance.json: "},
+        {"legacy", edit_provenance([](nlohmann::json& j) { j.erase("files"); }),
+         "note: reference cache entry"},
     };
     for (const Hostile& h : cases) {
         SCOPED_TRACE(h.name);
@@ -379,30 +411,40 @@ TEST(ReferenceCacheIntegrity, ReadersRacingWritersSeeAWholeEntryOrNone) {
     // Loads until 150 swaps have happened under them (each store is a few ms); 300 at least.
     // The time cap only keeps a stuck writer from hanging the test.
     const auto start = std::chrono::steady_clock::now();
-    for (int i = 0; (i < 300 || stores < 150) && std::chrono::steady_clock::now() - start < std::chrono::seconds(60); ++i) {
+    for (int i = 0; (i < 300 || stores < 150) &&
+                    std::chrono::steady_clock::now() - start < std::chrono::seconds(60);
+         ++i) {
         const auto r = cache.load("synthetic", k_key);
         if (!r) {
             ++misses;
             continue;
         }
         ++hits;
-        const bool is_a = r->image.data() == a.image.data() && r->second_seed->data() == a.second_seed->data() &&
-                          r->aovs.at("depth").data() == a.aovs.at("depth").data() && r->provenance.settings == a.provenance.settings;
-        const bool is_b = r->image.data() == b.image.data() && r->second_seed->data() == b.second_seed->data() &&
-                          r->aovs.at("depth").data() == b.aovs.at("depth").data() && r->provenance.settings == b.provenance.settings;
+        const bool is_a = r->image.data() == a.image.data() &&
+                          r->second_seed->data() == a.second_seed->data() &&
+                          r->aovs.at("depth").data() == a.aovs.at("depth").data() &&
+                          r->provenance.settings == a.provenance.settings;
+        const bool is_b = r->image.data() == b.image.data() &&
+                          r->second_seed->data() == b.second_seed->data() &&
+                          r->aovs.at("depth").data() == b.aovs.at("depth").data() &&
+                          r->provenance.settings == b.provenance.settings;
         if (!is_a && !is_b) {
             ++mixed;
-            auto which = [&](const std::vector<float>& v, const std::vector<float>& va, const std::vector<float>& vb) {
+            auto which = [&](const std::vector<float>& v, const std::vector<float>& va,
+                             const std::vector<float>& vb) {
                 return v == va ? 'a' : v == vb ? 'b' : '?';
             };
-            std::printf("mixed: image %c second %c depth %c settings %s mask %zu\n", which(r->image.data(), a.image.data(), b.image.data()),
+            std::printf("mixed: image %c second %c depth %c settings %s mask %zu\n",
+                        which(r->image.data(), a.image.data(), b.image.data()),
                         which(r->second_seed->data(), a.second_seed->data(), b.second_seed->data()),
-                        which(r->aovs.at("depth").data(), a.aovs.at("depth").data(), b.aovs.at("depth").data()),
+                        which(r->aovs.at("depth").data(), a.aovs.at("depth").data(),
+                              b.aovs.at("depth").data()),
                         r->provenance.settings.at("value").c_str(), r->mask.data().size());
         }
     }
     stop = true;
-    for (auto& t : writers) t.join();
+    for (auto& t : writers)
+        t.join();
     const std::string err = ::testing::internal::GetCapturedStderr();
     EXPECT_EQ(mixed, 0);
     EXPECT_GT(hits, 0);

@@ -26,7 +26,8 @@ struct Pair {
 };
 
 /// Renders `scene` with `oracle` and with analytic (no cache: this is the calibration).
-std::optional<Pair> render_pair(const Registry& reg, const Scene& scene, const std::string& oracle) {
+std::optional<Pair> render_pair(const Registry& reg, const Scene& scene,
+                                const std::string& oracle) {
     auto o = render_fresh(*reg.oracle(oracle), scene);
     auto a = render_fresh(*reg.oracle("analytic"), scene);
     if (!o || !a) return std::nullopt;
@@ -70,8 +71,8 @@ TEST_P(PovrayCalibration, MatchesAnalyticToHalfPrecision) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Calibration, PovrayCalibration,
-                         ::testing::Values("lambert-point", "lambert-directional", "spot-light", "mirror-emitter",
-                                           "glass-slab-emitter", "camera-grid"),
+                         ::testing::Values("lambert-point", "lambert-directional", "spot-light",
+                                           "mirror-emitter", "glass-slab-emitter", "camera-grid"),
                          [](const auto& info) {
                              std::string n = info.param;
                              for (char& ch : n)
@@ -97,13 +98,15 @@ TEST(PovrayCalibrationCanFail, OnePercentBrighterLight) {
 }
 
 // Cycles with delta lights on Lambert is noise-free but for the Gaussian 0.01 filter's
-// +-0.015 px jitter (oracles/CONVENTIONS.md "Known oracle defects": ~1e-3 on steep gradients). Measured 2.7e-4 (point), 9e-7 (sun).
+// +-0.015 px jitter (oracles/CONVENTIONS.md "Known oracle defects": ~1e-3 on steep gradients).
+// Measured 2.7e-4 (point), 9e-7 (sun).
 TEST(CyclesCalibration, LambertUnderPointAndSun) {
     for (const char* name : {"lambert-point", "lambert-directional"}) {
         auto p = render_pair(registry(), load(name), "cycles");
         ASSERT_TRUE(p);
         EXPECT_LE(against_analytic(*p).metrics.at("max_rel"), 2e-3) << name;
-        ASSERT_TRUE(p->oracle.second_seed) << "ci quality renders a second seed for the noise floor";
+        ASSERT_TRUE(p->oracle.second_seed)
+            << "ci quality renders a second seed for the noise floor";
     }
 }
 
@@ -115,8 +118,8 @@ TEST(CyclesCalibration, MirrorWithinFilterJitter) {
     EXPECT_LE(against_analytic(*p).metrics.at("fraction_over"), 0.01);
 }
 
-// EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun -5e-4): a global gain,
-// so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
+// EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun
+// -5e-4): a global gain, so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
 TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
     for (const char* name : {"lambert-point", "lambert-directional", "spot-light"}) {
         auto p = render_pair(registry(), load(name), "eevee");
@@ -128,8 +131,8 @@ TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
 }
 
 // Glass in Cycles is stochastic (reflection or refraction per sample): judged by the bias
-// against its own seed-to-seed noise (reports/suite/statistics.h). Measured 0.74 sigma; an emitter 1%
-// brighter must stand out (z ~ 40), so 4 sigma separates the two.
+// against its own seed-to-seed noise (reports/suite/statistics.h). Measured 0.74 sigma; an emitter
+// 1% brighter must stand out (z ~ 40), so 4 sigma separates the two.
 TEST(CyclesCalibration, GlassIsUnbiasedAgainstItsOwnNoiseAndABrighterEmitterIsNot) {
     Scene s = load("glass-slab-emitter");
     auto p = render_pair(registry(), s, "cycles");
@@ -138,11 +141,12 @@ TEST(CyclesCalibration, GlassIsUnbiasedAgainstItsOwnNoiseAndABrighterEmitterIsNo
                              NoiseTestOptions{p->analytic.mask});
     ASSERT_TRUE(t) << t.error().format();
     EXPECT_LT(t->bias_z, 4.0);
-    for (auto& m : s.materials) m.emission *= 1.01;
+    for (auto& m : s.materials)
+        m.emission *= 1.01;
     auto bright = render_pair(registry(), s, "cycles");
     ASSERT_TRUE(bright && bright->oracle.second_seed);
-    auto tb = two_sample_test(p->analytic.image, Image(), bright->oracle.image, *bright->oracle.second_seed,
-                              NoiseTestOptions{p->analytic.mask});
+    auto tb = two_sample_test(p->analytic.image, Image(), bright->oracle.image,
+                              *bright->oracle.second_seed, NoiseTestOptions{p->analytic.mask});
     ASSERT_TRUE(tb);
     EXPECT_GT(tb->bias_z, 4.0);
 }

@@ -14,8 +14,8 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -32,7 +32,8 @@ const fs::path k_source = CL_SOURCE_DIR;
 
 using cl::cli_test::slurp;
 
-/// The CLI tests' scratch folder (crosslight runs in it with a cache of its own), plus scene copies.
+/// The CLI tests' scratch folder (crosslight runs in it with a cache of its own), plus scene
+/// copies.
 struct Scratch : cl::cli_test::Scratch {
     /// A copy of a calibration scene restricted to `oracles`, in the scratch folder.
     fs::path scene(const std::string& name, const std::string& oracles) const {
@@ -57,16 +58,20 @@ nlohmann::json reference_of(const nlohmann::json& results, const std::string& or
 TEST(ReferenceCache, SecondRequestIsAHit) {
     Scratch s;
     const std::string scene = (k_source / "scenes/calibration/lambert-point.toml").string();
-    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray -o a.exr --json").code, 0) << slurp(s / ".stderr");
+    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray -o a.exr --json").code, 0)
+        << slurp(s / ".stderr");
     EXPECT_FALSE(nlohmann::json::parse(slurp(s / ".stdout"))["cache_hit"].get<bool>());
     ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray -o b.exr --json").code, 0);
     const auto j = nlohmann::json::parse(slurp(s / ".stdout"));
     EXPECT_TRUE(j["cache_hit"].get<bool>());
     // Same pixels (the files differ in their capture date only).
-    auto a = cl::read_image((s.dir() / "a.exr").string()), b = cl::read_image((s.dir() / "b.exr").string());
+    auto a = cl::read_image((s.dir() / "a.exr").string()),
+         b = cl::read_image((s.dir() / "b.exr").string());
     ASSERT_TRUE(a && b);
     EXPECT_EQ(a->data(), b->data());
-    ASSERT_EQ(s.crosslight("reference '" + scene + "' --oracle povray --refresh -o c.exr --json").code, 0);
+    ASSERT_EQ(
+        s.crosslight("reference '" + scene + "' --oracle povray --refresh -o c.exr --json").code,
+        0);
     EXPECT_FALSE(nlohmann::json::parse(slurp(s / ".stdout"))["cache_hit"].get<bool>());
 }
 
@@ -74,10 +79,12 @@ TEST(OracleFailure, MissingPovrayGivesAnOracleErrorCellAndAReport) {
     Scratch s;
     const fs::path scene = s.scene("lambert-point", "\"analytic\", \"povray\"");
     // PATH without povray (crosslight itself is started by its absolute path).
-    const int rc = s.crosslight("validate '" + scene.string() + "' --no-progress", "PATH=/nonexistent").code;
+    const int rc =
+        s.crosslight("validate '" + scene.string() + "' --no-progress", "PATH=/nonexistent").code;
     EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
     ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "povray");
+    const auto r =
+        reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "povray");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("not installed"), std::string::npos) << r.dump();
     EXPECT_EQ(r["exit_code"], 3);
@@ -87,10 +94,13 @@ TEST(OracleFailure, OneSecondTimeoutGivesAnOracleErrorCellAndAReport) {
     Scratch s;
     const fs::path scene = s.scene("lambert-point", "\"analytic\", \"cycles\"");
     // Blender alone takes ~2 s to start: a 1 s limit always fires.
-    const int rc = s.crosslight("--timeout 1 validate '" + scene.string() + "' --no-progress --quality full").code;
+    const int rc =
+        s.crosslight("--timeout 1 validate '" + scene.string() + "' --no-progress --quality full")
+            .code;
     EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
     ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
+    const auto r =
+        reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("timed out"), std::string::npos) << r.dump();
 }
@@ -109,20 +119,24 @@ TEST(OracleFailure, KillingBlenderMidRenderGivesAnOracleErrorCellAndAReport) {
                 if (pid.find_first_not_of("0123456789") != std::string::npos) continue;
                 std::string cmdline = slurp(e.path() / "cmdline");
                 const std::string argv0 = cmdline.substr(0, cmdline.find('\0'));
-                if (fs::path(argv0).filename() != "blender" || cmdline.find(s.dir().string()) == std::string::npos) continue;
+                if (fs::path(argv0).filename() != "blender" ||
+                    cmdline.find(s.dir().string()) == std::string::npos)
+                    continue;
                 ::kill(std::stoi(pid), SIGKILL);
                 killed = true;
                 break;
             }
         }
     });
-    const int rc = s.crosslight("validate '" + scene.string() + "' --no-progress --quality full").code;
+    const int rc =
+        s.crosslight("validate '" + scene.string() + "' --no-progress --quality full").code;
     done = true;
     killer.join();
     ASSERT_TRUE(killed) << "Blender was never seen running";
     EXPECT_EQ(rc, 3) << slurp(s / ".stderr");
     ASSERT_TRUE(fs::exists(s.dir() / "report/index.html"));
-    const auto r = reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
+    const auto r =
+        reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("signal 9"), std::string::npos) << r.dump();
 }
@@ -159,16 +173,17 @@ v = [0.0, 2.0, 0.0]
                                             "names.toml");
     ASSERT_TRUE(scene) << scene.error().format();
     const std::string sdl = cl::write_sdl(*scene, cl::SdlOptions{}).text;
-    const std::string desc = cl::blender_description(*scene, cl::BlenderEngine::cycles, cl::Quality::ci).dump();
+    const std::string desc =
+        cl::blender_description(*scene, cl::BlenderEngine::cycles, cl::Quality::ci).dump();
     EXPECT_EQ(sdl.find("zq-"), std::string::npos) << sdl;
     EXPECT_EQ(desc.find("zq-"), std::string::npos) << desc;
     // The only directive is #version: no #include, #fopen, #system or #declare of scene text.
     size_t directives = 0;
-    for (size_t at = sdl.find('#'); at != std::string::npos; at = sdl.find('#', at + 1)) ++directives;
+    for (size_t at = sdl.find('#'); at != std::string::npos; at = sdl.find('#', at + 1))
+        ++directives;
     EXPECT_EQ(directives, 1u);
     EXPECT_NE(sdl.find("#version 3.7;"), std::string::npos);
 }
-
 
 // The sandbox: POV-Ray may neither write nor read outside its work folder. (POV-Ray's own
 // povray.conf restrictions did not stop #fopen here; bwrap does.)
@@ -177,19 +192,27 @@ TEST(OracleInputs, PovrayCannotReadOrWriteOutsideItsWorkFolder) {
     const fs::path work = s.dir() / "work", outside = s.dir() / "outside.txt";
     fs::create_directories(work);
     std::ofstream(s.dir() / "secret.txt") << "secret\n";
-    std::ofstream(work / "write.pov") << "#version 3.7;\n#fopen F \"" << outside.string()
-                                      << "\" write\n#write (F, \"x\")\n#fclose F\nsphere { 0, 1 }\n";
-    std::ofstream(work / "read.pov") << "#version 3.7;\n#include \"" << (s.dir() / "secret.txt").string()
-                                     << "\"\nsphere { 0, 1 }\n";
+    std::ofstream(work / "write.pov")
+        << "#version 3.7;\n#fopen F \"" << outside.string()
+        << "\" write\n#write (F, \"x\")\n#fclose F\nsphere { 0, 1 }\n";
+    std::ofstream(work / "read.pov")
+        << "#version 3.7;\n#include \"" << (s.dir() / "secret.txt").string()
+        << "\"\nsphere { 0, 1 }\n";
     bool sandboxed = false;
     for (const char* pov : {"write.pov", "read.pov"}) {
-        cl::ProcessSpec spec{cl::povray_command(work, {"-D", std::string("+I") + pov, "+Oout.png", "+W4", "+H4"}, sandboxed),
-                             work, 60.0, work / "log.txt", {}};
+        cl::ProcessSpec spec{
+            cl::povray_command(work, {"-D", std::string("+I") + pov, "+Oout.png", "+W4", "+H4"},
+                               sandboxed),
+            work,
+            60.0,
+            work / "log.txt",
+            {}};
         auto r = cl::run_process(spec);
         ASSERT_TRUE(r) << r.error().format();
         // A write outside lands in the sandbox's throwaway /tmp (checked below: nothing real
         // appears); a read outside finds no file, so the parse fails.
-        if (std::string(pov) == "read.pov") EXPECT_NE(r->exit_code, 0) << "POV-Ray read outside its folder\n" << r->log;
+        if (std::string(pov) == "read.pov")
+            EXPECT_NE(r->exit_code, 0) << "POV-Ray read outside its folder\n" << r->log;
     }
     EXPECT_TRUE(sandboxed) << "bwrap is not installed (crosslight.sh installs bubblewrap)";
     EXPECT_FALSE(fs::exists(outside));
@@ -199,12 +222,16 @@ TEST(OracleInputs, PovrayCannotReadOrWriteOutsideItsWorkFolder) {
 TEST(Export, WritesPovraySdlBlenderJsonAndABlendFile) {
     Scratch s;
     const std::string scene = (k_source / "scenes/calibration/mirror-emitter.toml").string();
-    ASSERT_EQ(s.crosslight("export '" + scene + "' --to povray -o scene.pov").code, 0) << slurp(s / ".stderr");
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to povray -o scene.pov").code, 0)
+        << slurp(s / ".stderr");
     EXPECT_NE(slurp(s.dir() / "scene.pov").find("#version 3.7;"), std::string::npos);
-    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.json").code, 0) << slurp(s / ".stderr");
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.json").code, 0)
+        << slurp(s / ".stderr");
     EXPECT_EQ(nlohmann::json::parse(slurp(s.dir() / "scene.json"))["engine"], "CYCLES");
-    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.blend").code, 0) << slurp(s / ".stderr");
+    ASSERT_EQ(s.crosslight("export '" + scene + "' --to blender -o scene.blend").code, 0)
+        << slurp(s / ".stderr");
     EXPECT_EQ(slurp(s.dir() / "scene.blend").rfind("BLENDER", 0), 0u); // the .blend magic
     for (const auto& e : fs::directory_iterator(s.dir()))
-        EXPECT_EQ(e.path().filename().string().rfind(".crosslight-blend", 0), std::string::npos) << "work folder left behind";
+        EXPECT_EQ(e.path().filename().string().rfind(".crosslight-blend", 0), std::string::npos)
+            << "work folder left behind";
 }

@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 fs::path work_dir(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("cl-proc-" + name + "-" + std::to_string(::getpid()));
+    const fs::path d =
+        fs::temp_directory_path() / ("cl-proc-" + name + "-" + std::to_string(::getpid()));
     fs::remove_all(d);
     fs::create_directories(d);
     return d;
@@ -48,7 +49,8 @@ TEST(Process, RunsInItsWorkFolderWithExtraEnvironment) {
 TEST(Process, TimeoutKillsTheWholeProcessGroup) {
     const fs::path d = work_dir("timeout");
     // The child starts a grandchild that would outlive a kill of the child alone.
-    auto r = run_process({{"sh", "-c", "sleep 30 & echo $! > grandchild.pid; sleep 30"}, d, 0.5, {}, {}});
+    auto r = run_process(
+        {{"sh", "-c", "sleep 30 & echo $! > grandchild.pid; sleep 30"}, d, 0.5, {}, {}});
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().kind, ErrorKind::tool);
     EXPECT_NE(r.error().message.find("timed out"), std::string::npos);
@@ -116,7 +118,8 @@ TEST_P(Interrupt, KillsToolGroupsRemovesTempPathsAndExitsWith128PlusSignal) {
         install_interrupt_handling();
         const TempPath t(temp);
         fs::create_directories(temp);
-        (void)run_process({{"sh", "-c", "sleep 60 & echo $! > grandchild.pid; sleep 60"}, d, 120.0, {}, {}});
+        (void)run_process(
+            {{"sh", "-c", "sleep 60 & echo $! > grandchild.pid; sleep 60"}, d, 120.0, {}, {}});
         _exit(0); // not reached: the interrupt ends the process first
     }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -143,4 +146,6 @@ TEST_P(Interrupt, KillsToolGroupsRemovesTempPathsAndExitsWith128PlusSignal) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Signals, Interrupt, ::testing::Values(SIGINT, SIGTERM),
-                         [](const ::testing::TestParamInfo<int>& i) { return i.param == SIGINT ? "SIGINT" : "SIGTERM"; });
+                         [](const ::testing::TestParamInfo<int>& i) {
+                             return i.param == SIGINT ? "SIGINT" : "SIGTERM";
+                         });

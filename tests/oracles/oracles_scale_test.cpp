@@ -8,8 +8,8 @@
 
 #include "core/scene/loader.h"
 #include "oracles/common/scene_scale.h"
-#include "reports/suite/evaluate.h"
 #include "reports/metrics/metrics.h"
+#include "reports/suite/evaluate.h"
 #include "reports/suite/registry.h"
 #include "tests/oracles/oracle_render.h"
 
@@ -87,7 +87,8 @@ std::string base_of(const fs::path& stress_file) {
 std::vector<fs::path> stress_files() {
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(k_scenes / "stress"))
-        if (e.path().extension() == ".toml" && e.path().stem().string().find("-scale-") != std::string::npos)
+        if (e.path().extension() == ".toml" &&
+            e.path().stem().string().find("-scale-") != std::string::npos)
             files.push_back(e.path());
     std::sort(files.begin(), files.end());
     return files;
@@ -114,7 +115,8 @@ TEST(StressScenes, ClosedFormEqualsTheUnscaledScene) {
 // irradiance, area radiance, emission, background) keeps the closed form, for powers of two and
 // for a decimal k. Same 1e-6 as above.
 TEST(SceneScale, ScaledSceneKeepsTheClosedForm) {
-    for (const char* name : {"lambert-point", "lambert-directional", "spot-light", "area-light", "phong-highlight"}) {
+    for (const char* name :
+         {"lambert-point", "lambert-directional", "spot-light", "area-light", "phong-highlight"}) {
         const Scene s = load(k_scenes / "calibration" / (std::string(name) + ".toml"));
         for (double k : {std::ldexp(1.0, -10), std::ldexp(1.0, 10), 1e-3}) {
             SCOPED_TRACE(std::string(name) + " k = " + std::to_string(k));
@@ -125,7 +127,8 @@ TEST(SceneScale, ScaledSceneKeepsTheClosedForm) {
 
 TEST(SceneScale, OrdinaryScenesAreLeftAloneAndOthersBroughtToTwoToFourMetres) {
     for (const auto& e : fs::recursive_directory_iterator(k_scenes)) {
-        if (e.path().extension() != ".toml" || e.path().parent_path().filename() == "stress") continue;
+        if (e.path().extension() != ".toml" || e.path().parent_path().filename() == "stress")
+            continue;
         auto s = load_scene(e.path());
         if (!s) continue; // scenes/ holds only valid scenes; the loader tests cover the rest
         EXPECT_EQ(normalizing_scale(*s), 1.0) << e.path() << " extent " << scene_extent(*s);
@@ -155,16 +158,19 @@ TEST_P(OracleAtScale, PassesCalibration) {
     auto truth = render(s, "analytic");
     ASSERT_TRUE(got && truth);
     const ComparisonRecord c = calibrate(s, oracle, *got, *truth);
-    EXPECT_STREQ(verdict_name(c.verdict), "pass") << c.reason << "; gain " << c.gain << ", max_rel " << c.metrics.at("max_rel");
+    EXPECT_STREQ(verdict_name(c.verdict), "pass")
+        << c.reason << "; gain " << c.gain << ", max_rel " << c.metrics.at("max_rel");
 }
 
 std::vector<OracleScale> cases() {
     std::vector<OracleScale> v;
     for (const char* scale : {"1e-3", "1e3"}) {
         for (const char* oracle : {"povray", "eevee", "cycles"})
-            for (const char* base : {"lambert-point", "lambert-directional"}) v.emplace_back(oracle, base, scale);
+            for (const char* base : {"lambert-point", "lambert-directional"})
+                v.emplace_back(oracle, base, scale);
         // Cycles has no spot light of our kind (blender.cpp: unsupported at every scale).
-        for (const char* oracle : {"povray", "eevee"}) v.emplace_back(oracle, "spot-light", scale);
+        for (const char* oracle : {"povray", "eevee"})
+            v.emplace_back(oracle, "spot-light", scale);
     }
     return v;
 }
@@ -172,8 +178,10 @@ std::vector<OracleScale> cases() {
 INSTANTIATE_TEST_SUITE_P(Stress, OracleAtScale, ::testing::ValuesIn(cases()), [](const auto& p) {
     std::string n = std::get<0>(p.param) + "_" + std::get<1>(p.param) + "_" + std::get<2>(p.param);
     for (char& ch : n)
-        if (ch == '-') ch = '_';
-        else if (ch == '.') ch = 'p';
+        if (ch == '-')
+            ch = '_';
+        else if (ch == '.')
+            ch = 'p';
     return n;
 });
 
@@ -189,7 +197,8 @@ TEST_P(OracleAtScaleCanFail, OnePercentBrighterLightAtMillimetreScale) {
     ASSERT_TRUE(got && truth);
     const ComparisonRecord c = calibrate(s, GetParam(), *got, *truth);
     EXPECT_STREQ(verdict_name(c.verdict), "fail") << c.reason;
-    EXPECT_NEAR(c.gain, 1.0 / 1.01, 1e-3); // EEVEE's own fit is 5e-4 off (measured on scenes/calibration)
+    EXPECT_NEAR(c.gain, 1.0 / 1.01,
+                1e-3); // EEVEE's own fit is 5e-4 off (measured on scenes/calibration)
 }
 
 INSTANTIATE_TEST_SUITE_P(Stress, OracleAtScaleCanFail, ::testing::Values("povray", "eevee"));
@@ -226,9 +235,11 @@ TEST_P(SmallFeatures, PovrayPassesCalibration) {
     EXPECT_STREQ(verdict_name(c.verdict), "pass") << c.reason << "; gain " << c.gain;
 }
 
-INSTANTIATE_TEST_SUITE_P(Stress, SmallFeatures, ::testing::Values("1e-3", "1e-4"), [](const auto& p) {
-    return p.param == "1e-3" ? std::string("millimetre") : std::string("tenth_millimetre");
-});
+INSTANTIATE_TEST_SUITE_P(Stress, SmallFeatures, ::testing::Values("1e-3", "1e-4"),
+                         [](const auto& p) {
+                             return p.param == "1e-3" ? std::string("millimetre")
+                                                      : std::string("tenth_millimetre");
+                         });
 
 // EEVEE cannot be helped: every point and spot light is a sphere of radius >= 1 mm in it,
 // which darkens a surface r away by about (1 mm / r)^2 (measured with small_features(): gain
@@ -242,9 +253,15 @@ TEST(SmallFeatures, EeveeIsNotApplicableNearALightAndSaysWhy) {
     EXPECT_NE(why[0].find("light 'key'"), std::string::npos) << why[0];
     EXPECT_NE(why[0].find("1 mm"), std::string::npos) << why[0];
     EXPECT_NE(why[0].find("32 mm"), std::string::npos) << why[0];
-    EXPECT_TRUE(registry().oracle("cycles")->unsupported(s).empty()) << "Cycles' point light has no size";
-    EXPECT_TRUE(registry().oracle("eevee")->unsupported(small_features(1e-1)).empty()) << "12 cm away";
+    EXPECT_TRUE(registry().oracle("cycles")->unsupported(s).empty())
+        << "Cycles' point light has no size";
+    EXPECT_TRUE(registry().oracle("eevee")->unsupported(small_features(1e-1)).empty())
+        << "12 cm away";
     for (const char* name : {"lambert-point", "spot-light", "area-light"})
-        EXPECT_TRUE(registry().oracle("eevee")->unsupported(load(k_scenes / "calibration" / (std::string(name) + ".toml"))).empty())
+        EXPECT_TRUE(
+            registry()
+                .oracle("eevee")
+                ->unsupported(load(k_scenes / "calibration" / (std::string(name) + ".toml")))
+                .empty())
             << name;
 }

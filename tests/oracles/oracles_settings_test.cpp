@@ -35,14 +35,16 @@ SettingValue value(std::string text, int line = 9, int col = 11) {
 
 size_t count(const std::string& text, const std::string& what) {
     size_t n = 0;
-    for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+    for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1))
+        ++n;
     return n;
 }
 
 } // namespace
 
-// bounces = N switches on the radiosity block of oracles/CONVENTIONS.md "Diffuse GI and bounce counting" with recursion_limit N and the ci
-// preset; without it the SDL has no radiosity at all (direct light only, as before).
+// bounces = N switches on the radiosity block of oracles/CONVENTIONS.md "Diffuse GI and bounce
+// counting" with recursion_limit N and the ci preset; without it the SDL has no radiosity at all
+// (direct light only, as before).
 TEST(PovraySettings, RadiosityBlockFollowsTheSheet) {
     Scene s = load("scenes/radiosity/cornell-box.toml");
     auto ci = povray_sdl_options(s, Quality::ci);
@@ -75,7 +77,8 @@ TEST(PovraySettings, BadKeysAndValuesAreErrorsAtTheirLocation) {
     EXPECT_EQ(typo.error().loc.col, 10);
     auto range = oracle->check_settings({{"bounces", value("21")}}); // POV's limit is 20
     ASSERT_FALSE(range);
-    EXPECT_NE(range.error().message.find("must be in [0, 20]"), std::string::npos) << range.error().message;
+    EXPECT_NE(range.error().message.find("must be in [0, 20]"), std::string::npos)
+        << range.error().message;
     EXPECT_FALSE(oracle->check_settings({{"error_bound", value("nan")}}));
 }
 

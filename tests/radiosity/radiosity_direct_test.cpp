@@ -4,11 +4,11 @@
 // box lit from inside: both converge to the same mean as the patches shrink), and bounces = k
 // is the k-bounce truncated series of the furnace.
 
-#include "tests/radiosity/radiosity_test_util.h"
 #include "core/base/parallel.h"
 #include "core/radiosity/radiosity.h"
 #include "core/raytrace/camera.h"
 #include "core/scene/loader.h"
+#include "tests/radiosity/radiosity_test_util.h"
 
 #include <gtest/gtest.h>
 

@@ -4,9 +4,9 @@
 // "all" / 0 meaning, and the patch-size default that follows the scene's extent. Each closed-box
 // render is 16 x 16 pixels and 384 patches (~0.1 s): cheap enough for CI.
 
-#include "tests/radiosity/radiosity_test_util.h"
 #include "core/base/parallel.h"
 #include "core/radiosity/radiosity.h"
+#include "tests/radiosity/radiosity_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -87,7 +87,8 @@ TEST(ClosedBox, RaycastDeficitIsWarnedWithItsPrediction) {
     EXPECT_NE(r.warnings[0].find("too dark"), std::string::npos);
     EXPECT_NE(r.warnings[0].find("rho d / (1 - q)"), std::string::npos);
     // The prediction has the sign and the size of the error (first order: within 2x).
-    const double actual = r.image.at(8, 8, 0) / 100.0 - 1.0, predicted = r.counters.at("predicted_energy_error");
+    const double actual = r.image.at(8, 8, 0) / 100.0 - 1.0,
+                 predicted = r.counters.at("predicted_energy_error");
     EXPECT_LT(predicted, 0.0);
     EXPECT_GT(std::fabs(predicted), 0.5 * std::fabs(actual));
     EXPECT_LT(std::fabs(predicted), 2.0 * std::fabs(actual));
@@ -119,8 +120,10 @@ TEST(ClosedBox, BouncesZeroIsDirectOnlyAndAllIsTheDefault) {
     const RenderResult all = render_with(RadiosityMethod{}, s, {{"bounces", "all"}});
     EXPECT_EQ(all.counters.at("converged"), 1.0);
     EXPECT_LE(max_rel_to(all.image, 100.0), 2e-2);
-    EXPECT_FALSE(RadiosityMethod{}.render(s, radiosity_test::options_of({{"bounces", "-1"}})).has_value());
-    EXPECT_FALSE(RadiosityMethod{}.render(s, radiosity_test::options_of({{"bounces", "ALL"}})).has_value());
+    EXPECT_FALSE(
+        RadiosityMethod{}.render(s, radiosity_test::options_of({{"bounces", "-1"}})).has_value());
+    EXPECT_FALSE(
+        RadiosityMethod{}.render(s, radiosity_test::options_of({{"bounces", "ALL"}})).has_value());
 }
 
 TEST(PatchSize, DefaultFollowsTheSceneExtent) {

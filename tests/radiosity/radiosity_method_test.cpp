@@ -3,12 +3,12 @@
 // against C-11, triangle meshes, subdivision, determinism, counters and bad input; the
 // direct = gather / patches split and the bounces knob (radiosity.cpp parameter block).
 
-#include "tests/radiosity/radiosity_test_util.h"
 #include "core/base/parallel.h"
 #include "core/radiosity/hemicube.h"
 #include "core/radiosity/radiosity.h"
 #include "core/scene/loader.h"
 #include "tests/radiosity/howell.h"
+#include "tests/radiosity/radiosity_test_util.h"
 
 #include <gtest/gtest.h>
 

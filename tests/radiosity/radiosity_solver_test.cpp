@@ -1,5 +1,5 @@
-// The four solvers on systems with closed-form answers (scenes/stress/STIFF-CASES.md RAD-6 .. RAD-9): the
-// furnace box B = E/(1 - rho), the cube with only its top emitting (solved here exactly
+// The four solvers on systems with closed-form answers (scenes/stress/STIFF-CASES.md RAD-6 ..
+// RAD-9): the furnace box B = E/(1 - rho), the cube with only its top emitting (solved here exactly
 // from the C-11 / C-14 factors), iteration counts against the spectral radius, the open
 // two-square system, and rho = 1 reported as singular in bounded time.
 
@@ -106,19 +106,21 @@ TEST(StopRule, ErrorNotResidualIsBelowTheTolerance) {
     // (solver.h) must give |B - B*| / max|B*| <= tol for every iterative solver.
     System s;
     s.n = 3;
-    s.F = {0.0, 1.0, 0.0,      // the emitter sees plate 1 only
-           1e-3, 0.0, 0.999,   // plate 1: a little back to the emitter, the rest to plate 2
-           0.0, 0.999, 0.0};   // plate 2: plate 1 (0.001 escapes)
+    s.F = {0.0,  1.0,   0.0,   // the emitter sees plate 1 only
+           1e-3, 0.0,   0.999, // plate 1: a little back to the emitter, the rest to plate 2
+           0.0,  0.999, 0.0};  // plate 2: plate 1 (0.001 escapes)
     s.area = {1.0, 1.0, 1.0};
     s.rho = {Rgb(0.0), Rgb(0.999), Rgb(0.999)};
     s.emission = {Rgb(1.0), Rgb(0.0), Rgb(0.0)};
     constexpr double tol = 1e-6;
     const SolveResult exact = run(s, SolverKind::direct, tol);
     double bmax = 0;
-    for (const Rgb& b : exact.B) bmax = std::max(bmax, b.x);
+    for (const Rgb& b : exact.B)
+        bmax = std::max(bmax, b.x);
     auto error_of = [&](const std::vector<Rgb>& B) {
         double e = 0;
-        for (size_t i = 0; i < B.size(); ++i) e = std::max(e, std::fabs(B[i].x - exact.B[i].x));
+        for (size_t i = 0; i < B.size(); ++i)
+            e = std::max(e, std::fabs(B[i].x - exact.B[i].x));
         return e / bmax;
     };
     for (SolverKind k : {SolverKind::jacobi, SolverKind::gauss_seidel, SolverKind::southwell}) {
@@ -137,7 +139,8 @@ TEST(StopRule, ErrorNotResidualIsBelowTheTolerance) {
         double res = 0;
         for (int i = 0; i < 3; ++i) {
             Rgb g(0.0);
-            for (int j = 0; j < 3; ++j) g += B[size_t(j)] * s.F[size_t(i * 3 + j)];
+            for (int j = 0; j < 3; ++j)
+                g += B[size_t(j)] * s.F[size_t(i * 3 + j)];
             next[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * g;
             res = std::max(res, std::fabs(next[size_t(i)].x - B[size_t(i)].x));
         }

@@ -14,11 +14,13 @@ namespace cl::radiosity_test {
 
 inline Options options_of(const std::map<std::string, std::string>& knobs) {
     Options o;
-    for (const auto& [k, v] : knobs) o.values[k] = SettingValue{v, SourceLoc{"cli", 1, 1}};
+    for (const auto& [k, v] : knobs)
+        o.values[k] = SettingValue{v, SourceLoc{"cli", 1, 1}};
     return o;
 }
 
-inline RenderResult render_with(const Method& m, const Scene& s, const std::map<std::string, std::string>& knobs) {
+inline RenderResult render_with(const Method& m, const Scene& s,
+                                const std::map<std::string, std::string>& knobs) {
     auto r = m.render(s, options_of(knobs));
     EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().format());
     return r ? std::move(*r) : RenderResult{};

@@ -4,12 +4,12 @@
 // of its own (radiosity.cpp parameter block). A quad lit and seen from its back used to be
 // black: one-sided patches, and a camera ray on a back face displayed 0.
 
-#include "tests/radiosity/radiosity_test_util.h"
 #include "core/radiosity/hemicube.h"
 #include "core/radiosity/radiosity.h"
 #include "core/raytrace/pathtrace.h"
 #include "core/raytrace/whitted.h"
 #include "core/scene/loader.h"
+#include "tests/radiosity/radiosity_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -24,7 +24,8 @@ namespace {
 using radiosity_test::from_text;
 using radiosity_test::load;
 
-RenderResult render(const Method& m, const Scene& s, const std::map<std::string, std::string>& knobs) {
+RenderResult render(const Method& m, const Scene& s,
+                    const std::map<std::string, std::string>& knobs) {
     return radiosity_test::render_with(m, s, knobs);
 }
 

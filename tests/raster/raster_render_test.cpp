@@ -7,15 +7,15 @@
 #include "tests/raster/raster_test_scene.h"
 
 #include "core/base/parallel.h"
-#include "core/raster/raster.h"
 #include "core/math/transform.h"
+#include "core/raster/raster.h"
 #include "core/raytrace/whitted.h"
 #include "core/scene/tessellate.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 
-#include <gtest/gtest.h>
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
@@ -113,7 +113,8 @@ TEST(RasterMethod, PhongOnTessellatedPlaneMatchesClosedForm) {
 TEST(RasterMethod, SettingsEchoEveryDeclaredKnob) {
     const Scene s = lit_plane();
     const RenderResult r = render(s, {{"wireframe", "true"}, {"pcf", "3"}});
-    for (const Knob& k : raster_knobs()) EXPECT_EQ(r.settings.count(k.name), 1u) << k.name;
+    for (const Knob& k : raster_knobs())
+        EXPECT_EQ(r.settings.count(k.name), 1u) << k.name;
     EXPECT_EQ(r.settings.at("wireframe"), "on");
     EXPECT_EQ(r.aovs.count("wireframe"), 1u);
     EXPECT_EQ(r.settings.at("pcf"), "3");

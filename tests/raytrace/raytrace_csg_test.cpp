@@ -179,7 +179,8 @@ TEST(Csg, RendersThroughTheMethodAsItsSurfacesAreLit) {
     const Vec3f centre = res->image.rgb(s.image.width / 2, s.image.height / 2);
     EXPECT_EQ(centre.x, 0.0f) << "the slot's floor is in the shadow of its wall";
     const rt::Ray down = cam.ray(s.image.width / 2 + 0.5, s.image.height / 2 + 0.5);
-    ASSERT_TRUE(intersect_sphere<double>(down.o, down.d, c, r).hit) << "the centre looks at the solid";
+    ASSERT_TRUE(intersect_sphere<double>(down.o, down.d, c, r).hit)
+        << "the centre looks at the solid";
 }
 
 } // namespace

@@ -82,7 +82,8 @@ TEST(PathtraceFurnace, FileHoldsItsProbesAndTolerance) {
 
     const auto t0 = std::chrono::steady_clock::now();
     const RenderResult ours = render(*scene, o);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const Reference ref = truth(*scene);
     ASSERT_FALSE(ours.image.empty());
     EXPECT_EQ(defined_fraction(ref.mask), 1.0);
@@ -248,7 +249,8 @@ TEST_P(PathtraceCalibration, MatchesAnalyticAsExactlyAsRaytrace) {
                         r.counters.at("rays_shadow") + r.counters.at("rays_reflection") +
                         r.counters.at("rays_refraction"));
         EXPECT_LE(err, exact_tol);
-        EXPECT_LE(err, 1e-3); // reports/suite/evaluate.cpp's "analytic" default, used once registered
+        EXPECT_LE(err,
+                  1e-3); // reports/suite/evaluate.cpp's "analytic" default, used once registered
         EXPECT_EQ(r.counters.at("nan_samples"), 0);
         // Zero variance: the AOV says so too.
         double worst = 0;
@@ -317,7 +319,8 @@ TEST(PathtraceDeterminism, SameBitsForOneAndTwoThreads) {
         EXPECT_TRUE(same_bits(a.aovs.at("variance"), b.aovs.at("variance"))) << sampler;
         EXPECT_EQ(a.counters, b.counters);
         // A different seed is a different image (the seed reaches the sampler).
-        const RenderResult c = render(s, opts({{"sampler", sampler}, {"spp", "16"}, {"seed", "7"}}));
+        const RenderResult c =
+            render(s, opts({{"sampler", sampler}, {"spp", "16"}, {"seed", "7"}}));
         EXPECT_FALSE(same_bits(a.image, c.image)) << sampler;
     }
 }
@@ -390,7 +393,8 @@ TEST(PathtraceStatistics, AreaLightNeeMatchesDistributionRayTracing) {
     Scene s = open_box();
     s.objects.pop_back(); // no glass: keep the comparison to the direct light on BRDF surfaces
     s.lights.erase(s.lights.begin()); // the area light alone
-    const RenderResult pt = render(s, opts({{"bounces", "0"}, {"spp", "256"}, {"sampler", "random"}}));
+    const RenderResult pt =
+        render(s, opts({{"bounces", "0"}, {"spp", "256"}, {"sampler", "random"}}));
     RaytraceMethod rtm;
     Options ro;
     ro.values["light_samples"].text = "4096";
@@ -445,7 +449,8 @@ bool is_net(int m, const std::function<void(uint32_t, double&, double&)>& pt) {
             double u = 0, v = 0;
             pt(i, u, v);
             if (!(u >= 0 && u < 1 && v >= 0 && v < 1)) return false;
-            cells.insert((uint64_t(u * double(1u << j)) << 32) | uint64_t(v * double(1u << (m - j))));
+            cells.insert((uint64_t(u * double(1u << j)) << 32) |
+                         uint64_t(v * double(1u << (m - j))));
         }
         if (cells.size() != n) return false;
     }
@@ -459,9 +464,9 @@ TEST(PathtraceSobol, ScrambledPointsKeepTheNetProperty) {
             v = sobol::sample(i, 1) * 0x1p-32;
         })) << m;
         for (uint32_t seed : {1u, 0xdeadbeefu, 12345u})
-            EXPECT_TRUE(is_net(m, [&](uint32_t i, double& u, double& v) {
-                sobol::scrambled_2d(i, seed, u, v);
-            })) << m << " seed " << seed;
+            EXPECT_TRUE(is_net(
+                m, [&](uint32_t i, double& u, double& v) { sobol::scrambled_2d(i, seed, u, v); }))
+                << m << " seed " << seed;
     }
     // Known-wrong: random points are not a net (at m = 6 the chance is ~1e-26).
     Rng rng(1, 1);

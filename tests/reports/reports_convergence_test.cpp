@@ -11,7 +11,8 @@ using namespace cl;
 
 namespace {
 
-std::vector<CurvePoint> power_law(double c, double order, std::vector<double> xs, double noise = 0.0) {
+std::vector<CurvePoint> power_law(double c, double order, std::vector<double> xs,
+                                  double noise = 0.0) {
     std::vector<CurvePoint> v;
     int k = 0;
     for (double x : xs) {
@@ -60,7 +61,8 @@ TEST(FitOrder, TwoPointsGiveNoOrder) {
 
 TEST(FitOrder, FlatCurveIsFlaggedNotFitted) {
     // A radiosity tolerance sweep whose error does not move: 0.0301, 0.0300, 0.0300.
-    std::vector<CurvePoint> v = {{1e-2, 0.0301, 0, false}, {1e-3, 0.0300, 0, false}, {1e-4, 0.0300, 0, false}};
+    std::vector<CurvePoint> v = {
+        {1e-2, 0.0301, 0, false}, {1e-3, 0.0300, 0, false}, {1e-4, 0.0300, 0, false}};
     const OrderFit f = fit_order(v);
     EXPECT_FALSE(f.fitted());
     EXPECT_NE(f.reason.find("flat"), std::string::npos) << f.reason;
@@ -68,12 +70,14 @@ TEST(FitOrder, FlatCurveIsFlaggedNotFitted) {
 
 TEST(FitOrder, ChangeWithinSeedNoiseIsFlat) {
     // 30% apart, but each point's seed spread is 0.1: not a real change.
-    std::vector<CurvePoint> v = {{1, 0.30, 0.1, false}, {2, 0.25, 0.1, false}, {4, 0.23, 0.1, false}};
+    std::vector<CurvePoint> v = {
+        {1, 0.30, 0.1, false}, {2, 0.25, 0.1, false}, {4, 0.23, 0.1, false}};
     EXPECT_NE(fit_order(v).reason.find("flat"), std::string::npos);
 }
 
 TEST(FitOrder, NonMonotoneCurveIsFlagged) {
-    std::vector<CurvePoint> v = {{1, 1.0, 0, false}, {2, 0.5, 0, false}, {4, 0.8, 0, false}, {8, 0.2, 0, false}};
+    std::vector<CurvePoint> v = {
+        {1, 1.0, 0, false}, {2, 0.5, 0, false}, {4, 0.8, 0, false}, {8, 0.2, 0, false}};
     const OrderFit f = fit_order(v);
     EXPECT_FALSE(f.fitted());
     EXPECT_NE(f.reason.find("not monotone"), std::string::npos) << f.reason;
@@ -88,7 +92,8 @@ TEST(FitOrder, TruthLimitedPointsAreLeftOut) {
     ASSERT_TRUE(f.fitted()) << f.reason;
     EXPECT_NEAR(f.order, -1.0, 1e-12);
     EXPECT_EQ(f.points, 5);
-    for (auto& p : v) p.truth_limited = false;
+    for (auto& p : v)
+        p.truth_limited = false;
     // The same points not marked: the fit is bent (this is what marking prevents).
     const OrderFit bent = fit_order(v);
     ASSERT_TRUE(bent.fitted()) << bent.reason;

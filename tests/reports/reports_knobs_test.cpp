@@ -34,7 +34,8 @@ TEST(Knobs, EveryMethodsDefaultsParseUnderItsOwnDeclarations) {
         }
         const Expected<KnobValues> d = knob_values(*m, Options{});
         ASSERT_TRUE(d.has_value()) << m->name() << ": " << d.error().format();
-        for (const Knob& k : knobs) EXPECT_FALSE(d->at(k.name).given) << m->name() << "." << k.name;
+        for (const Knob& k : knobs)
+            EXPECT_FALSE(d->at(k.name).given) << m->name() << "." << k.name;
     }
 }
 
@@ -45,7 +46,8 @@ TEST(Knobs, ConvertedMethodsDeclareEveryKnobTyped) {
     for (const std::string name : {"raster", "raytrace", "pathtrace", "radiosity"}) {
         const Method* m = registry.method(name);
         ASSERT_NE(m, nullptr) << name;
-        for (const Knob& k : m->knobs()) EXPECT_NE(k.type, KnobType::text) << name << "." << k.name;
+        for (const Knob& k : m->knobs())
+            EXPECT_NE(k.type, KnobType::text) << name << "." << k.name;
     }
 }
 

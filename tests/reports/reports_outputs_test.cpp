@@ -84,11 +84,14 @@ TEST(Junit, FailureElementAndEscaping) {
     EXPECT_NE(x.find("<failure message=\"max_abs = 0.1 &gt; 0\""), std::string::npos) << x;
     EXPECT_NE(x.find("s&lt;&amp;&gt;"), std::string::npos);
     EXPECT_EQ(x.find("s<&>"), std::string::npos);
-    EXPECT_EQ(xml_escape("a\x01" "b\"'"), "a?b&quot;&apos;");
+    EXPECT_EQ(xml_escape("a\x01"
+                         "b\"'"),
+              "a?b&quot;&apos;");
 }
 
 TEST(History, AppendsOneRunPerCallAndStoresNanAsNull) {
-    const auto db = std::filesystem::temp_directory_path() / ("cl-history-" + std::to_string(::getpid()) + ".sqlite");
+    const auto db = std::filesystem::temp_directory_path() /
+                    ("cl-history-" + std::to_string(::getpid()) + ".sqlite");
     std::filesystem::remove(db);
     EXPECT_EQ(*history_run_count(db), 0);
     ASSERT_TRUE(append_history(db, sample_run()));
@@ -117,7 +120,9 @@ RunRecord run_with_study() {
     a.rmse = 0.25;
     a.mean_rel = 0.1;
     a.max_rel = 2.0;
-    a.runs = {{0, 0, 0.5, 0.9, 0.25, 0.1, 2.0}, {0, 1, 0.6, 0.9, 0.25, 0.1, 2.0}, {0, 2, 0.4, 0.9, 0.25, 0.1, 2.0}};
+    a.runs = {{0, 0, 0.5, 0.9, 0.25, 0.1, 2.0},
+              {0, 1, 0.6, 0.9, 0.25, 0.1, 2.0},
+              {0, 2, 0.4, 0.9, 0.25, 0.1, 2.0}};
     StudyPoint b;
     b.settings = {"filter=trilinear"};
     b.error = "render failed";
@@ -135,7 +140,8 @@ TEST(Results, StudiesGoToJsonWithPointsAndNanAsString) {
     ASSERT_EQ(studies.size(), 1u);
     EXPECT_EQ(studies[0]["method"], "raster");
     EXPECT_EQ(studies[0]["sweep"][0], "filter=nearest,trilinear");
-    EXPECT_EQ(studies[0]["truth"], "raster at samples=64 filter=nearest (the method's own reference)");
+    EXPECT_EQ(studies[0]["truth"],
+              "raster at samples=64 filter=nearest (the method's own reference)");
     ASSERT_EQ(studies[0]["points"].size(), 2u);
     EXPECT_EQ(studies[0]["points"][0]["settings"]["filter"], "nearest");
     EXPECT_EQ(studies[0]["points"][0]["rmse"], 0.25);
@@ -147,7 +153,8 @@ TEST(Results, StudiesGoToJsonWithPointsAndNanAsString) {
     // A categorical axis has a fit entry that says why it has no order.
     ASSERT_EQ(studies[0]["fits"].size(), 1u);
     EXPECT_FALSE(studies[0]["fits"][0].contains("order"));
-    EXPECT_NE(studies[0]["fits"][0]["reason"].get<std::string>().find("categorical"), std::string::npos);
+    EXPECT_NE(studies[0]["fits"][0]["reason"].get<std::string>().find("categorical"),
+              std::string::npos);
     // A scene without studies still has the key (an empty list), so readers need no special case.
     EXPECT_TRUE(to_json(sample_run())["scenes"][0]["studies"].empty());
 }
@@ -164,7 +171,8 @@ TEST(Html, StudySectionNamesTheTruthAndWhyNothingIsFitted) {
     EXPECT_NE(h.find("study: raster"), std::string::npos);
     EXPECT_NE(h.find("the method&apos;s own reference"), std::string::npos) << "truth not named";
     EXPECT_NE(h.find("<td>filter=nearest</td>"), std::string::npos);
-    EXPECT_NE(h.find("categorical"), std::string::npos) << "the fit table says why there is no order";
+    EXPECT_NE(h.find("categorical"), std::string::npos)
+        << "the fit table says why there is no order";
     EXPECT_NE(h.find("render failed"), std::string::npos);
     EXPECT_EQ(render_html(sample_run(), {}).find("study: "), std::string::npos);
 }

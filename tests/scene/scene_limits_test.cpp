@@ -34,7 +34,9 @@ Expected<Scene> load_text(const std::string& text, const fs::path& file) {
 /// The line of `text` holding `needle` (1-based), for expected locations.
 int line_of(const std::string& text, const std::string& needle) {
     const size_t at = text.find(needle);
-    return at == std::string::npos ? 0 : int(std::count(text.begin(), text.begin() + long(at), '\n')) + 1;
+    return at == std::string::npos
+               ? 0
+               : int(std::count(text.begin(), text.begin() + long(at), '\n')) + 1;
 }
 
 std::vector<fs::path> suite_scenes() {
@@ -138,10 +140,12 @@ TEST(SceneLimits, TheTextureBudgetIsTheScenes) {
               k_max_scene_texture_bytes);
     const std::string material = "[material.{}]\ntype = \"lambert\"\nalbedo = [1, 1, 1]\n"
                                  "texture = \"t/{}.png\"\n";
-    const std::string one = std::string(k_base) + fmt::format(fmt::runtime(material), "a", "small") +
+    const std::string one = std::string(k_base) +
+                            fmt::format(fmt::runtime(material), "a", "small") +
                             fmt::format(fmt::runtime(material), "b", "small");
     ASSERT_TRUE(load_text(one, d / "one.toml")); // the same file twice counts once
-    const std::string two = std::string(k_base) + fmt::format(fmt::runtime(material), "a", "small") +
+    const std::string two = std::string(k_base) +
+                            fmt::format(fmt::runtime(material), "a", "small") +
                             fmt::format(fmt::runtime(material), "b", "header");
     const Expected<Scene> s = load_text(two, d / "two.toml");
     ASSERT_FALSE(s);
@@ -167,8 +171,9 @@ TEST(SceneLimits, AnObjOverTheSizeLimitIsRefusedUnread) {
     TempDir d;
     write_text(d / "m/huge.obj", "");
     fs::resize_file(d / "m/huge.obj", uintmax_t(k_max_obj_bytes) + 1);
-    const std::string text = std::string(k_base) +
-                             "[[object]]\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"m/huge.obj\"\n";
+    const std::string text =
+        std::string(k_base) +
+        "[[object]]\ntype = \"mesh\"\nmaterial = \"white\"\nfile = \"m/huge.obj\"\n";
     const Expected<Scene> s = load_text(text, d / "s.toml");
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error().kind, ErrorKind::bad_input);
@@ -191,8 +196,9 @@ TEST(SceneLimits, ObjTrianglesAreCountedByTheScanner) {
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().loc.line, 6);
     EXPECT_EQ(r.error().loc.col, 1);
-    EXPECT_NE(r.error().message.find("this face brings the mesh to 3 triangles: over the limit of 2"),
-              std::string::npos)
+    EXPECT_NE(
+        r.error().message.find("this face brings the mesh to 3 triangles: over the limit of 2"),
+        std::string::npos)
         << r.error().message;
     limits.max_bytes = 10;
     EXPECT_FALSE(parse_obj(obj, "m.obj", limits));
@@ -266,11 +272,12 @@ TEST(SceneLimits, PerPixelKnobsAreBoundedByTheWorkLimit) {
     ASSERT_FALSE(over);
     EXPECT_EQ(over.error().loc.line, 9);
     EXPECT_EQ(over.error().loc.col, 7);
-    EXPECT_NE(over.error().message.find("knob 'spp' = '1025': 1024 x 1024 pixels x 1025 samples = "
-                                        "1.07e+09 pixel samples: over the work limit of 1073741824"),
-              std::string::npos)
+    EXPECT_NE(
+        over.error().message.find("knob 'spp' = '1025': 1024 x 1024 pixels x 1025 samples = "
+                                  "1.07e+09 pixel samples: over the work limit of 1073741824"),
+        std::string::npos)
         << over.error().message;
-    EXPECT_TRUE(check_knobs(m, o)); // without an image: names only
+    EXPECT_TRUE(check_knobs(m, o));               // without an image: names only
     o.values["spp"].text = "9223372036854775807"; // no overflow in the product
     EXPECT_FALSE(check_knobs(m, o, &image));
     o.values["spp"].text = "lots"; // the method's own parser reports it

@@ -4,8 +4,8 @@
 // FILE:LINE:COL.
 
 #include "core/scene/loader.h"
-#include "core/scene/planner.h"
 #include "core/scene/obj.h"
+#include "core/scene/planner.h"
 #include "tests/scene/scene_test_util.h"
 
 #include <gtest/gtest.h>
@@ -13,8 +13,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -552,7 +552,9 @@ INSTANTIATE_TEST_SUITE_P(
 
 // ---- [[check.study]] ----------------------------------------------------------------------
 
-int appended_line(int k) { return int(std::count(k_base, k_base + std::strlen(k_base), '\n')) + k; }
+int appended_line(int k) {
+    return int(std::count(k_base, k_base + std::strlen(k_base), '\n')) + k;
+}
 
 TEST(SceneLoader, StudyKeepsItsStringsWithTheirLocations) {
     const Expected<Scene> s = load_text(std::string(k_base) + R"([[check.study]]
@@ -587,7 +589,8 @@ TEST(SceneLoader, StudyShapesAreCheckedWithExactLocations) {
         {"sweep = [\"filter=nearest\"]\n", 1, 1, "missing required key 'method'"},
         {"method = \"raster\"\n", 1, 1, "missing required key 'sweep'"},
         {"method = 3\nsweep = [\"filter=nearest\"]\n", 2, 10, "'method' must be a string"},
-        {"method = \"raster\"\nsweep = \"filter=nearest\"\n", 3, 9, "'sweep' must be an array of strings"},
+        {"method = \"raster\"\nsweep = \"filter=nearest\"\n", 3, 9,
+         "'sweep' must be an array of strings"},
         {"method = \"raster\"\nsweep = []\n", 3, 9, "at least one"},
         {"method = \"raster\"\nsweep = [\"=nearest\"]\n", 3, 10, "must be \"knob=v1,v2,...\""},
         {"method = \"raster\"\nsweep = [\"filter=nearest,,trilinear\"]\n", 3, 10, "empty value"},
