@@ -80,16 +80,19 @@ struct CameraSetup {
         return r;
     }
 
-    /// Differentials of ray(px, py) for a step of one pixel in px and in py (whatever the
-    /// pixel sample count: the footprint GL's derivatives measure). Orthographic: the origin
-    /// moves by 2 half_h aspect / W along right and -2 half_h / H along up, the direction is
-    /// fixed. Perspective: d = w / |w| with w = forward + x right + y up, so
+    /// Differentials of ray(px, py) for a step of `step_x` pixels in px and `step_y` in py: the
+    /// spacing of the pixel's samples, so that a supersampled pixel's texture footprint shrinks
+    /// with its samples as the supersampling rasterizer's and GL's derivatives do (they are taken
+    /// between neighbouring sub-samples of the ordered grid); 1 x 1 is one sample per pixel.
+    /// Orthographic: the origin moves by 2 half_h aspect / W along right and -2 half_h / H along
+    /// up, the direction is fixed. Perspective: d = w / |w| with w = forward + x right + y up, so
     /// dd = (|w|^2 dw - (w . dw) w) / |w|^3 (Igehy eq. 6), dw = right dx or up dy.
-    RayDifferential differential(double px, double py) const {
+    RayDifferential differential(double px, double py, double step_x_pixels = 1.0,
+                                 double step_y_pixels = 1.0) const {
         RayDifferential rd;
         rd.valid = true;
-        const Vec3 step_x = frame.right * (2.0 * half_h * aspect / width);
-        const Vec3 step_y = frame.up * (-2.0 * half_h / height);
+        const Vec3 step_x = frame.right * (2.0 * half_h * aspect * step_x_pixels / width);
+        const Vec3 step_y = frame.up * (-2.0 * half_h * step_y_pixels / height);
         if (ortho) {
             rd.dodx = step_x;
             rd.dody = step_y;

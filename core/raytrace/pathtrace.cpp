@@ -538,6 +538,9 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     const CameraSetup cam(scene);
     const int W = scene.image.width, H = scene.image.height, N = int(*spp);
     const bool jitter = scene.image.samples > 1;
+    // N jittered paths sample a pixel about 1/sqrt(N) pixels apart: the texture footprint of
+    // one (pbrt's camera-ray scaling; without jitter every path starts at the pixel centre).
+    const double footprint = jitter ? 1.0 / std::sqrt(double(N)) : 1.0;
     const bool use_sobol = *sampler == "sobol";
     const auto seed32 = uint32_t(*seed);
 
@@ -558,7 +561,8 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
                     if (jitter) smp.next_2d(sx, sy);
                     ++c.n[camera];
                     Ray ray = cam.ray(x + sx, y + sy);
-                    if (differentials) ray.diff = cam.differential(x + sx, y + sy);
+                    if (differentials)
+                        ray.diff = cam.differential(x + sx, y + sy, footprint, footprint);
                     const Rgb L = tracer.trace(ray, 0, 0, smp, c);
                     if (is_nonfinite(L, [](double v) { return std::isnan(v); }))
                         ++c.n[nan_s];

@@ -441,7 +441,10 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
                             sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
                         }
                         rays[i] = cam.ray(x + sx, y + sy);
-                        if (differentials) rays[i].diff = cam.differential(x + sx, y + sy);
+                        // The footprint of one stratum: the samples' spacing.
+                        if (differentials)
+                            rays[i].diff = cam.differential(x + sx, y + sy, 1.0 / pixel_grid.nx,
+                                                            1.0 / pixel_grid.ny);
                     }
                     tracer.primary_packet(rays, n, primary);
                     for (int i = 0; i < n; ++i) {

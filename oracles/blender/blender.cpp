@@ -355,7 +355,8 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
                    {"transmission_bounces", 16},
                    {"caustics", false}};
     if (gi_given) d["cycles"]["emitters_as_lights"] = false;
-    d["eevee"] = {{"samples", area_lights ? (ci ? 16 : 64) : 1},
+    const auto eevee_samples = blender_eevee_samples(scene, quality);
+    d["eevee"] = {{"samples", eevee_samples ? *eevee_samples : 1},
                   {"soft_shadows", area_lights},
                   {"shadow_map", ci ? 2048 : 4096},
                   {"filter_size", area_lights ? 0.01 : 1.5}};
@@ -410,7 +411,35 @@ Expected<int> blender_cycles_samples(const Scene& scene, Quality quality) {
     return int(*n);
 }
 
+Expected<int> blender_eevee_samples(const Scene& scene, Quality quality) {
+    // Area lights need EEVEE's soft shadows, which converge over its TAA samples; point and
+    // directional lights are exact at one.
+    bool area_lights = false;
+    for (const Light& l : scene.lights)
+        area_lights = area_lights || std::holds_alternative<AreaLight>(l.shape);
+    const int by_quality = area_lights ? (quality == Quality::ci ? 16 : 64) : 1;
+    const auto it = scene.check.settings.find("eevee");
+    if (it == scene.check.settings.end()) return by_quality;
+    Options o;
+    o.values = it->second;
+    for (const auto& [k, v] : o.values)
+        if (k != "samples")
+            return make_error(
+                v.loc,
+                fmt::format("[check.settings.eevee]: unknown setting '{}' (settings: samples)", k));
+    // EEVEE's render samples (scene.eevee.taa_render_samples); 4096 bounds a study's run time.
+    auto n = o.get_int("samples", by_quality, 1, 4096);
+    if (!n) return n.error();
+    return int(*n);
+}
+
 Status BlenderOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
+    if (m_engine == BlenderEngine::eevee) {
+        Scene probe;
+        probe.check.settings["eevee"] = settings;
+        if (auto n = blender_eevee_samples(probe, Quality::full); !n) return n.error();
+        return Ok{};
+    }
     if (m_engine != BlenderEngine::cycles) return Oracle::check_settings(settings);
     Scene probe;
     probe.check.settings["cycles"] = settings;

@@ -42,8 +42,8 @@ class BlenderOracle final : public Oracle {
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
-    /// cycles: [check.settings.cycles] bounces (see blender_cycles_bounces); eevee and
-    /// workbench take no settings.
+    /// cycles: [check.settings.cycles] bounces and samples (blender_cycles_bounces,
+    /// blender_cycles_samples); eevee: samples (blender_eevee_samples); workbench: none.
     Status check_settings(const std::map<std::string, SettingValue>& settings) const override;
 
   private:
@@ -69,6 +69,9 @@ Expected<int> blender_cycles_bounces(const Scene& scene);
 /// [check.settings.cycles] samples: Cycles' samples per pixel (1..65536), else 64 at ci and
 /// 1024 at full quality. Studies sweep it to put Cycles on the same error-against-time axes.
 Expected<int> blender_cycles_samples(const Scene& scene, Quality quality);
+/// [check.settings.eevee] samples: EEVEE's render (TAA) samples, 1..4096; else 16 at ci and 64 at
+/// full with area lights (its soft shadows converge over them), 1 without. Studies sweep it.
+Expected<int> blender_eevee_samples(const Scene& scene, Quality quality);
 
 /// The JSON the loader reads (without output_dir and save_blend), for `crosslight export --to
 /// blender`.

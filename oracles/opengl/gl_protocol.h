@@ -33,7 +33,8 @@ struct Settings {
     int grid_x = 1, grid_y = 1; ///< core/shading/lights.h strata_grid(samples): 16 -> 4x4, 8 -> 2x4
     bool count_fragments = true; ///< the `fragments` AOV (costs early-z: see gl_main.cpp)
     int frames = 1;              ///< draws of the same frame (timing; the last is read back)
-    /// The raster method's shadow knobs as the scene's [check.settings.raster] gives them (text,
+    /// The raster method's shadow knobs as the scene gives them (text, [check.settings.raster]
+    /// overlaid by [check.settings.opengl];
     /// parsed on both sides by core/shadows/shadows.h parse_shadow_settings): shadows, map_size,
     /// bias, pcf, soft, and the stencil-volume knobs. Absent keys take the raster defaults.
     std::map<std::string, std::string> shadow_knobs;

@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <unistd.h>
 
@@ -37,21 +38,40 @@ constexpr int lp_num_threads = 2;               // llvmpipe threads: the 2-core 
 constexpr double ci_timeout_seconds = 60.0;     // a ci scene draws in well under a second
 constexpr double full_timeout_seconds = 600.0;
 
-const SettingValue* raster_knob(const Scene& scene, const std::string& knob) {
-    const auto m = scene.check.settings.find(raster_method);
-    if (m == scene.check.settings.end()) return nullptr;
-    const auto k = m->second.find(knob);
-    return k == m->second.end() ? nullptr : &k->second;
+constexpr const char* oracle_name = "opengl";
+constexpr const char* shadow_lookup_key = "shadow_lookup"; // the one setting of the oracle's own
+
+/// The raster knobs the oracle draws with: [check.settings.raster], overlaid by raster knobs
+/// given in [check.settings.opengl] (so a study can sweep the oracle's map_size or samples on
+/// its own, and a scene can draw the twin at other settings than the method).
+std::map<std::string, SettingValue> drawn_raster_settings(const Scene& scene) {
+    std::map<std::string, SettingValue> out;
+    if (const auto m = scene.check.settings.find(raster_method); m != scene.check.settings.end())
+        out = m->second;
+    if (const auto o = scene.check.settings.find(oracle_name); o != scene.check.settings.end())
+        for (const auto& [k, v] : o->second)
+            if (k != shadow_lookup_key) out[k] = v;
+    return out;
 }
 
-/// The scene's [check.settings.raster], parsed with raster's own declarations (raster.h
-/// raster_knobs()): the twins agree on names, ranges and defaults, and a bad value is bad_input
-/// at its location exactly as the raster method reports it.
-Expected<KnobValues> raster_knob_values(const Scene& scene) {
+/// Raster knob values parsed with raster's own declarations (raster.h raster_knobs()): the
+/// twins agree on names, ranges and defaults, and a bad value is bad_input at its location
+/// exactly as the raster method reports it.
+Expected<KnobValues> parse_raster_settings(const std::map<std::string, SettingValue>& given) {
     Options options;
-    if (const auto m = scene.check.settings.find(raster_method); m != scene.check.settings.end())
-        options.values = m->second;
+    options.values = given;
     return parse_knobs(raster_method, raster_knobs(), options);
+}
+
+std::optional<SettingValue> raster_knob(const Scene& scene, const std::string& knob) {
+    const std::map<std::string, SettingValue> drawn = drawn_raster_settings(scene);
+    const auto k = drawn.find(knob);
+    if (k == drawn.end()) return std::nullopt;
+    return k->second;
+}
+
+Expected<KnobValues> raster_knob_values(const Scene& scene) {
+    return parse_raster_settings(drawn_raster_settings(scene));
 }
 
 /// The raster knobs that choose and tune the shadow technique: raster's shadow declarations
@@ -73,11 +93,11 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
     // child to parse the same way (and for the cache key).
     for (const auto& [knob, v] : knobs->all())
         if (v.given && is_shadow_knob(knob)) s.shadow_knobs[knob] = raster_knob(scene, knob)->text;
-    if (auto m = scene.check.settings.find("opengl"); m != scene.check.settings.end())
-        if (auto k = m->second.find("shadow_lookup"); k != m->second.end())
+    if (auto m = scene.check.settings.find(oracle_name); m != scene.check.settings.end())
+        if (auto k = m->second.find(shadow_lookup_key); k != m->second.end())
             s.shadow_lookup = k->second.text;
     if (s.shadow_lookup != "twin" && s.shadow_lookup != "hardware")
-        return make_error(scene.check.settings.at("opengl").at("shadow_lookup").loc,
+        return make_error(scene.check.settings.at(oracle_name).at(shadow_lookup_key).loc,
                           fmt::format("[check.settings.opengl] shadow_lookup = '{}': expected "
                                       "twin or hardware",
                                       s.shadow_lookup));
@@ -91,7 +111,7 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
 
 /// The technique text of the raster knob (raster's default: map).
 std::string shadow_technique(const Scene& scene) {
-    const SettingValue* v = raster_knob(scene, "shadows");
+    const std::optional<SettingValue> v = raster_knob(scene, "shadows");
     return v ? v->text : "map";
 }
 
@@ -206,7 +226,7 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     size_t casters = 0;
     for (const Light& l : scene.lights)
         casters += l.shadows ? 1 : 0;
-    const SettingValue* soft = raster_knob(scene, "soft");
+    const std::optional<SettingValue> soft = raster_knob(scene, "soft");
     for (size_t i = 0; i < scene.lights.size(); ++i)
         if (technique != "none" && soft && soft->text == "pcss" && scene.lights[i].shadows &&
             std::holds_alternative<AreaLight>(scene.lights[i].shape))
@@ -350,6 +370,9 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
     p.samples = st->samples;
     p.input_hash = sha256_hex(exported);
     p.wall_seconds = run->wall_seconds;
+    // The child's own clock: upload, shadow passes and frames, without process start-up and
+    // the GL context (what a study times an oracle by).
+    p.render_seconds = info.value("total_seconds", 0.0);
     // Timings do not change the pixels: they go to the log, not into the settings.
     p.log =
         run->log + fmt::format("\n[crosslight-gl] upload {:.4f} s, shadow passes {:.4f} s, frames "
@@ -366,18 +389,25 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
 }
 
 Status OpenglOracle::check_settings(const std::map<std::string, SettingValue>& settings) const {
+    std::map<std::string, SettingValue> raster_overrides;
     for (const auto& [key, value] : settings) {
-        if (key != "shadow_lookup")
-            return make_error(value.loc,
-                              fmt::format("[check.settings.opengl]: unknown setting '{}' (the "
-                                          "oracle takes shadow_lookup)",
-                                          key));
+        if (key != shadow_lookup_key) {
+            if (!find_knob(raster_knobs(), key))
+                return make_error(value.loc,
+                                  fmt::format("[check.settings.opengl]: unknown setting '{}' (the "
+                                              "oracle takes shadow_lookup and the raster knobs)",
+                                              key));
+            raster_overrides[key] = value;
+            continue;
+        }
         if (value.text != "twin" && value.text != "hardware")
             return make_error(value.loc,
                               fmt::format("[check.settings.opengl] shadow_lookup = '{}': expected "
                                           "twin or hardware",
                                           value.text));
     }
+    // A raster knob given here is checked with raster's declarations (range, type), at its place.
+    if (Expected<KnobValues> k = parse_raster_settings(raster_overrides); !k) return k.error();
     return Ok{};
 }
 

@@ -78,13 +78,13 @@ TEST(StudyAtlas, CornellFigurePutsEveryRendererOnOneTruth) {
 
 // The soft-shadow figure's orders pass as shipped and fail when pathtrace's points are forced
 // onto independent random samples (order -0.5 against an expected [-1.1, -0.7]). Cycles is left
-// out: the verdicts under test are our methods', and Blender would add half a minute.
+// out with EEVEE: the verdicts under test are our methods', and Blender would add a minute.
 TEST(StudyAtlas, SoftShadowOrderFailsWhenTheSamplerLosesItsStratification) {
     Scratch s;
     const fs::path dir = copy_scenes(s, "studies");
     const fs::path f = dir / "soft-shadow.toml";
     std::string text = slurp(f);
-    replace_once(text, "oracles = [\"cycles\"]\ntruth = \"cycles\"", "oracles = []");
+    replace_once(text, "oracles = [\"cycles\", \"eevee\"]\ntruth = \"cycles\"", "oracles = []");
     std::ofstream(f) << text;
     const std::string only = " --no-progress scenes/studies/soft-shadow.toml";
     {
@@ -139,6 +139,63 @@ TEST(StudyAtlas, ShadowMapOrderFailsWithAConstantBias) {
     const Result coarse =
         s.crosslight("validate --out coarse --no-progress scenes/studies/aa-edges.toml");
     EXPECT_EQ(coarse.code, 1) << coarse.err;
+}
+
+// The Cornell and hemicube orders fail when the method converges to another answer than its
+// truth (a bias regression: the error stops falling at the bias, a flat curve): pathtrace's
+// truth at 2 bounces against points at 4, the hemicube's truth on 0.14 m patches (at 128 per
+// face: cheaper than the shipped 512, and it is the patches that differ) against points on 0.2 m.
+// The oracles are left out (the order under test is our methods'; Cycles and POV-Ray would add a
+// minute); the shipped orders pass in CornellFigurePutsEveryRendererOnOneTruth and in the atlas
+// run. Cost: ~30 s of CPU (18 s Cornell: the pathtrace truth at 512 spp over two seeds; 12 s
+// hemicube).
+TEST(StudyAtlas, CornellAndHemicubeOrdersFailWhenTheMethodConvergesElsewhere) {
+    Scratch s;
+    const fs::path dir = copy_scenes(s, "studies");
+    const fs::path cornell = dir / "cornell-gi.toml";
+    std::string text = slurp(cornell);
+    replace_once(text, "oracles = [\"povray\", \"cycles\"]\ntruth = \"cycles\"", "oracles = []");
+    replace_once(text, "truth_set = [\"spp=512\"]", "truth_set = [\"spp=512\", \"bounces=2\"]");
+    std::ofstream(cornell) << text;
+    const fs::path hemicube = dir / "hemicube.toml";
+    text = slurp(hemicube);
+    replace_once(text, "truth_set = [\"hemicube_res=512\"]",
+                 "truth_set = [\"hemicube_res=128\", \"patch_size=0.14\"]");
+    std::ofstream(hemicube) << text;
+    for (const char* scene : {"cornell-gi", "hemicube"}) {
+        const Result r = s.crosslight(std::string("validate --out ") + scene +
+                                      " --no-progress scenes/studies/" + scene + ".toml");
+        EXPECT_EQ(r.code, 1) << scene << "\n" << r.err;
+        const auto j = nlohmann::json::parse(slurp(s / scene / "results.json"));
+        int failed = 0;
+        for (const auto& c : j["scenes"][0]["comparisons"])
+            if (c["kind"] == "study" && c["verdict"] == "fail") ++failed;
+        EXPECT_EQ(failed, 1) << scene;
+    }
+}
+
+// The texture-minification figure passes as shipped (raster bilinear and raytrace trilinear
+// orders on samples) and fails against a truth too coarse to resolve the checker (4 samples):
+// the curves flatten onto the truth's own error. ~3 s: a 64 x 48 image with no shadow map.
+TEST(StudyAtlas, TextureMinificationOrdersFailAgainstACoarseTruth) {
+    Scratch s;
+    const fs::path dir = copy_scenes(s, "studies");
+    const std::string only = " --no-progress scenes/studies/texture-minification.toml";
+    {
+        const Result r = s.crosslight("validate --out good" + only);
+        ASSERT_EQ(r.code, 0) << r.err;
+        const auto j = nlohmann::json::parse(slurp(s / "good/results.json"));
+        int passed = 0;
+        for (const auto& c : j["scenes"][0]["comparisons"])
+            if (c["kind"] == "study" && c["verdict"] == "pass") ++passed;
+        EXPECT_EQ(passed, 2) << "raster bilinear and raytrace";
+    }
+    const fs::path f = dir / "texture-minification.toml";
+    std::string text = slurp(f);
+    replace_once(text, "truth_set = [\"samples=256\"]", "truth_set = [\"samples=4\"]");
+    std::ofstream(f) << text;
+    const Result r = s.crosslight("validate --out bad" + only);
+    EXPECT_EQ(r.code, 1) << r.err;
 }
 
 // `study --oracle` sweeps an oracle's settings with fresh renders (never the cache) and says

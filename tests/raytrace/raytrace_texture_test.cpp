@@ -396,6 +396,28 @@ TEST(RayDifferentials, PerspectiveCentreRayClosedForm) {
     EXPECT_NEAR(dy.y, -0.8 / 4, tol); // image y grows downward, v upward
 }
 
+// A supersampled pixel's footprint is the spacing of its samples, as the rasterizer's and GL's
+// derivatives between neighbouring sub-samples: a 4 x 2 grid gives a quarter and a half pixel.
+// (Before, every sample kept the whole pixel's footprint and the ray tracer's trilinear texture
+// stayed blurred at any sample count: scenes/studies/texture-minification.toml, flat at RMSE
+// 0.066-0.072 from 1 to 64 samples.)
+TEST(RayDifferentials, FootprintIsTheSpacingOfThePixelsSamples) {
+    Scene s;
+    s.image = {5, 5, 1};
+    s.camera.position = {0, 0, 2};
+    s.camera.look_at = {0, 0, 0};
+    s.camera.up = {0, 1, 0};
+    s.camera.fov = 90;
+    const rt::CameraSetup cam(s);
+    const rt::RayDifferential whole = cam.differential(1.3, 3.7);
+    const rt::RayDifferential sub = cam.differential(1.3, 3.7, 0.25, 0.5);
+    constexpr double tol = 1e-16; // one double rounding of a product, values ~0.4
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(sub.dddx[i], 0.25 * whole.dddx[i], tol);
+        EXPECT_NEAR(sub.dddy[i], 0.5 * whole.dddy[i], tol);
+    }
+}
+
 TEST(RayDifferentials, OffCentreMatchesFiniteDifferencesOnATiltedPlane) {
     // Igehy's first-order differential against the central difference of the true hit points
     // of rays through (px +- h, py): their difference is O(h^2) p''' (smooth here), below 1e-7
