@@ -1,6 +1,7 @@
 #include "oracles/povray/sdl.h"
 #include "core/base/overloaded.h"
 
+#include "core/image/texture.h"
 #include "core/math/transform.h"
 #include "core/scene/method.h"
 #include "oracles/common/scene_scale.h"
@@ -62,7 +63,31 @@ class Writer {
     int m_line = 0;
 };
 
-std::string texture(const Scene& scene, const Material& m) {
+/// The file name of material mi's texture as the adapter writes it into POV's work folder.
+std::string texture_file_name(int mi) {
+    return fmt::format("texture-{}.exr", mi);
+}
+
+/// The pigment of a diffuse colour: rgb albedo, or for a textured material on a quad the
+/// premultiplied image (povray_textures) mapped as the quad's uv: POV's planar image_map covers
+/// [0,1]^2 of pattern space with the file's bottom-left at (0,0), nearest without `interpolate`,
+/// GL_LINEAR with `interpolate 2`, and repeats outside (both match GL's texel-centre
+/// conventions: scenes/calibration/texture-*.toml); the translate puts (0,0) at the unit
+/// square's corner and the quad's matrix carries it with the polygon.
+std::string pigment_of(const Rgb& albedo, int mi, const Material& m, const Shape* shape) {
+    const auto* quad = shape ? std::get_if<Quad>(shape) : nullptr;
+    if (!m.texture || !quad) return rgb(albedo);
+    const Vec3 n = normalize(cross(quad->u, quad->v));
+    return fmt::format(
+        "image_map {{ exr \"{}\" gamma 1.0 {}map_type 0 }} translate <-0.5, -0.5, 0> "
+        "matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>",
+        texture_file_name(mi), m.filter == TextureFilter::bilinear ? "interpolate 2 " : "",
+        num(quad->u.x), num(quad->u.y), num(quad->u.z), num(quad->v.x), num(quad->v.y),
+        num(quad->v.z), num(n.x), num(n.y), num(n.z), num(quad->position.x), num(quad->position.y),
+        num(quad->position.z));
+}
+
+std::string texture(const Scene& scene, const Material& m, int mi, const Shape* shape) {
     const double ambient_scale = 1.0; // ambient_light is 1: the finish's ambient is I_a itself
     auto emission = [&](const Rgb& albedo) -> std::string {
         if (max_component(m.emission) <= 0.0) return "emission 0";
@@ -77,19 +102,21 @@ std::string texture(const Scene& scene, const Material& m) {
                                        rgb(m.emission));
                 return fmt::format(
                     "texture {{ pigment {{ {} }} finish {{ ambient 0 diffuse 1 {} }} }}",
-                    rgb(l.albedo), emission(l.albedo));
+                    pigment_of(l.albedo, mi, m, shape), emission(l.albedo));
             },
             [&](const Phong& p) {
                 return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 "
                                    "phong {} phong_size {} {} }} }}",
-                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale),
-                                   num(p.specular.x), num(p.exponent), emission(p.albedo));
+                                   pigment_of(p.albedo, mi, m, shape),
+                                   rgb(scene.world.ambient * ambient_scale), num(p.specular.x),
+                                   num(p.exponent), emission(p.albedo));
             },
             [&](const BlinnPhong& p) {
                 return fmt::format("texture {{ pigment {{ {} }} finish {{ ambient {} diffuse 1 "
                                    "specular {} roughness {} {} }} }}",
-                                   rgb(p.albedo), rgb(scene.world.ambient * ambient_scale),
-                                   num(p.specular.x), num(1.0 / p.exponent), emission(p.albedo));
+                                   pigment_of(p.albedo, mi, m, shape),
+                                   rgb(scene.world.ambient * ambient_scale), num(p.specular.x),
+                                   num(1.0 / p.exponent), emission(p.albedo));
             },
             [&](const Mirror& r) {
                 return fmt::format("texture {{ pigment {{ rgb 0 }} finish {{ ambient 0 diffuse 0 "
@@ -258,9 +285,22 @@ std::vector<std::string> povray_unsupported(const Scene& scene) {
     std::vector<std::string> why;
     for (const auto& m : scene.materials) {
         const std::string who = fmt::format("material '{}'", m.name);
-        if (m.texture)
-            why.push_back(who +
-                          ": textures are not translated (POV's image_map filtering is not ours)");
+        if (m.texture) {
+            if (m.filter == TextureFilter::trilinear)
+                why.push_back(who + ": trilinear filtering: POV-Ray's image_map has no mip-maps "
+                                    "(nearest or bilinear on the full image only)");
+            if (m.wrap == TextureWrap::clamp)
+                why.push_back(who + ": clamp wrapping: POV-Ray's image_map repeats, or with "
+                                    "`once` leaves the outside transparent; it has no "
+                                    "clamp-to-edge");
+            if (!std::holds_alternative<Lambert>(m.model) &&
+                !std::holds_alternative<Phong>(m.model) &&
+                !std::holds_alternative<BlinnPhong>(m.model))
+                why.push_back(who + ": a texture on this material model is not translated");
+            if (max_component(m.emission) > 0)
+                why.push_back(who + ": POV emits pigment x emission: a textured emitter would "
+                                    "be textured twice");
+        }
         std::visit(Overloaded{
                        [&](const CookTorrance&) {
                            why.push_back(who + ": POV-Ray has no GGX Cook-Torrance finish");
@@ -297,6 +337,12 @@ std::vector<std::string> povray_unsupported(const Scene& scene) {
                                     "emission with this albedo");
         }
     }
+    for (const auto& obj : scene.objects)
+        if (scene.material_of(obj).texture && !std::holds_alternative<Quad>(obj.shape))
+            why.push_back(fmt::format(
+                "object '{}': a texture on a shape other than a quad (POV's planar image_map "
+                "gives a quad's uv; a sphere's, box's or mesh's uv are ours alone)",
+                obj.name));
     for (const auto& l : scene.lights)
         if (const auto* s = std::get_if<SpotLight>(&l.shape); s && s->cone >= 90.0)
             why.push_back(
@@ -399,7 +445,7 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
         light(w, scene, l);
     for (const auto& obj : scene.objects) {
         const Material& m = scene.material_of(obj);
-        const std::string tex = texture(scene, m);
+        const std::string tex = texture(scene, m, scene.material_index_of(obj), &obj.shape);
         const std::string body = shape_body(obj.shape);
         const std::string mat = matrix(obj.transform.matrix());
         w.mark(obj.loc);
@@ -419,6 +465,31 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
         }
     }
     return w.take();
+}
+
+std::vector<SdlTexture> povray_textures(const Scene& scene) {
+    std::vector<SdlTexture> out;
+    for (size_t mi = 0; mi < scene.materials.size(); ++mi) {
+        const Material& m = scene.materials[mi];
+        if (!m.texture || !m.texture->data) continue;
+        const Rgb albedo = std::visit(Overloaded{
+                                          [](const Lambert& l) { return l.albedo; },
+                                          [](const Phong& p) { return p.albedo; },
+                                          [](const BlinnPhong& p) { return p.albedo; },
+                                          [](const auto&) { return Rgb(0.0); },
+                                      },
+                                      m.model);
+        const Image& level0 = m.texture->data->level(0);
+        const int w = level0.width(), h = level0.height();
+        Image file(w, h, 3);
+        // Level 0 is bottom-up (row 0 at v = 0); an image file is top-down.
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i)
+                for (int c = 0; c < 3; ++c)
+                    file.at(i, h - 1 - j, c) = float(level0.at(i, j, c) * albedo[c]);
+        out.push_back({texture_file_name(int(mi)), std::move(file)});
+    }
+    return out;
 }
 
 SourceLoc sdl_origin(const Sdl& sdl, int line) {

@@ -396,6 +396,15 @@ int cmd_export(const CommandArgs& a) {
         auto so = povray_sdl_options(*scene, a.quality == "full" ? Quality::full : Quality::ci);
         if (!so) return fail_with(so.error());
         text = write_sdl(*scene, *so).text;
+        // The premultiplied textures the SDL names, beside it (written before the SDL, so a
+        // failure leaves no SDL that names a missing file).
+        for (const SdlTexture& t : povray_textures(*scene)) {
+            const fs::path file = fs::absolute(fs::path(a.output)).parent_path() / t.file;
+            if (Status s = check_output_file(file.string(), {a.scene}, "-o"); !s)
+                return fail_with(s.error());
+            if (Status s = write_image(file.string(), t.image); !s) return fail_with(s.error());
+            print_error(fmt::format("wrote {}\n", file.string()));
+        }
     } else {
         // The description the fixed loader (oracles/blender/loader.py) reads; render it with
         // blender -b --factory-startup --python loader.py -- FILE after setting output_dir.

@@ -12,13 +12,16 @@ if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
 else
   mapfile -t files < <(find core oracles reports tests -name '*.cpp' -o -name '*.h')
 fi
-bad=0
-for f in "${files[@]}"; do
-  [ -f "$f" ] || continue # deleted in the work tree, not yet committed
-  if ! "$format" --style=file --dry-run --Werror "$f" >/dev/null 2>&1; then
-    echo "not formatted: $f (run: $format -i $f)" >&2
-    bad=$((bad + 1))
-  fi
-done
-echo "${#files[@]} files checked, $bad not formatted" >&2
-[ "$bad" -eq 0 ]
+# One clang-format process for every file (a process per file cost minutes on a loaded machine).
+existing=()
+for f in "${files[@]}"; do [ -f "$f" ] && existing+=("$f"); done # deleted, not yet committed
+if out="$("$format" --style=file --dry-run --Werror "${existing[@]}" 2>&1)"; then
+  echo "${#existing[@]} files checked, all formatted" >&2
+  exit 0
+fi
+# clang-format names each finding "FILE:LINE:COL: error: code should be clang-formatted".
+bad="$(printf '%s\n' "$out" | sed -n 's/^\([^:]*\):[0-9]*:[0-9]*: error: .*/\1/p' | sort -u)"
+[ -n "$bad" ] || { printf '%s\n' "$out" >&2; exit 1; } # clang-format itself failed
+for f in $bad; do echo "not formatted: $f (run: $format -i $f)" >&2; done
+echo "${#existing[@]} files checked, $(printf '%s\n' "$bad" | wc -l) not formatted" >&2
+exit 1

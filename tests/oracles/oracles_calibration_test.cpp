@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <tuple>
 #include <unistd.h>
 
 using namespace cl;
@@ -59,7 +60,8 @@ const Registry& registry() {
 class PovrayCalibration : public ::testing::TestWithParam<std::string> {};
 
 // POV-Ray writes half-float EXR: relative rounding 2^-11 = 4.9e-4; 1e-3 is twice that.
-// Measured: 1.7e-4 ... 4.9e-4 on these five scenes.
+// Measured: 1.7e-4 ... 4.9e-4 on the untextured scenes; 2.4e-4 (nearest) and 6.5e-4 (bilinear) on
+// the textured ones, whose premultiplied float texels POV interpolates and writes as half.
 TEST_P(PovrayCalibration, MatchesAnalyticToHalfPrecision) {
     const Scene s = load(GetParam());
     ASSERT_TRUE(registry().oracle("povray")->unsupported(s).empty());
@@ -72,7 +74,8 @@ TEST_P(PovrayCalibration, MatchesAnalyticToHalfPrecision) {
 
 INSTANTIATE_TEST_SUITE_P(Calibration, PovrayCalibration,
                          ::testing::Values("lambert-point", "lambert-directional", "spot-light",
-                                           "mirror-emitter", "glass-slab-emitter", "camera-grid"),
+                                           "mirror-emitter", "glass-slab-emitter", "camera-grid",
+                                           "texture-nearest", "texture-bilinear"),
                          [](const auto& info) {
                              std::string n = info.param;
                              for (char& ch : n)
@@ -95,6 +98,33 @@ TEST(PovrayCalibrationCanFail, OnePercentBrighterLight) {
     ASSERT_TRUE(c);
     EXPECT_GT(c->metrics.at("max_rel"), 1e-3);
     EXPECT_NEAR(c->gain, 1.0 / 1.01, 1e-3); // the alignment report names the cause
+}
+
+// The texture translation can fail: POV's nearest lookup against the bilinear closed form (every
+// interior pixel's taps are 3/4 and 1/4, so the texel values differ by 25-50%); clamp wrapping
+// and mip-maps, which POV's image_map does not have, are n.a. with their reason.
+TEST(PovrayCalibrationCanFail, NearestTextureAgainstTheBilinearClosedForm) {
+    Scene nearest = load("texture-bilinear");
+    nearest.materials.at(0).filter = TextureFilter::nearest;
+    auto pov = render_fresh(*registry().oracle("povray"), nearest);
+    ASSERT_TRUE(pov);
+    auto ana = render_fresh(*registry().oracle("analytic"), load("texture-bilinear"));
+    ASSERT_TRUE(ana);
+    CompareOptions o;
+    o.mask = ana->mask;
+    auto c = compare_images(pov->image, ana->image, o);
+    ASSERT_TRUE(c);
+    EXPECT_GT(c->metrics.at("max_rel"), 0.1);
+    for (const auto& [filter, wrap, reason] :
+         {std::tuple{TextureFilter::trilinear, TextureWrap::repeat, "no mip-maps"},
+          std::tuple{TextureFilter::bilinear, TextureWrap::clamp, "no clamp-to-edge"}}) {
+        Scene s = load("texture-bilinear");
+        s.materials.at(0).filter = filter;
+        s.materials.at(0).wrap = wrap;
+        const std::vector<std::string> why = registry().oracle("povray")->unsupported(s);
+        ASSERT_EQ(why.size(), 1u);
+        EXPECT_NE(why[0].find(reason), std::string::npos) << why[0];
+    }
 }
 
 // Cycles with delta lights on Lambert is noise-free but for the Gaussian 0.01 filter's
