@@ -9,6 +9,7 @@
 #include "oracles/common/cache.h"
 #include "oracles/common/process.h"
 #include "oracles/common/scene_scale.h"
+#include "oracles/common/textures.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -174,7 +175,17 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     }
     for (const auto& m : scene.materials) {
         const std::string who = fmt::format("material '{}'", m.name);
-        if (m.texture) why.push_back(who + ": textures are not translated yet");
+        if (m.texture) {
+            if (m_engine != BlenderEngine::cycles)
+                why.push_back(who + ": textures are translated for Cycles only (EEVEE samples "
+                                    "image textures on the GPU with mip-maps and anisotropic "
+                                    "filtering, not GL_NEAREST / GL_LINEAR on the full image)");
+            else if (m.filter == TextureFilter::trilinear)
+                why.push_back(who + ": trilinear filtering: Cycles' image node has no mip-maps "
+                                    "(Closest, Linear, Cubic or Smart on the full image)");
+            if (!std::holds_alternative<Lambert>(m.model))
+                why.push_back(who + ": a texture on this material model is not translated");
+        }
         std::visit(
             Overloaded{
                 [&](const Lambert&) {},
@@ -216,9 +227,15 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
                     "area light with non-perpendicular edges: Blender area lights are rectangles");
         }
     }
-    for (const auto& o : scene.objects)
+    for (const auto& o : scene.objects) {
         if (std::holds_alternative<Csg>(o.shape))
             why.push_back("CSG objects: Blender would need boolean modifiers");
+        // A textured mesh needs uv from its file: Blender gets our tessellation's uv.
+        if (std::holds_alternative<Mesh>(o.shape) &&
+            scene.materials.at(size_t(o.material_index)).texture)
+            if (Expected<TriangleMesh> t = tessellate(o); t && t->uvs.empty())
+                why.push_back(fmt::format("object '{}': a textured mesh without uv", o.name));
+    }
     if (scene.image.samples > 1)
         why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
     return why;
@@ -322,6 +339,17 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
                    },
                    m.model);
         jm["viewport_color"] = jm["color"];
+        if (m.texture) {
+            // The premultiplied file (oracles/common/textures.h) replaces the colour: Closest is
+            // GL_NEAREST, Linear GL_LINEAR on the full image, REPEAT and EXTEND the two wraps
+            // (measured: scenes/calibration/texture-*.toml against their closed forms).
+            const int mi = int(&m - scene.materials.data());
+            jm["color"] = jvec(Rgb(1.0));
+            jm["texture"] = {
+                {"file", oracle_texture_file(mi)},
+                {"interpolation", m.filter == TextureFilter::nearest ? "Closest" : "Linear"},
+                {"extension", m.wrap == TextureWrap::clamp ? "EXTEND" : "REPEAT"}};
+        }
         d["materials"].push_back(jm);
     }
     d["meshes"] = json::array();
@@ -339,6 +367,13 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
         }
         jm["positions"] = pos;
         jm["indices"] = mesh->indices;
+        // Our tessellation's uv (one per position), for a textured material's image node.
+        if (scene.materials.at(size_t(o.material_index)).texture && !mesh->uvs.empty()) {
+            std::vector<double> uv;
+            for (const auto& t : mesh->uvs)
+                uv.insert(uv.end(), {double(t.x), double(t.y)});
+            jm["uvs"] = uv;
+        }
         d["meshes"].push_back(jm);
     }
     const bool ci = quality == Quality::ci;
@@ -462,6 +497,9 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
         {"cycles", d["cycles"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
         {"eevee", d["eevee"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
         {"seeds", d["seeds"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
+    const std::vector<OracleTexture> textures = premultiplied_textures(scene);
+    for (const OracleTexture& t : textures)
+        settings["texture:" + t.file] = texels_hash(t.image);
     const std::string key = reference_key(input + blender_loader_script(), version, settings);
     const std::optional<ReferenceCache> cache =
         m_config.cache_root.empty()
@@ -480,6 +518,7 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
         l << blender_loader_script();
         if (!f || !l) return io_error(abs_work.string(), "cannot write the Blender inputs");
     }
+    if (Status st = write_oracle_textures(textures, abs_work); !st) return st.error();
     ProcessSpec spec;
     spec.argv = {"blender",
                  "-b",
@@ -553,6 +592,9 @@ Status save_blend_file(const Scene& scene, BlenderEngine engine, Quality quality
         std::ofstream l(work / "loader.py");
         l << blender_loader_script();
     }
+    // The loader packs the images into the .blend (the work folder is removed afterwards).
+    if (Status st = write_oracle_textures(premultiplied_textures(scene), work); !st)
+        return st.error();
     ProcessSpec spec{{"blender", "-b", "--factory-startup", "-noaudio", "--python-exit-code", "3",
                       "--python", (work / "loader.py").string(), "--",
                       (work / "description.json").string()},

@@ -44,7 +44,30 @@ def clear_scene():
             coll.remove(item)
 
 
-def make_material(i, d):
+def image_texture(nt, t, folder, pack):
+    """An image node reading our premultiplied linear EXR (no colour transform)."""
+    if not isinstance(t, dict) or not isinstance(t.get("file"), str):
+        fail("material texture: a file name is required")
+    name = t["file"]
+    if "/" in name or "\\" in name or name.startswith("."):
+        fail("material texture: a bare file name in the output folder is required")
+    img = bpy.data.images.load(os.path.join(folder, name), check_existing=False)
+    img.colorspace_settings.name = "Non-Color"
+    if pack:
+        img.pack()
+    node = nt.nodes.new("ShaderNodeTexImage")
+    node.image = img
+    if t.get("interpolation") not in ("Closest", "Linear"):
+        fail("material texture: interpolation must be Closest or Linear")
+    node.interpolation = t["interpolation"]
+    if t.get("extension") not in ("REPEAT", "EXTEND"):
+        fail("material texture: extension must be REPEAT or EXTEND")
+    node.extension = t["extension"]
+    node.projection = "FLAT"
+    return node
+
+
+def make_material(i, d, folder, pack):
     mat = bpy.data.materials.new("mat%d" % i)
     mat.use_nodes = True
     nt = mat.node_tree
@@ -66,6 +89,9 @@ def make_material(i, d):
     else:
         fail("unknown material kind")
     bsdf.inputs["Color"].default_value = color + [1.0]
+    if d.get("texture") is not None:
+        tex = image_texture(nt, d["texture"], folder, pack)
+        nt.links.new(tex.outputs["Color"], bsdf.inputs["Color"])
     shader = bsdf
     emission = numbers(d.get("emission"), 3, "material emission")
     if max(emission) > 0.0:
@@ -96,6 +122,14 @@ def make_mesh(i, d, materials):
     me = bpy.data.meshes.new("mesh%d" % i)
     me.from_pydata(verts, [], faces)
     me.update()
+    uvs = d.get("uvs")
+    if uvs is not None:
+        if not isinstance(uvs, list) or len(uvs) != 2 * len(verts):
+            fail("mesh %d: uvs must be one pair per position" % i)
+        layer = me.uv_layers.new(name="uv")
+        for loop in me.loops:  # one uv per position: a loop takes its vertex's
+            k = loop.vertex_index
+            layer.data[loop.index].uv = (number(uvs[2 * k], "uv"), number(uvs[2 * k + 1], "uv"))
     smooth = bool(d.get("smooth"))
     for p in me.polygons:
         p.use_smooth = smooth
@@ -200,7 +234,11 @@ def main():
     scene.collection.objects.link(cam_ob)
     scene.camera = cam_ob
 
-    materials = [make_material(i, m) for i, m in enumerate(d.get("materials", []))]
+    folder = d.get("output_dir")
+    if not isinstance(folder, str):
+        fail("output_dir is required")
+    pack = isinstance(d.get("save_blend"), str)
+    materials = [make_material(i, m, folder, pack) for i, m in enumerate(d.get("materials", []))]
     # With diffuse bounces asked for, emissive meshes are reached by BSDF rays only (as in
     # pathtrace): no NEE to them, so a bounce count means the same for both (blender.h).
     if not bool((d.get("cycles") or {}).get("emitters_as_lights", True)):

@@ -4,6 +4,7 @@
 #include "core/image/image_io.h"
 #include "oracles/common/cache.h"
 #include "oracles/common/process.h"
+#include "oracles/common/textures.h"
 #include "oracles/povray/sdl.h"
 
 #include <fmt/format.h>
@@ -147,12 +148,9 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
                         r.low_error_factor, r.adc_bailout);
     }
     // The premultiplied textures the SDL names: their texels go into the key.
-    const std::vector<SdlTexture> textures = povray_textures(scene);
-    for (const SdlTexture& t : textures) {
-        const std::vector<float>& px = t.image.data();
-        settings["texture:" + t.file] =
-            sha256_hex(std::string(reinterpret_cast<const char*>(px.data()), px.size() * 4));
-    }
+    const std::vector<OracleTexture> textures = premultiplied_textures(scene);
+    for (const OracleTexture& t : textures)
+        settings["texture:" + t.file] = texels_hash(t.image);
     const std::string key = reference_key(sdl.text, version, settings);
     const std::optional<ReferenceCache> cache =
         m_config.cache_root.empty()
@@ -174,11 +172,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
         f << sdl.text;
         if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
     }
-    for (const SdlTexture& t : textures) {
-        WriteOptions float_exr; // POV reads the texels at the precision they are written
-        if (Status st = write_image((work_dir / t.file).string(), t.image, float_exr); !st)
-            return st.error();
-    }
+    if (Status st = write_oracle_textures(textures, work_dir); !st) return st.error();
     const double timeout = m_config.timeout_seconds > 0 ? m_config.timeout_seconds
                                                         : (quality == Quality::ci ? 120.0 : 1800.0);
     ProcessSpec spec;

@@ -1,10 +1,10 @@
 #include "oracles/povray/sdl.h"
 #include "core/base/overloaded.h"
 
-#include "core/image/texture.h"
 #include "core/math/transform.h"
 #include "core/scene/method.h"
 #include "oracles/common/scene_scale.h"
+#include "oracles/common/textures.h"
 
 #include <fmt/format.h>
 
@@ -63,15 +63,10 @@ class Writer {
     int m_line = 0;
 };
 
-/// The file name of material mi's texture as the adapter writes it into POV's work folder.
-std::string texture_file_name(int mi) {
-    return fmt::format("texture-{}.exr", mi);
-}
-
 /// The pigment of a diffuse colour: rgb albedo, or for a textured material on a quad the
-/// premultiplied image (povray_textures) mapped as the quad's uv: POV's planar image_map covers
-/// [0,1]^2 of pattern space with the file's bottom-left at (0,0), nearest without `interpolate`,
-/// GL_LINEAR with `interpolate 2`, and repeats outside (both match GL's texel-centre
+/// premultiplied image (oracles/common/textures.h) mapped as the quad's uv: POV's planar image_map
+/// covers [0,1]^2 of pattern space with the file's bottom-left at (0,0), nearest without
+/// `interpolate`, GL_LINEAR with `interpolate 2`, and repeats outside (both match GL's texel-centre
 /// conventions: scenes/calibration/texture-*.toml); the translate puts (0,0) at the unit
 /// square's corner and the quad's matrix carries it with the polygon.
 std::string pigment_of(const Rgb& albedo, int mi, const Material& m, const Shape* shape) {
@@ -81,7 +76,7 @@ std::string pigment_of(const Rgb& albedo, int mi, const Material& m, const Shape
     return fmt::format(
         "image_map {{ exr \"{}\" gamma 1.0 {}map_type 0 }} translate <-0.5, -0.5, 0> "
         "matrix <{}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}>",
-        texture_file_name(mi), m.filter == TextureFilter::bilinear ? "interpolate 2 " : "",
+        oracle_texture_file(mi), m.filter == TextureFilter::bilinear ? "interpolate 2 " : "",
         num(quad->u.x), num(quad->u.y), num(quad->u.z), num(quad->v.x), num(quad->v.y),
         num(quad->v.z), num(n.x), num(n.y), num(n.z), num(quad->position.x), num(quad->position.y),
         num(quad->position.z));
@@ -465,31 +460,6 @@ Sdl write_sdl(const Scene& original, const SdlOptions& o) {
         }
     }
     return w.take();
-}
-
-std::vector<SdlTexture> povray_textures(const Scene& scene) {
-    std::vector<SdlTexture> out;
-    for (size_t mi = 0; mi < scene.materials.size(); ++mi) {
-        const Material& m = scene.materials[mi];
-        if (!m.texture || !m.texture->data) continue;
-        const Rgb albedo = std::visit(Overloaded{
-                                          [](const Lambert& l) { return l.albedo; },
-                                          [](const Phong& p) { return p.albedo; },
-                                          [](const BlinnPhong& p) { return p.albedo; },
-                                          [](const auto&) { return Rgb(0.0); },
-                                      },
-                                      m.model);
-        const Image& level0 = m.texture->data->level(0);
-        const int w = level0.width(), h = level0.height();
-        Image file(w, h, 3);
-        // Level 0 is bottom-up (row 0 at v = 0); an image file is top-down.
-        for (int j = 0; j < h; ++j)
-            for (int i = 0; i < w; ++i)
-                for (int c = 0; c < 3; ++c)
-                    file.at(i, h - 1 - j, c) = float(level0.at(i, j, c) * albedo[c]);
-        out.push_back({texture_file_name(int(mi)), std::move(file)});
-    }
-    return out;
 }
 
 SourceLoc sdl_origin(const Sdl& sdl, int line) {

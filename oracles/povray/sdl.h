@@ -35,7 +35,6 @@
 /// geometry with numbers only, so nothing in a scene can inject SDL (or #system directives).
 
 #include "core/base/diagnostics.h"
-#include "core/image/image.h"
 #include "core/scene/scene.h"
 
 #include <string>
@@ -105,15 +104,6 @@ std::vector<std::string> povray_unsupported(const Scene& scene);
 
 /// The SDL for a scene that povray_unsupported() accepts.
 Sdl write_sdl(const Scene& scene, const SdlOptions& options);
-
-/// A textured material's texture as POV-Ray reads it: level 0 times the material's albedo
-/// (POV's image_map cannot be multiplied by a colour), linear float, named as the SDL names it.
-/// The adapter writes each into its work folder (POV's I/O restriction reads nowhere else).
-struct SdlTexture {
-    std::string file;
-    Image image;
-};
-std::vector<SdlTexture> povray_textures(const Scene& scene);
 
 /// The scene location behind an SDL line (the object whose block contains it).
 SourceLoc sdl_origin(const Sdl& sdl, int line);

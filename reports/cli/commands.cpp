@@ -6,6 +6,7 @@
 #include "core/scene/planner.h"
 #include "oracles/blender/blender.h"
 #include "oracles/common/scene_json.h"
+#include "oracles/common/textures.h"
 #include "oracles/povray/povray.h"
 #include "oracles/povray/sdl.h"
 #include "reports/metrics/metrics.h"
@@ -396,15 +397,6 @@ int cmd_export(const CommandArgs& a) {
         auto so = povray_sdl_options(*scene, a.quality == "full" ? Quality::full : Quality::ci);
         if (!so) return fail_with(so.error());
         text = write_sdl(*scene, *so).text;
-        // The premultiplied textures the SDL names, beside it (written before the SDL, so a
-        // failure leaves no SDL that names a missing file).
-        for (const SdlTexture& t : povray_textures(*scene)) {
-            const fs::path file = fs::absolute(fs::path(a.output)).parent_path() / t.file;
-            if (Status s = check_output_file(file.string(), {a.scene}, "-o"); !s)
-                return fail_with(s.error());
-            if (Status s = write_image(file.string(), t.image); !s) return fail_with(s.error());
-            print_error(fmt::format("wrote {}\n", file.string()));
-        }
     } else {
         // The description the fixed loader (oracles/blender/loader.py) reads; render it with
         // blender -b --factory-startup --python loader.py -- FILE after setting output_dir.
@@ -412,6 +404,18 @@ int cmd_export(const CommandArgs& a) {
                                                a.quality == "full" ? Quality::full : Quality::ci);
         d["output_dir"] = fs::absolute(fs::path(a.output)).parent_path().string();
         text = d.dump(1, ' ', false, json::error_handler_t::replace) + "\n";
+    }
+    // The premultiplied textures the SDL or the description names, beside it (written before
+    // it, so a failure leaves no file that names a missing one).
+    if (a.export_to != "json") {
+        const std::vector<OracleTexture> textures = premultiplied_textures(*scene);
+        const fs::path folder = fs::absolute(fs::path(a.output)).parent_path();
+        for (const OracleTexture& t : textures)
+            if (Status s = check_output_file((folder / t.file).string(), {a.scene}, "-o"); !s)
+                return fail_with(s.error());
+        if (Status s = write_oracle_textures(textures, folder); !s) return fail_with(s.error());
+        for (const OracleTexture& t : textures)
+            print_error(fmt::format("wrote {}\n", (folder / t.file).string()));
     }
     if (Status s = write_text_atomic(a.output, text); !s) return fail_with(s.error());
     return 0;

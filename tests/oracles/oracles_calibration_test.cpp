@@ -148,6 +148,28 @@ TEST(CyclesCalibration, MirrorWithinFilterJitter) {
     EXPECT_LE(against_analytic(*p).metrics.at("fraction_over"), 0.01);
 }
 
+// Cycles reads the premultiplied texture (oracles/common/textures.h) with Closest or Linear and
+// REPEAT: nearest matches the closed form to float rounding (measured 6e-7); bilinear within the
+// filter jitter along its ramp (measured 9.1e-3 at one pixel, the scene's 2% bound); EXTEND in
+// place of REPEAT on the bilinear scene moves the wrapped border pixels by 25-100% and fails.
+TEST(CyclesCalibration, TexturesMatchTheirClosedFormsAndTheWrongWrapDoesNot) {
+    auto nearest = render_pair(registry(), load("texture-nearest"), "cycles");
+    ASSERT_TRUE(nearest);
+    EXPECT_LE(against_analytic(*nearest).metrics.at("max_rel"), 1e-5);
+    auto bilinear = render_pair(registry(), load("texture-bilinear"), "cycles");
+    ASSERT_TRUE(bilinear);
+    EXPECT_LE(against_analytic(*bilinear).metrics.at("max_rel"), 2e-2);
+    Scene extend = load("texture-bilinear");
+    extend.materials.at(0).wrap = TextureWrap::clamp;
+    auto cyc = render_fresh(*registry().oracle("cycles"), extend);
+    ASSERT_TRUE(cyc);
+    CompareOptions o;
+    o.mask = bilinear->analytic.mask;
+    auto c = compare_images(cyc->image, bilinear->analytic.image, o);
+    ASSERT_TRUE(c);
+    EXPECT_GT(c->metrics.at("max_rel"), 0.2);
+}
+
 // EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun
 // -5e-4): a global gain, so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
 TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
