@@ -10,6 +10,7 @@
 #include "oracles/povray/sdl.h"
 #include "reports/metrics/metrics.h"
 #include "reports/suite/evaluate.h"
+#include "reports/suite/history.h"
 #include "reports/suite/outputs.h"
 #include "reports/suite/study.h"
 #include "reports/suite/suite.h"
@@ -420,6 +421,60 @@ int cmd_validate(const Registry& registry, const CommandArgs& a) {
     o.progress = !a.no_progress;
     o.command_line = a.command_line;
     return run_validate(registry, o);
+}
+
+namespace {
+
+json history_json(const fs::path& db, const HistoryTrends& t) {
+    json runs = json::array();
+    for (size_t k = 0; k < t.runs.size(); ++k)
+        runs.push_back({{"id", t.runs[k]}, {"started", t.started[k]}});
+    json comps = json::array();
+    for (const HistorySeries& s : t.series) {
+        json values = json::array(), limits = json::array();
+        for (double v : s.values)
+            values.push_back(number(v));
+        for (double v : s.limits)
+            limits.push_back(number(v));
+        comps.push_back({{"scene", s.scene},
+                         {"method", s.method},
+                         {"against", s.against},
+                         {"kind", s.kind},
+                         {"metric", s.metric},
+                         {"runs", s.runs},
+                         {"values", values},
+                         {"verdicts", s.verdicts},
+                         {"limits", limits}});
+    }
+    return {{"history", db.string()}, {"runs", runs}, {"comparisons", comps}};
+}
+
+void print_history_text(const fs::path& db, const HistoryTrends& t) {
+    print_error(fmt::format(
+        "{}: {} run(s) shown{}\n", db.string(), t.runs.size(),
+        t.runs.empty() ? "" : fmt::format(", {} .. {}", t.started.front(), t.started.back())));
+    for (const HistorySeries& s : t.series) {
+        std::string cells;
+        for (size_t k = 0; k < s.values.size(); ++k)
+            cells += fmt::format(" {}:{:.4g}{}", s.runs[k], s.values[k],
+                                 s.verdicts[k] == "pass" ? "" : "(" + s.verdicts[k] + ")");
+        std::printf("%s\n", terminal_safe(fmt::format("{} {} vs {} {}:{}", s.scene, s.method,
+                                                      s.against, s.metric, cells))
+                                .c_str());
+    }
+}
+
+} // namespace
+
+int cmd_history(const CommandArgs& a) {
+    const fs::path db = a.history.empty() ? fs::path("history.sqlite") : fs::path(a.history);
+    Expected<HistoryTrends> t = read_history(db, a.last);
+    if (!t) return fail_with(t.error());
+    if (a.json)
+        print_json(history_json(db, *t));
+    else
+        print_history_text(db, *t);
+    return 0;
 }
 
 int cmd_study(const Registry& registry, const CommandArgs& a) {

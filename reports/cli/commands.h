@@ -21,6 +21,7 @@ struct CommandArgs {
     std::string export_to;
     std::string out_dir, junit, history;
     int jobs = 0;
+    int last = 10; ///< history: runs shown
 };
 
 int cmd_render(const Registry& registry, const CommandArgs& a);
@@ -31,6 +32,9 @@ int cmd_export(const CommandArgs& a);
 int cmd_validate(const Registry& registry, const CommandArgs& a);
 int cmd_study(const Registry& registry, const CommandArgs& a);
 int cmd_accept(const CommandArgs& a);
+/// `crosslight history [--history H] [--json] [--last N]`: each comparison's values over the
+/// last N runs, read-only (a missing history is an error, never created).
+int cmd_history(const CommandArgs& a);
 /// `crosslight methods [METHOD] [--json]`: every method's knobs from their declarations.
 int cmd_methods(const Registry& registry, const CommandArgs& a);
 

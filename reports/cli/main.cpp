@@ -162,6 +162,14 @@ int main(int argc, char** argv) {
     accept->add_option("--report", a.out_dir,
                        "report folder to take outputs from (default: report)");
 
+    auto* history = app.add_subcommand(
+        "history", "each comparison's values over the last runs of the history (read only)");
+    history->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
+    // 1000 runs: about three years of nightlies, and a bound on what one read loads.
+    history->add_option("--last", a.last, "runs shown, newest last (default 10)")
+        ->check(CLI::Range(1, 1000));
+    history->add_flag("--json", a.json, "print one JSON object on stdout");
+
     CacheCommandArgs cache_args;
     add_cache_command(app, cache_args);
 
@@ -195,5 +203,6 @@ int main(int argc, char** argv) {
     if (*study) return cmd_study(registry, a);
     if (*accept) return cmd_accept(a);
     if (*methods) return cmd_methods(registry, a);
+    if (*history) return cmd_history(a);
     return 2;
 }

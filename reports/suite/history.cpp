@@ -9,6 +9,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <unistd.h>
@@ -108,6 +109,9 @@ Status check_schema(const std::filesystem::path& path, sqlite3* h) {
     }
     return Ok{};
 }
+
+/// The kind of a results row that holds the first try of a re-run cell.
+constexpr const char* k_first_try_kind = "first-try";
 
 void bind_double(sqlite3_stmt* s, int i, double v) {
     if (std::isfinite(v))
@@ -247,10 +251,18 @@ Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, cons
         return sqlite3_step(raw) == SQLITE_DONE;
     };
     for (const auto& sc : run.scenes) {
-        for (const auto& c : sc.comparisons)
+        for (const auto& c : sc.comparisons) {
             if (!insert(sc.name, c.method, c.against, c.kind, verdict_name(c.verdict), c.metric,
                         c.value, c.limit, c.reason, c.wall_seconds))
                 return rollback("cannot insert a result");
+            // The first try of a re-run cell, under its own kind so trends skip it.
+            if (c.first_try &&
+                !insert(sc.name, c.method, c.against, k_first_try_kind,
+                        verdict_name(c.first_try->verdict), c.metric, c.first_try->value, c.limit,
+                        fmt::format("run seed {}: {}", c.first_try->seed, c.first_try->reason),
+                        c.wall_seconds))
+                return rollback("cannot insert a first try");
+        }
         for (const auto& p : sc.probes)
             if (!insert(sc.name, p.method, fmt::format("probe({},{})", p.x, p.y), "probe",
                         p.pass ? "pass" : "fail", "worst_rel", p.worst_rel, p.rel_tol, p.why, 0.0))
@@ -273,6 +285,194 @@ Expected<int64_t> history_run_count(const std::filesystem::path& path) {
     Stmt s(raw);
     if (sqlite3_step(raw) != SQLITE_ROW) return db_error(path, db->get(), "cannot count runs");
     return int64_t{sqlite3_column_int64(raw, 0)};
+}
+
+const HistorySeries* HistoryTrends::find(const std::string& scene, const std::string& method,
+                                         const std::string& against,
+                                         const std::string& metric) const {
+    for (const HistorySeries& s : series)
+        if (s.scene == scene && s.method == method && s.against == against && s.metric == metric)
+            return &s;
+    return nullptr;
+}
+
+const HistorySeries* HistoryTrends::find_last(const std::string& scene, const std::string& method,
+                                              const std::string& against) const {
+    for (const HistorySeries& s : series)
+        if (s.scene == scene && s.method == method && s.against == against && !runs.empty() &&
+            s.runs.back() == runs.back())
+            return &s;
+    return nullptr;
+}
+
+namespace {
+
+double column_double(sqlite3_stmt* s, int i) {
+    return sqlite3_column_type(s, i) == SQLITE_NULL ? NAN : sqlite3_column_double(s, i);
+}
+
+std::string column_text(sqlite3_stmt* s, int i) {
+    const unsigned char* t = sqlite3_column_text(s, i);
+    return t ? reinterpret_cast<const char*>(t) : "";
+}
+
+/// The ids and start times of the last `last` runs, ascending.
+Status read_runs(const std::filesystem::path& path, sqlite3* h, int last, HistoryTrends& t) {
+    sqlite3_stmt* raw = nullptr;
+    if (sqlite3_prepare_v2(h, "SELECT id, started FROM runs ORDER BY id DESC LIMIT ?", -1, &raw,
+                           nullptr) != SQLITE_OK)
+        return db_error(path, h, "cannot read the runs");
+    Stmt s(raw);
+    sqlite3_bind_int(raw, 1, last);
+    int rc;
+    while ((rc = sqlite3_step(raw)) == SQLITE_ROW) {
+        t.runs.insert(t.runs.begin(), sqlite3_column_int64(raw, 0));
+        t.started.insert(t.started.begin(), column_text(raw, 1));
+    }
+    if (rc != SQLITE_DONE) return db_error(path, h, "cannot read the runs");
+    return Ok{};
+}
+
+/// Every comparison row of the window's runs, grouped into series (ordered by the cell).
+Status read_series(const std::filesystem::path& path, sqlite3* h, HistoryTrends& t) {
+    if (t.runs.empty()) return Ok{};
+    sqlite3_stmt* raw = nullptr;
+    if (sqlite3_prepare_v2(h,
+                           "SELECT run_id, scene, method, against, kind, verdict, metric, value, "
+                           "limit_value FROM results WHERE run_id >= ? AND kind NOT IN ('probe', "
+                           "?) ORDER BY scene, method, against, metric, run_id",
+                           -1, &raw, nullptr) != SQLITE_OK)
+        return db_error(path, h, "cannot read the results");
+    Stmt s(raw);
+    sqlite3_bind_int64(raw, 1, t.runs.front());
+    sqlite3_bind_text(raw, 2, k_first_try_kind, -1, SQLITE_STATIC);
+    int rc;
+    while ((rc = sqlite3_step(raw)) == SQLITE_ROW) {
+        const std::string scene = column_text(raw, 1), method = column_text(raw, 2),
+                          against = column_text(raw, 3), metric = column_text(raw, 6);
+        if (t.series.empty() || t.series.back().scene != scene ||
+            t.series.back().method != method || t.series.back().against != against ||
+            t.series.back().metric != metric)
+            t.series.push_back(
+                {scene, method, against, column_text(raw, 4), metric, {}, {}, {}, {}});
+        HistorySeries& hs = t.series.back();
+        hs.runs.push_back(sqlite3_column_int64(raw, 0));
+        hs.verdicts.push_back(column_text(raw, 5));
+        hs.values.push_back(column_double(raw, 7));
+        hs.limits.push_back(column_double(raw, 8));
+    }
+    if (rc != SQLITE_DONE) return db_error(path, h, "cannot read the results");
+    return Ok{};
+}
+
+bool failing(const std::string& verdict) {
+    return verdict == "fail" || verdict == "error";
+}
+
+/// The band [lo, hi] the finite earlier values of a series span, and how many there were.
+struct Band {
+    double lo = INFINITY, hi = -INFINITY;
+    int n = 0;
+};
+
+Band measured_band(const HistorySeries& s) {
+    Band b;
+    for (double v : s.values)
+        if (std::isfinite(v)) {
+            b.lo = std::min(b.lo, v);
+            b.hi = std::max(b.hi, v);
+            ++b.n;
+        }
+    return b;
+}
+
+} // namespace
+
+Expected<HistoryTrends> read_history(const std::filesystem::path& path, int last) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec))
+        return io_error(path.string(), std::filesystem::exists(path, ec)
+                                           ? "history: not a regular file"
+                                           : "history: no such file (nothing was created)");
+    // Read-only: a read must never create, migrate or lock out a writer's file.
+    auto db = open_db(path, SQLITE_OPEN_READONLY);
+    if (!db) return db.error();
+    if (Status s = check_schema(path, db->get()); !s) return s.error();
+    HistoryTrends t;
+    auto tables =
+        query_strings(path, db->get(), "SELECT name FROM sqlite_master WHERE name = 'runs'");
+    if (!tables) return tables.error();
+    if (tables->empty()) return t; // a database with no run yet
+    if (Status s = read_runs(path, db->get(), last, t); !s) return s.error();
+    if (Status s = read_series(path, db->get(), t); !s) return s.error();
+    return t;
+}
+
+const char* change_kind_name(HistoryChange::Kind k) {
+    switch (k) {
+    case HistoryChange::Kind::new_failure:
+        return "new failure";
+    case HistoryChange::Kind::fixed:
+        return "fixed";
+    case HistoryChange::Kind::drift:
+        return "drift";
+    }
+    return "?";
+}
+
+namespace {
+
+// Drift: a comparison that passes now and passed last run, whose value left the band
+// [min - spread, max + spread] of its earlier runs in the window. The measured noise is that
+// spread (max - min over at least k_min_noise_runs earlier runs): for a Monte Carlo cell it is
+// what reseeding did to the metric; for a deterministic cell it is 0, so any move is a change
+// of the code or the toolchain, which is what a nightly wants to see.
+std::optional<HistoryChange> drift(const HistorySeries& s, const ComparisonRecord& c,
+                                   HistoryChange ch) {
+    // Three earlier values: fewer cannot tell a spread from one lucky pair.
+    constexpr int k_min_noise_runs = 3;
+    if (s.metric != c.metric || !std::isfinite(c.value)) return std::nullopt;
+    const Band band = measured_band(s);
+    const double spread = band.hi - band.lo;
+    if (band.n < k_min_noise_runs || (c.value <= band.hi + spread && c.value >= band.lo - spread))
+        return std::nullopt;
+    ch.noise = spread;
+    ch.noise_runs = band.n;
+    return ch;
+}
+
+/// The change of one comparison from the newest run of its series, if any.
+std::optional<HistoryChange> change_of(const HistorySeries& s, const std::string& scene,
+                                       const ComparisonRecord& c) {
+    const std::string was = s.verdicts.back(), is = verdict_name(c.verdict);
+    HistoryChange ch{HistoryChange::Kind::drift,
+                     scene,
+                     c.method,
+                     c.against,
+                     c.metric,
+                     was,
+                     is,
+                     s.values.back(),
+                     c.value,
+                     0.0,
+                     0};
+    if (failing(is) != failing(was)) {
+        ch.kind = failing(is) ? HistoryChange::Kind::new_failure : HistoryChange::Kind::fixed;
+        return ch;
+    }
+    if (was == "pass" && is == "pass") return drift(s, c, ch);
+    return std::nullopt;
+}
+
+} // namespace
+
+std::vector<HistoryChange> changes_since_last(const HistoryTrends& before, const RunRecord& now) {
+    std::vector<HistoryChange> out;
+    for (const auto& sc : now.scenes)
+        for (const auto& c : sc.comparisons)
+            if (const HistorySeries* s = before.find_last(sc.name, c.method, c.against))
+                if (auto ch = change_of(*s, sc.name, c)) out.push_back(*ch);
+    return out;
 }
 
 } // namespace cl

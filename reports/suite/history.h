@@ -6,7 +6,10 @@
 #include "core/base/diagnostics.h"
 #include "reports/suite/results.h"
 
+#include <cstdint>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace cl {
 
@@ -25,5 +28,50 @@ Status remove_history_run(const std::filesystem::path& db, int64_t id);
 
 /// Number of runs stored (0 for a missing file), for tests and the report's trend line.
 Expected<int64_t> history_run_count(const std::filesystem::path& db);
+
+/// One comparison (scene, method, against, metric) over the runs of a HistoryTrends window,
+/// oldest first; a run without the comparison is left out, so `runs` may have gaps.
+struct HistorySeries {
+    std::string scene, method, against, kind, metric;
+    std::vector<int64_t> runs;         ///< run ids, ascending
+    std::vector<double> values;        ///< NaN where the run recorded no number
+    std::vector<std::string> verdicts; ///< "pass", "fail", ...
+    std::vector<double> limits;        ///< the tolerance at that run
+};
+
+/// The last runs of a history, for trends and "changed since last run".
+struct HistoryTrends {
+    std::vector<int64_t> runs;        ///< the window's run ids, ascending
+    std::vector<std::string> started; ///< parallel to runs
+    std::vector<HistorySeries> series;
+    /// The series of one comparison, or nullptr.
+    const HistorySeries* find(const std::string& scene, const std::string& method,
+                              const std::string& against, const std::string& metric) const;
+    /// The series of a cell in the newest run, whatever its metric (a changed tolerance keeps
+    /// the cell, so its verdict can still be compared), or nullptr.
+    const HistorySeries* find_last(const std::string& scene, const std::string& method,
+                                   const std::string& against) const;
+};
+
+/// The last `last` runs (last >= 1), opened read-only: never creates or changes the file. A
+/// missing file, or one that is not a crosslight history, is an error that names it. Probes
+/// and the first try of a re-run cell are left out: trends follow the verdicts that counted.
+Expected<HistoryTrends> read_history(const std::filesystem::path& db, int last);
+
+/// What changed from the newest run of `before` to `now`: new failures, fixes, and drift.
+struct HistoryChange {
+    enum class Kind { new_failure, fixed, drift };
+    Kind kind;
+    std::string scene, method, against, metric;
+    std::string was, is; ///< verdicts
+    double before = 0.0, after = 0.0;
+    double noise = 0.0; ///< drift: the spread it moved beyond
+    int noise_runs = 0; ///< drift: how many earlier runs measured that spread
+};
+const char* change_kind_name(HistoryChange::Kind k);
+
+/// Compares `now` with the newest run of `before` (cells both hold). Drift is a comparison
+/// that passes in both but whose value left its measured noise: see history.cpp.
+std::vector<HistoryChange> changes_since_last(const HistoryTrends& before, const RunRecord& now);
 
 } // namespace cl

@@ -33,6 +33,94 @@ std::string anchor(const std::string& scene, const std::string& method,
     return fmt::format("c-{}-{}-{}", scene, method, against);
 }
 
+/// The value of data-verdict (a CSS attribute value: "na" for n.a.).
+std::string verdict_key(Verdict v) {
+    return v == Verdict::na ? "na" : verdict_name(v);
+}
+
+/// A reason that would bury the verdicts when printed inline: a short label, the whole text
+/// on hover (title) and on click (<details>), so nothing is lost.
+std::string compact_reason(const std::string& label, const std::string& reason) {
+    return fmt::format("<details class=why title=\"{0}\"><summary>{1}</summary>{0}</details>",
+                       esc(reason), esc(label));
+}
+
+bool failing(Verdict v) {
+    return v == Verdict::fail || v == Verdict::error;
+}
+
+/// The y pixel of `v` in a sparkline whose value range [lo, hi] spans [top, bottom].
+double spark_y(double v, double lo, double hi, double top, double bottom) {
+    return hi > lo ? bottom - (v - lo) / (hi - lo) * (bottom - top) : (top + bottom) / 2;
+}
+
+/// An inline SVG of a comparison's value over the earlier runs of the history and this run
+/// (the last point), with its limit dashed; failing runs are red dots. The range is the
+/// values' and the limit's, so the line shows how near the bound the cell lives.
+std::string sparkline(const HistorySeries* s, const ComparisonRecord& c) {
+    if (c.metric.empty()) return "";
+    std::vector<double> v;
+    std::vector<bool> bad;
+    std::string title;
+    if (s)
+        for (size_t k = 0; k < s->values.size(); ++k) {
+            v.push_back(s->values[k]);
+            bad.push_back(s->verdicts[k] == "fail" || s->verdicts[k] == "error");
+            title += fmt::format("run {}: {} {}\n", s->runs[k], num(s->values[k]), s->verdicts[k]);
+        }
+    v.push_back(c.value);
+    bad.push_back(failing(c.verdict));
+    title += fmt::format("this run: {} {}", num(c.value), verdict_name(c.verdict));
+    if (v.size() < 2) return "<span title=\"no earlier run in the history\">—</span>";
+    double lo = std::isfinite(c.limit) ? c.limit : INFINITY, hi = -lo;
+    for (double x : v)
+        if (std::isfinite(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+    if (!std::isfinite(lo) || !std::isfinite(hi))
+        return "<span title=\"" + esc(title) + "\">NaN</span>";
+    // 84 x 18 px: a cell of the comparisons table; 4 px a run for the 20 runs validate reads.
+    constexpr double w = 84, h = 18, pad = 2;
+    const double step = (w - 2 * pad) / double(v.size() - 1);
+    std::string line, dots;
+    for (size_t k = 0; k < v.size(); ++k) {
+        if (!std::isfinite(v[k])) continue; // a NaN run is a gap, and counted in the title
+        const double x = pad + step * double(k), y = spark_y(v[k], lo, hi, pad, h - pad);
+        line += fmt::format("{:.1f},{:.1f} ", x, y);
+        if (bad[k] || k + 1 == v.size())
+            dots += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"2\" fill=\"{}\"/>", x, y,
+                                bad[k] ? "#c62828" : "#222");
+    }
+    const double ly = spark_y(c.limit, lo, hi, pad, h - pad);
+    return fmt::format("<svg class=spark width=\"{0}\" height=\"{1}\" data-runs=\"{2}\">"
+                       "<title>{3}</title><line x1=\"0\" x2=\"{0}\" y1=\"{4:.1f}\" "
+                       "y2=\"{4:.1f}\" stroke=\"#c62828\" stroke-dasharray=\"2 2\"/>"
+                       "<polyline fill=\"none\" stroke=\"#1565c0\" points=\"{5}\"/>{6}</svg>",
+                       w, h, v.size(), esc(title), ly, line, dots);
+}
+
+/// "Changed since last run": new failures, fixes and drift, or why there is nothing to list.
+std::string changes_section(const ReportHistory& history) {
+    std::string h = "<h2 id=changes>Changed since last run</h2>";
+    if (!history.trends || history.trends->runs.empty())
+        return h + "<p>" +
+               esc(history.note.empty() ? "No earlier run in the history." : history.note) + "</p>";
+    if (history.changes.empty())
+        return h + fmt::format("<p>Nothing changed since run {} ({}).</p>",
+                               history.trends->runs.back(), esc(history.trends->started.back()));
+    h += "<ul class=changes>";
+    for (const HistoryChange& ch : history.changes) {
+        std::string what = fmt::format("{} → {}", esc(ch.was), esc(ch.is));
+        if (ch.kind == HistoryChange::Kind::drift)
+            what = fmt::format("still passing, but {} moved {} → {}, beyond the spread {} of its "
+                               "{} earlier runs",
+                               esc(ch.metric), num(ch.before), num(ch.after), num(ch.noise),
+                               ch.noise_runs);
+        h += fmt::format("<li><b>{}</b>: <a href=\"#{}\">{} {} vs {}</a>: {}</li>",
+                         change_kind_name(ch.kind), esc(anchor(ch.scene, ch.method, ch.against)),
+                         esc(ch.scene), esc(ch.method), esc(ch.against), what);
+    }
+    return h + "</ul>";
+}
+
 constexpr const char* k_style = R"css(
 body{font:14px/1.4 system-ui,sans-serif;margin:1.5em;color:#222;background:#fafafa}
 h1{margin:0 0 .2em} h2{margin-top:1.6em;border-bottom:1px solid #ccc}
@@ -46,6 +134,11 @@ th{background:#eee} .num{text-align:right;font-variant-numeric:tabular-nums}
 .imgs img.zoom{width:768px;cursor:zoom-out}
 code,pre{background:#f0f0f0;padding:1px 4px;border-radius:3px} pre{padding:.5em;overflow:auto;max-height:20em}
 .reason{color:#444} .notes{background:#fff3e0;border:1px solid #ef8f00;padding:.5em}
+details.why{display:inline} details.why summary{cursor:pointer;color:#555;font-size:12px}
+details.why[open]{display:block;max-width:28em;font-size:12px}
+table.cal td,table.cal th{font-size:12px;padding:2px 4px} table.cal th{max-width:7em;overflow-wrap:anywhere}
+.filter label{margin-right:1em} .flaky{background:#ffe082;border-radius:3px;padding:0 4px;font-size:12px}
+.changes li{margin:.2em 0}
 )css";
 
 // Hover a test image to see the reference in its place (flip); click any image to zoom.
@@ -57,6 +150,15 @@ document.querySelectorAll('img[data-flip]').forEach(function(img){
 });
 document.querySelectorAll('.imgs img').forEach(function(img){
   img.addEventListener('click',function(){img.classList.toggle('zoom');});
+});
+// The verdict filter: rows and cards of an unticked verdict are hidden.
+document.querySelectorAll('.filter input[data-verdict]').forEach(function(box){
+  box.addEventListener('change',function(){
+    var v=box.getAttribute('data-verdict');
+    document.querySelectorAll('[data-verdict="'+v+'"]:not(input)').forEach(function(el){
+      el.style.display=box.checked?'':'none';
+    });
+  });
 });
 )js";
 
@@ -76,10 +178,18 @@ std::string metrics_table(const ComparisonRecord& c) {
 
 std::string comparison_card(const SceneRecord& s, const ComparisonRecord& c) {
     std::string h =
-        fmt::format("<div class=card id=\"{}\"><h3>{} {} — {} vs {} <small>({})</small></h3>",
-                    esc(anchor(s.name, c.method, c.against)), badge(c.verdict), esc(s.name),
-                    esc(c.method), esc(c.against), esc(c.kind));
+        fmt::format("<div class=card id=\"{}\" data-verdict={}><h3>{} {} — {} vs {} "
+                    "<small>({})</small></h3>",
+                    esc(anchor(s.name, c.method, c.against)), verdict_key(c.verdict),
+                    badge(c.verdict), esc(s.name), esc(c.method), esc(c.against), esc(c.kind));
     h += fmt::format("<p class=reason>{}</p>", esc(c.reason));
+    if (c.first_try)
+        h += fmt::format("<p>{}first try (run seed {}): {} {} = {} — {}; re-run (run seed {}): "
+                         "{} {} = {}</p>",
+                         c.flaky ? "<span class=flaky>flaky</span> " : "", c.first_try->seed,
+                         badge(c.first_try->verdict), esc(c.metric), num(c.first_try->value),
+                         esc(c.first_try->reason), c.first_try->rerun_seed, badge(c.verdict),
+                         esc(c.metric), num(c.value));
     if (!c.metric.empty())
         h += fmt::format("<p>tolerance: <b>{} {} {}</b> — {}</p>", esc(c.metric),
                          c.limit_is_min ? "≥" : "≤", num(c.limit), esc(c.why));
@@ -108,6 +218,25 @@ std::string comparison_card(const SceneRecord& s, const ComparisonRecord& c) {
     return h;
 }
 
+/// A line of the comparisons table. An n.a. reason (a plan's or a missing golden's, often a
+/// paragraph) is folded behind a short label; a flaky cell says so beside its verdict.
+std::string comparison_row(const SceneRecord& s, const ComparisonRecord& c,
+                           const ReportHistory& history) {
+    const HistorySeries* series =
+        history.trends ? history.trends->find(s.name, c.method, c.against, c.metric) : nullptr;
+    const std::string reason =
+        c.verdict == Verdict::na ? compact_reason("why n.a.?", c.reason) : esc(c.reason);
+    return fmt::format(
+        "<tr data-verdict={}><td>{}{}</td><td><a href=\"#{}\">{}</a></td><td>{}</td><td>{}</td>"
+        "<td>{}</td><td class=num>{}</td><td class=num>{}{}</td><td>{}</td><td "
+        "class=num>{}</td><td>{}</td></tr>",
+        verdict_key(c.verdict), badge(c.verdict), c.flaky ? " <span class=flaky>flaky</span>" : "",
+        esc(anchor(s.name, c.method, c.against)), esc(s.name), esc(c.method), esc(c.against),
+        esc(c.metric), c.metric.empty() ? "" : num(c.value),
+        c.metric.empty() ? "" : (c.limit_is_min ? "≥ " : "≤ "),
+        c.metric.empty() ? "" : num(c.limit), sparkline(series, c), num(c.wall_seconds), reason);
+}
+
 // The Stability section: every stiff case of scenes/stress against its expected value, per method.
 std::string stability_table(const RunRecord& run) {
     const auto rows = stability_rows(run);
@@ -130,7 +259,8 @@ std::string stability_table(const RunRecord& run) {
 
 } // namespace
 
-std::string render_html(const RunRecord& run, const std::vector<std::string>& notes) {
+std::string render_html(const RunRecord& run, const std::vector<std::string>& notes,
+                        const ReportHistory& history) {
     const auto t = run.totals();
     std::string h =
         "<!doctype html><html><head><meta charset=utf-8><title>crosslight report</title><style>";
@@ -152,6 +282,8 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
         h += "</pre></div>";
     }
 
+    h += changes_section(history);
+
     // 1. Calibration: every renderer against the closed form, before anything else.
     h += "<h2>Calibration</h2>";
     std::vector<const SceneRecord*> cal;
@@ -170,9 +302,15 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
             for (const auto& p : s->probes)
                 cols.insert(p.method + " probes");
         }
-        h += "<table><tr><th>scene</th>";
-        for (const auto& c : cols)
-            h += fmt::format("<th>{}</th>", esc(c));
+        // Heads on two lines and values over their metric: 13 columns fit a 1400 px page.
+        h += "<table class=cal><tr><th>scene</th>";
+        for (const auto& c : cols) {
+            const size_t vs = c.find(" vs ");
+            h += vs == std::string::npos
+                     ? fmt::format("<th>{}</th>", esc(c))
+                     : fmt::format("<th title=\"{}\">{}<br><small>vs {}</small></th>", esc(c),
+                                   esc(c.substr(0, vs)), esc(c.substr(vs + 4)));
+        }
         h += "</tr>";
         for (const SceneRecord* s : cal) {
             h += fmt::format("<tr><td><a href=\"#s-{}\">{}</a></td>", esc(s->name), esc(s->name));
@@ -182,9 +320,9 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
                     if ((c.kind == "oracle" || c.kind == "calibration") &&
                         c.method + " vs " + c.against == col)
                         cell =
-                            fmt::format("<a href=\"#{}\">{}</a> {} = {}<br><small>{} s</small>",
+                            fmt::format("<a href=\"#{}\">{}</a> {}<br><small>{} · {} s</small>",
                                         esc(anchor(s->name, c.method, c.against)), badge(c.verdict),
-                                        esc(c.metric), num(c.value), num(c.wall_seconds));
+                                        num(c.value), esc(c.metric), num(c.wall_seconds));
                 int n = 0, ok = 0;
                 double worst = 0.0;
                 for (const auto& p : s->probes)
@@ -195,7 +333,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
                             std::isnan(p.worst_rel) ? p.worst_rel : std::max(worst, p.worst_rel);
                     }
                 if (n > 0)
-                    cell = fmt::format("{} {}/{} probes, worst rel {}",
+                    cell = fmt::format("{} {}/{}<br><small>probes, worst rel {}</small>",
                                        badge(ok == n ? Verdict::pass : Verdict::fail), ok, n,
                                        num(worst));
                 if (cell.empty()) {
@@ -209,9 +347,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
                         why = against + ": " + it->second;
                     else if (auto it2 = s->skipped.find(who); it2 != s->skipped.end())
                         why = who + ": " + it2->second;
-                    cell = why.empty()
-                               ? "—"
-                               : fmt::format("{} <small>{}</small>", badge(Verdict::na), esc(why));
+                    cell = why.empty() ? "—" : compact_reason("n.a.", why);
                 }
                 h += fmt::format("<td>{}</td>", cell);
             }
@@ -223,9 +359,12 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
     h += stability_table(run);
 
     // 2. Every comparison, failures first.
-    h += "<h2>Comparisons (failures "
-         "first)</h2><table><tr><th>verdict</th><th>scene</th><th>method</th>"
-         "<th>against</th><th>metric</th><th>value</th><th>limit</th><th>time "
+    h += "<h2 id=comparisons>Comparisons (failures first)</h2><p class=filter>show:";
+    for (Verdict v : {Verdict::fail, Verdict::error, Verdict::warn, Verdict::na, Verdict::pass})
+        h += fmt::format(" <label><input type=checkbox checked data-verdict={}> {}</label>",
+                         verdict_key(v), badge(v));
+    h += "</p><table id=comparison-table><tr><th>verdict</th><th>scene</th><th>method</th>"
+         "<th>against</th><th>metric</th><th>value</th><th>limit</th><th>trend</th><th>time "
          "(s)</th><th>reason</th></tr>";
     std::vector<std::pair<const SceneRecord*, const ComparisonRecord*>> all;
     for (const auto& s : run.scenes)
@@ -235,13 +374,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
         return verdict_rank(a.second->verdict) < verdict_rank(b.second->verdict);
     });
     for (const auto& [s, c] : all)
-        h += fmt::format(
-            "<tr><td>{}</td><td><a href=\"#{}\">{}</a></td><td>{}</td><td>{}</td><td>{}</td>"
-            "<td class=num>{}</td><td class=num>{}{}</td><td class=num>{}</td><td>{}</td></tr>",
-            badge(c->verdict), esc(anchor(s->name, c->method, c->against)), esc(s->name),
-            esc(c->method), esc(c->against), esc(c->metric), c->metric.empty() ? "" : num(c->value),
-            c->metric.empty() ? "" : (c->limit_is_min ? "≥ " : "≤ "),
-            c->metric.empty() ? "" : num(c->limit), num(c->wall_seconds), esc(c->reason));
+        h += comparison_row(*s, *c, history);
     h += "</table>";
 
     // 3. Per scene: plan, renders, references, probes, comparison cards.

@@ -230,7 +230,15 @@ json to_json(const RunRecord& run) {
                              {"image_diff", c.image_diff},
                              {"image_flip", c.image_flip},
                              {"wall_seconds", c.wall_seconds},
-                             {"command", c.command}});
+                             {"command", c.command},
+                             {"flaky", c.flaky}});
+        for (size_t k = 0; k < s.comparisons.size(); ++k)
+            if (const auto& f = s.comparisons[k].first_try)
+                comps[k]["first_try"] = {{"verdict", verdict_name(f->verdict)},
+                                         {"value", number(f->value)},
+                                         {"reason", f->reason},
+                                         {"seed", f->seed},
+                                         {"rerun_seed", f->rerun_seed}};
         js["comparisons"] = comps;
         json probes = json::array();
         for (const auto& p : s.probes)

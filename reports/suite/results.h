@@ -55,6 +55,15 @@ struct ReferenceRecord {
     std::string command;
 };
 
+/// The first try of a stochastic comparison that failed and was judged again on a render with a
+/// fresh run seed (suite.cpp, rerun_flaky): kept so both results are in the report and history.
+struct FirstTry {
+    Verdict verdict = Verdict::fail;
+    double value = 0.0;
+    std::string reason;
+    uint64_t seed = 0, rerun_seed = 0; ///< the run seeds of the two tries
+};
+
 struct ComparisonRecord {
     std::string method;
     std::string against; ///< oracle name, "golden", or "probe"
@@ -73,6 +82,9 @@ struct ComparisonRecord {
     std::string image_test, image_ref, image_diff, image_flip; ///< PNGs, relative
     double wall_seconds = 0.0; ///< of the method's render: error and time side by side
     std::string command;
+    std::optional<FirstTry>
+        first_try;      ///< set when the cell was re-run (the verdict is the re-run's)
+    bool flaky = false; ///< re-run, and the two tries disagree on pass/fail
 };
 
 struct ProbeRecord {

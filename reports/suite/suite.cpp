@@ -3,6 +3,7 @@
 #include "core/base/parallel.h"
 #include "core/base/timing.h"
 #include "core/image/image_io.h"
+#include "core/scene/knob.h"
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
 #include "reports/suite/evaluate.h"
@@ -751,6 +752,70 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
     }
 }
 
+/// A failed comparison that is a statistical test of our Monte Carlo method (the tolerance is on
+/// bias_z or fdr_fraction, as rejudge_on_noise judges, and the method has a seed knob): a fail
+/// at a false-alarm rate is expected now and then, so it earns one re-run. Deterministic cells
+/// (no seed, or a tolerance on an exact metric) are never re-run. Only our method is re-seeded:
+/// an oracle's noise (Cycles, EEVEE) is cached under its own fixed seeds.
+bool judged_on_noise(const Registry& registry, const SceneWork& w, const ComparisonRecord& c) {
+    if (c.verdict != Verdict::fail || (c.kind != "oracle" && c.kind != "cross")) return false;
+    const auto tol = tolerance_for(w.scene, c.method, c.against);
+    if (!tol || (tol->metric != "bias_z" && tol->metric != "fdr_fraction")) return false;
+    const Method* m = registry.method(c.method);
+    return m && find_knob(m->knobs(), "seed");
+}
+
+/// The run seed the method rendered the scene with (its knobs after the scene's settings).
+Expected<uint64_t> run_seed(const Scene& scene, const Method& m) {
+    Expected<Options> opts = method_options(scene, m, {});
+    if (!opts) return opts.error();
+    Expected<KnobValues> kv = knob_values(m, *opts);
+    if (!kv) return kv.error();
+    return uint64_t(kv->integer("seed"));
+}
+
+/// Judges c once more on a render with a fresh run seed: the seed knob + 1 (the streams of each
+/// pixel and sample are derived from it, so every random number changes, and the re-run is as
+/// reproducible as the first try). Both tries are kept (c.first_try). When they disagree the
+/// cell is flaky and a warning, never a pass: a bound that fails now and then deserves a look,
+/// but one failure at its false-alarm rate is not a regression. Two failures stay a failure.
+/// The report's images are the re-run's; the scene keeps the first render for what follows.
+void rerun_with_fresh_seed(const Registry& registry, SceneWork& w, const PlannedComparison& pc,
+                           ComparisonRecord& c, ImageWriter& images,
+                           std::vector<std::string>& notes) {
+    const Method& m = *registry.method(c.method);
+    const auto ri = std::find_if(w.record.renders.begin(), w.record.renders.end(),
+                                 [&](const RenderRecord& r) { return r.method == c.method; });
+    const size_t rix = size_t(ri - w.record.renders.begin());
+    Expected<uint64_t> seed = run_seed(w.scene, m);
+    if (!seed) {
+        notes.push_back(seed.error().format());
+        return;
+    }
+    const uint64_t fresh = (*seed + 1) & 0xffffffffu; // the knob is a 32-bit stream seed
+    Expected<Options> opts = method_options(w.scene, m, {fmt::format("seed={}", fresh)});
+    Expected<RenderResult> again =
+        opts ? m.render(w.scene, *opts) : Expected<RenderResult>(opts.error());
+    if (!again) {
+        notes.push_back(fmt::format("{} {}: the re-run with run seed {} failed: {}", w.scene.name,
+                                    c.method, fresh, again.error().format()));
+        return;
+    }
+    const FirstTry first{c.verdict, c.value, c.reason, *seed, fresh};
+    std::swap(w.results[rix], *again);
+    ComparisonRecord second = compare_planned(w, pc, images, notes);
+    std::swap(w.results[rix], *again);
+    second.first_try = first;
+    second.flaky = second.verdict == Verdict::pass || second.verdict == Verdict::warn;
+    if (second.flaky) {
+        second.reason =
+            fmt::format("flaky: failed with run seed {} ({}), {} with run seed {}: {}", first.seed,
+                        first.reason, verdict_name(second.verdict), fresh, second.reason);
+        second.verdict = Verdict::warn;
+    }
+    c = std::move(second);
+}
+
 /// Whether a [[check.study]] runs: at its quality (or any), when its method or oracle runs in
 /// the plan.
 bool study_runs(const SceneWork& w, const StudySpec& spec, Quality quality) {
@@ -770,8 +835,12 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images,
         auto probes = check_probes(w.scene, r.method, w.results[i].image);
         w.record.probes.insert(w.record.probes.end(), probes.begin(), probes.end());
     }
-    for (const PlannedComparison& pc : w.plan.comparisons)
-        w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
+    for (const PlannedComparison& pc : w.plan.comparisons) {
+        ComparisonRecord c = compare_planned(w, pc, images, notes);
+        if (judged_on_noise(registry, w, c))
+            rerun_with_fresh_seed(registry, w, pc, c, images, notes);
+        w.record.comparisons.push_back(std::move(c));
+    }
     calibrate_oracles(w, images, notes);
     check_metamorphic(registry, w, quality, images, notes);
     // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
@@ -809,6 +878,9 @@ void distrust_uncalibrated_oracles(RunRecord& run) {
             }
 }
 
+/// Runs a sparkline shows: four weeks of nightlies, 4 px a run in the report's trend column.
+constexpr int k_trend_runs = 20;
+
 /// Phase 5: index.html and junit.xml into the staging folder and the --junit copy beside its
 /// target; then, with interrupts held off, the history first (one transaction, its run id goes
 /// into results.json), the report swap second, the --junit rename last. Any failure before the
@@ -816,7 +888,23 @@ void distrust_uncalibrated_oracles(RunRecord& run) {
 Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<std::string>& notes,
                StagedFolder& staging) {
     const std::string junit_text = render_junit(run);
-    if (Status s = write_text_atomic(staging.path() / "index.html", render_html(run, notes)); !s)
+    // The history before this run is appended: the trends end at the previous run.
+    std::optional<HistoryTrends> trends;
+    ReportHistory history;
+    std::error_code exists_ec;
+    if (fs::exists(o.history, exists_ec)) {
+        if (Expected<HistoryTrends> t = read_history(o.history, k_trend_runs); t)
+            trends = std::move(*t);
+        else // the run is still worth recording; the report says why it has no trends
+            history.note = "The history could not be read: " + t.error().format();
+    }
+    if (trends) {
+        history.trends = &*trends;
+        history.changes = changes_since_last(*trends, run);
+    }
+    if (Status s =
+            write_text_atomic(staging.path() / "index.html", render_html(run, notes, history));
+        !s)
         return s;
     if (Status s = write_text_atomic(staging.path() / "junit.xml", junit_text); !s) return s;
     std::optional<TempPath> junit;

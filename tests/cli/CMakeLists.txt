@@ -11,3 +11,7 @@ add_dependencies(cl_cli_inputs_tests crosslight)
 cl_test(cl_cli_study_tests SOURCES cli_study_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_study_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_study_tests crosslight)
+# The history read back: the history verb, the report's trends and changes, flaky re-runs.
+cl_test(cl_cli_history_tests SOURCES cli_history_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(cl_cli_history_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
+add_dependencies(cl_cli_history_tests crosslight)
