@@ -27,6 +27,9 @@ packages=(
   clang libclang-rt-14-dev
   # The formatting check (tests/docs/check_format.sh) is pinned to clang-format 14.
   clang-format-14
+  # The browser test of the report (tests/browser): Debian's chromium, driven by playwright-core
+  # (npm, below). Node 20 or later comes with the machine (Debian 12's nodejs is 18, too old).
+  chromium
 )
 
 missing_packages() {
@@ -53,9 +56,28 @@ deps() {
   apt-get install -y -q --no-install-recommends $missing >&2
 }
 
+# playwright-core for the browser test, at the version pinned in tests/browser/package-lock.json,
+# into the build tree (build/PRESET/tests/browser/node_modules), never into the source tree.
+# npm ci installs exactly the lock file; it is skipped when that lock is already installed.
+browser_deps() {
+  local dir="$build/tests/browser"
+  mkdir -p "$dir"
+  if cmp -s "$here/tests/browser/package-lock.json" "$dir/node_modules/.package-lock.json.installed"; then
+    return 0
+  fi
+  if ! command -v npm >/dev/null; then
+    echo "crosslight: npm not found: the browser test (ctest -L browser) will be skipped" >&2
+    return 0
+  fi
+  cp "$here/tests/browser/package.json" "$here/tests/browser/package-lock.json" "$dir/"
+  (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >&2)
+  cp "$here/tests/browser/package-lock.json" "$dir/node_modules/.package-lock.json.installed"
+}
+
 build() {
   deps
   cmake --preset "$preset" -S "$here" >/dev/null
+  browser_deps
   cmake --build --preset "$preset" -j "$(nproc)"
 }
 
@@ -109,7 +131,7 @@ asan() {
 cmd="${1:-}"
 [ $# -gt 0 ] && shift
 case "$cmd" in
-  deps) deps ;;
+  deps) deps && browser_deps ;;
   build) build ;;
   suite)
     build

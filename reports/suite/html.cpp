@@ -237,6 +237,118 @@ std::string comparison_row(const SceneRecord& s, const ComparisonRecord& c,
         c.metric.empty() ? "" : num(c.limit), sparkline(series, c), num(c.wall_seconds), reason);
 }
 
+/// Why `who` (a method or oracle) has no result against `against` on a scene: the plan's
+/// reason, folded behind a short label; a dash when the plan gave none.
+std::string not_run_cell(const SceneRecord& s, const std::string& who, const std::string& against) {
+    std::string why;
+    if (auto it = s.skipped.find(against); it != s.skipped.end())
+        why = against + ": " + it->second;
+    else if (auto it2 = s.skipped.find(who); it2 != s.skipped.end())
+        why = who + ": " + it2->second;
+    return why.empty() ? "—" : compact_reason("n.a.", why);
+}
+
+/// A comparison in a calibration cell: its verdict (a link to its card) over value and metric.
+std::string calibration_result(const SceneRecord& s, const ComparisonRecord& c,
+                               const std::string& label) {
+    return fmt::format("<a href=\"#{}\">{}</a> {}{}<br><small>{} · {} s</small>",
+                       esc(anchor(s.name, c.method, c.against)), badge(c.verdict), label,
+                       num(c.value), esc(c.metric), num(c.wall_seconds));
+}
+
+/// The probes of `who` on a scene in one line ("" without probes).
+std::string probes_summary(const SceneRecord& s, const std::string& who) {
+    int n = 0, ok = 0;
+    double worst = 0.0;
+    for (const auto& p : s.probes)
+        if (p.method == who) {
+            ++n;
+            ok += p.pass;
+            worst = std::isnan(p.worst_rel) ? p.worst_rel : std::max(worst, p.worst_rel);
+        }
+    if (n == 0) return "";
+    return fmt::format("{} {}/{}<br><small>probes, worst rel {}</small>",
+                       badge(ok == n ? Verdict::pass : Verdict::fail), ok, n, num(worst));
+}
+
+bool against_closed_form(const ComparisonRecord& c) {
+    return (c.kind == "oracle" || c.kind == "calibration") && c.against == "analytic";
+}
+
+/// Every renderer against the closed form, one column per renderer: its comparison with the
+/// analytic oracle over its probes (a full run has 8 renderers: 9 columns fit 1400 px).
+std::string closed_form_table(const std::vector<const SceneRecord*>& cal) {
+    std::set<std::string> cols, probed;
+    for (const SceneRecord* s : cal) {
+        for (const auto& c : s->comparisons)
+            if (against_closed_form(c)) cols.insert(c.method);
+        for (const auto& p : s->probes)
+            cols.insert(p.method), probed.insert(p.method);
+    }
+    std::string h = "<table class=cal><tr><th>scene</th>";
+    for (const auto& c : cols)
+        h += fmt::format("<th>{}<br><small>vs analytic{}</small></th>", esc(c),
+                         probed.count(c) ? " · probes" : "");
+    h += "</tr>";
+    for (const SceneRecord* s : cal) {
+        h += fmt::format("<tr><td><a href=\"#s-{}\">{}</a></td>", esc(s->name), esc(s->name));
+        for (const auto& who : cols) {
+            std::string cell;
+            for (const auto& c : s->comparisons)
+                if (against_closed_form(c) && c.method == who) cell = calibration_result(*s, c, "");
+            const std::string probes = probes_summary(*s, who);
+            cell += (cell.empty() || probes.empty() ? "" : "<br>") + probes;
+            h +=
+                fmt::format("<td>{}</td>", cell.empty() ? not_run_cell(*s, who, "analytic") : cell);
+        }
+        h += "</tr>";
+    }
+    return h + "</table>";
+}
+
+/// Our methods against the other oracles on the calibration scenes, one column per oracle and
+/// one line per method: moved out of the closed-form table, whose width they doubled.
+std::string oracle_table(const std::vector<const SceneRecord*>& cal) {
+    std::set<std::string> oracles;
+    for (const SceneRecord* s : cal)
+        for (const auto& c : s->comparisons)
+            if (c.kind == "oracle" && c.against != "analytic") oracles.insert(c.against);
+    if (oracles.empty()) return "";
+    std::string h = "<table class=cal id=calibration-oracles><tr><th>scene</th>";
+    for (const auto& o : oracles)
+        h += fmt::format("<th>vs {}</th>", esc(o));
+    h += "</tr>";
+    for (const SceneRecord* s : cal) {
+        h += fmt::format("<tr><td><a href=\"#s-{}\">{}</a></td>", esc(s->name), esc(s->name));
+        for (const auto& o : oracles) {
+            std::string cell;
+            for (const auto& c : s->comparisons)
+                if (c.kind == "oracle" && c.against == o)
+                    cell += (cell.empty() ? "" : "<br>") +
+                            calibration_result(*s, c, esc(c.method) + " ");
+            h += fmt::format("<td>{}</td>", cell.empty() ? not_run_cell(*s, o, o) : cell);
+        }
+        h += "</tr>";
+    }
+    return h + "</table>";
+}
+
+std::string calibration_section(const RunRecord& run) {
+    std::string h = "<h2 id=calibration>Calibration</h2>";
+    std::vector<const SceneRecord*> cal;
+    for (const auto& s : run.scenes)
+        if (s.topic == "calibration") cal.push_back(&s);
+    if (cal.empty())
+        return h + "<p>No calibration scenes in this run (they live in scenes/calibration/). "
+                   "Without them no oracle comparison below is calibrated.</p>";
+    h += "<p>Every renderer against the closed form (the analytic oracle) and its probes:</p>";
+    h += closed_form_table(cal);
+    const std::string others = oracle_table(cal);
+    if (!others.empty())
+        h += "<p>Our methods against the other oracles on the same scenes:</p>" + others;
+    return h;
+}
+
 // The Stability section: every stiff case of scenes/stress against its expected value, per method.
 std::string stability_table(const RunRecord& run) {
     const auto rows = stability_rows(run);
@@ -285,76 +397,7 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
     h += changes_section(history);
 
     // 1. Calibration: every renderer against the closed form, before anything else.
-    h += "<h2>Calibration</h2>";
-    std::vector<const SceneRecord*> cal;
-    for (const auto& s : run.scenes)
-        if (s.topic == "calibration") cal.push_back(&s);
-    if (cal.empty()) {
-        h += "<p>No calibration scenes in this run (they live in scenes/calibration/). Without "
-             "them no "
-             "oracle comparison below is calibrated.</p>";
-    } else {
-        std::set<std::string> cols;
-        for (const SceneRecord* s : cal) {
-            for (const auto& c : s->comparisons)
-                if (c.kind == "oracle" || c.kind == "calibration")
-                    cols.insert(c.method + " vs " + c.against);
-            for (const auto& p : s->probes)
-                cols.insert(p.method + " probes");
-        }
-        // Heads on two lines and values over their metric: 13 columns fit a 1400 px page.
-        h += "<table class=cal><tr><th>scene</th>";
-        for (const auto& c : cols) {
-            const size_t vs = c.find(" vs ");
-            h += vs == std::string::npos
-                     ? fmt::format("<th>{}</th>", esc(c))
-                     : fmt::format("<th title=\"{}\">{}<br><small>vs {}</small></th>", esc(c),
-                                   esc(c.substr(0, vs)), esc(c.substr(vs + 4)));
-        }
-        h += "</tr>";
-        for (const SceneRecord* s : cal) {
-            h += fmt::format("<tr><td><a href=\"#s-{}\">{}</a></td>", esc(s->name), esc(s->name));
-            for (const auto& col : cols) {
-                std::string cell;
-                for (const auto& c : s->comparisons)
-                    if ((c.kind == "oracle" || c.kind == "calibration") &&
-                        c.method + " vs " + c.against == col)
-                        cell =
-                            fmt::format("<a href=\"#{}\">{}</a> {}<br><small>{} · {} s</small>",
-                                        esc(anchor(s->name, c.method, c.against)), badge(c.verdict),
-                                        num(c.value), esc(c.metric), num(c.wall_seconds));
-                int n = 0, ok = 0;
-                double worst = 0.0;
-                for (const auto& p : s->probes)
-                    if (p.method + " probes" == col) {
-                        ++n;
-                        ok += p.pass;
-                        worst =
-                            std::isnan(p.worst_rel) ? p.worst_rel : std::max(worst, p.worst_rel);
-                    }
-                if (n > 0)
-                    cell = fmt::format("{} {}/{}<br><small>probes, worst rel {}</small>",
-                                       badge(ok == n ? Verdict::pass : Verdict::fail), ok, n,
-                                       num(worst));
-                if (cell.empty()) {
-                    // Not run on this scene: say why (the plan's reason), never a bare dash.
-                    const std::string who = col.substr(0, col.find(' '));
-                    const std::string against = col.find(" vs ") != std::string::npos
-                                                    ? col.substr(col.find(" vs ") + 4)
-                                                    : "";
-                    std::string why;
-                    if (auto it = s->skipped.find(against); it != s->skipped.end())
-                        why = against + ": " + it->second;
-                    else if (auto it2 = s->skipped.find(who); it2 != s->skipped.end())
-                        why = who + ": " + it2->second;
-                    cell = why.empty() ? "—" : compact_reason("n.a.", why);
-                }
-                h += fmt::format("<td>{}</td>", cell);
-            }
-            h += "</tr>";
-        }
-        h += "</table>";
-    }
+    h += calibration_section(run);
 
     h += stability_table(run);
 
