@@ -468,6 +468,16 @@ void print_history_text(const fs::path& db, const HistoryTrends& t) {
 
 int cmd_history(const CommandArgs& a) {
     const fs::path db = a.history.empty() ? fs::path("history.sqlite") : fs::path(a.history);
+    if (!a.record_bench.empty()) {
+        Expected<RunRecord> run = bench_run(a.record_bench);
+        if (!run) return fail_with(run.error());
+        if (Status s = check_history(db); !s) return fail_with(s.error());
+        Expected<int64_t> id = append_history(db, *run);
+        if (!id) return fail_with(id.error());
+        print_error(fmt::format("{}: recorded {} benchmark figure(s) as run {}\n", db.string(),
+                                run->scenes[0].comparisons.size(), *id));
+        return 0;
+    }
     Expected<HistoryTrends> t = read_history(db, a.last);
     if (!t) return fail_with(t.error());
     if (a.json)

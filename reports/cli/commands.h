@@ -21,7 +21,8 @@ struct CommandArgs {
     std::string export_to;
     std::string out_dir, junit, history;
     int jobs = 0;
-    int last = 10; ///< history: runs shown
+    int last = 10;            ///< history: runs shown
+    std::string record_bench; ///< history: a cl_bench summary to append as a run
 };
 
 int cmd_render(const Registry& registry, const CommandArgs& a);
@@ -33,7 +34,8 @@ int cmd_validate(const Registry& registry, const CommandArgs& a);
 int cmd_study(const Registry& registry, const CommandArgs& a);
 int cmd_accept(const CommandArgs& a);
 /// `crosslight history [--history H] [--json] [--last N]`: each comparison's values over the
-/// last N runs, read-only (a missing history is an error, never created).
+/// last N runs, read-only (a missing history is an error, never created). With
+/// `--record-bench FILE` it appends cl_bench's ratios as one run instead (bench_run).
 int cmd_history(const CommandArgs& a);
 /// `crosslight methods [METHOD] [--json]`: every method's knobs from their declarations.
 int cmd_methods(const Registry& registry, const CommandArgs& a);

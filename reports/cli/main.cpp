@@ -169,6 +169,9 @@ int main(int argc, char** argv) {
     history->add_option("--last", a.last, "runs shown, newest last (default 10)")
         ->check(CLI::Range(1, 1000));
     history->add_flag("--json", a.json, "print one JSON object on stdout");
+    history->add_option("--record-bench", a.record_bench,
+                        "append the ratios of a saved cl_bench summary as one run (instead of "
+                        "reading)");
 
     CacheCommandArgs cache_args;
     add_cache_command(app, cache_args);

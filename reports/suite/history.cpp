@@ -5,11 +5,15 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <ctime>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
+#include <regex>
 #include <set>
 #include <string>
 #include <unistd.h>
@@ -317,13 +321,18 @@ std::string column_text(sqlite3_stmt* s, int i) {
 }
 
 /// The ids and start times of the last `last` runs, ascending.
-Status read_runs(const std::filesystem::path& path, sqlite3* h, int last, HistoryTrends& t) {
+Status read_runs(const std::filesystem::path& path, sqlite3* h, int last, HistoryRuns which,
+                 HistoryTrends& t) {
     sqlite3_stmt* raw = nullptr;
-    if (sqlite3_prepare_v2(h, "SELECT id, started FROM runs ORDER BY id DESC LIMIT ?", -1, &raw,
-                           nullptr) != SQLITE_OK)
+    if (sqlite3_prepare_v2(h,
+                           "SELECT id, started FROM runs WHERE ? OR quality IS NOT ? "
+                           "ORDER BY id DESC LIMIT ?",
+                           -1, &raw, nullptr) != SQLITE_OK)
         return db_error(path, h, "cannot read the runs");
     Stmt s(raw);
-    sqlite3_bind_int(raw, 1, last);
+    sqlite3_bind_int(raw, 1, which == HistoryRuns::all);
+    sqlite3_bind_text(raw, 2, k_bench_quality, -1, SQLITE_STATIC);
+    sqlite3_bind_int(raw, 3, last);
     int rc;
     while ((rc = sqlite3_step(raw)) == SQLITE_ROW) {
         t.runs.insert(t.runs.begin(), sqlite3_column_int64(raw, 0));
@@ -339,12 +348,17 @@ Status read_series(const std::filesystem::path& path, sqlite3* h, HistoryTrends&
     sqlite3_stmt* raw = nullptr;
     if (sqlite3_prepare_v2(h,
                            "SELECT run_id, scene, method, against, kind, verdict, metric, value, "
-                           "limit_value FROM results WHERE run_id >= ? AND kind NOT IN ('probe', "
-                           "?) ORDER BY scene, method, against, metric, run_id",
+                           "limit_value FROM results WHERE run_id IN (SELECT value FROM "
+                           "json_each(?)) AND kind NOT IN ('probe', ?) "
+                           "ORDER BY scene, method, against, metric, run_id",
                            -1, &raw, nullptr) != SQLITE_OK)
         return db_error(path, h, "cannot read the results");
     Stmt s(raw);
-    sqlite3_bind_int64(raw, 1, t.runs.front());
+    std::string ids = "[";
+    for (int64_t id : t.runs)
+        ids += fmt::format("{}{}", ids.size() > 1 ? "," : "", id);
+    ids += "]";
+    sqlite3_bind_text(raw, 1, ids.c_str(), -1, SQLITE_TRANSIENT);
     sqlite3_bind_text(raw, 2, k_first_try_kind, -1, SQLITE_STATIC);
     int rc;
     while ((rc = sqlite3_step(raw)) == SQLITE_ROW) {
@@ -388,7 +402,8 @@ Band measured_band(const HistorySeries& s) {
 
 } // namespace
 
-Expected<HistoryTrends> read_history(const std::filesystem::path& path, int last) {
+Expected<HistoryTrends> read_history(const std::filesystem::path& path, int last,
+                                     HistoryRuns which) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec))
         return io_error(path.string(), std::filesystem::exists(path, ec)
@@ -403,9 +418,58 @@ Expected<HistoryTrends> read_history(const std::filesystem::path& path, int last
         query_strings(path, db->get(), "SELECT name FROM sqlite_master WHERE name = 'runs'");
     if (!tables) return tables.error();
     if (tables->empty()) return t; // a database with no run yet
-    if (Status s = read_runs(path, db->get(), last, t); !s) return s.error();
+    if (Status s = read_runs(path, db->get(), last, which, t); !s) return s.error();
     if (Status s = read_series(path, db->get(), t); !s) return s.error();
     return t;
+}
+
+std::string utc_now() {
+    const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+Expected<RunRecord> bench_run(const std::filesystem::path& summary) {
+    std::ifstream f(summary);
+    if (!f) return io_error(summary.string(), std::string("cannot read: ") + std::strerror(errno));
+    // ratio()'s line: label, wall ratio, cpu ratio (nan when not measured), the two cases.
+    static const std::regex line(R"(^\s+(\S.*?)\s+wall\s+(\S+)\s+cpu\s+(\S+)\s+\((.+)\)\s*$)");
+    RunRecord run;
+    run.started = run.finished = utc_now();
+    run.command = "crosslight history --record-bench " + summary.string();
+    run.quality = k_bench_quality;
+    SceneRecord sc;
+    sc.name = "cl_bench";
+    std::string text;
+    for (int n = 1; std::getline(f, text); ++n) {
+        std::smatch m;
+        if (!std::regex_match(text, m, line)) continue;
+        for (const auto& [metric, value] :
+             {std::pair{"wall_ratio", m[2].str()}, std::pair{"cpu_ratio", m[3].str()}}) {
+            ComparisonRecord c;
+            c.method = m[1].str();
+            c.against = m[4].str();
+            c.kind = "bench";
+            c.metric = metric;
+            c.verdict = Verdict::na;
+            c.reason = "recorded, not judged";
+            char* end = nullptr;
+            c.value = std::strtod(value.c_str(), &end); // "nan" reads as NaN: kept, as NULL
+            if (end == value.c_str() || *end)
+                return make_error(SourceLoc{summary.string(), n, 1},
+                                  fmt::format("not a ratio: '{}'", value));
+            sc.comparisons.push_back(c);
+        }
+    }
+    if (sc.comparisons.empty())
+        return make_error(
+            SourceLoc{summary.string(), 0, 0},
+            "no cl_bench ratio line in the file (\"  LABEL  wall W   cpu C   (A / B)\")");
+    run.scenes.push_back(std::move(sc));
+    return run;
 }
 
 const char* change_kind_name(HistoryChange::Kind k) {

@@ -53,10 +53,27 @@ struct HistoryTrends {
                                    const std::string& against) const;
 };
 
+/// Now as ISO 8601 UTC ("2026-01-01T00:00:00Z"): the time stamps of a run.
+std::string utc_now();
+
+/// Which runs a read looks at: every run, or validate's only (not recorded benchmarks).
+enum class HistoryRuns { all, validate };
+
 /// The last `last` runs (last >= 1), opened read-only: never creates or changes the file. A
 /// missing file, or one that is not a crosslight history, is an error that names it. Probes
 /// and the first try of a re-run cell are left out: trends follow the verdicts that counted.
-Expected<HistoryTrends> read_history(const std::filesystem::path& db, int last);
+Expected<HistoryTrends> read_history(const std::filesystem::path& db, int last,
+                                     HistoryRuns which = HistoryRuns::all);
+
+/// The quality a recorded benchmark run has in `runs` (validate's are "ci" and "full").
+inline constexpr const char* k_bench_quality = "bench";
+
+/// The ratios cl_bench prints in its summary (tests/bench/bench_main.cpp, ratio()), one per
+/// line: "  LABEL  wall W   cpu C   (CASE / CASE)", as a run to append_history: one comparison
+/// per ratio and clock (scene "cl_bench", method LABEL, against the cases, kind "bench", metric
+/// wall_ratio or cpu_ratio, verdict n.a.: recorded for trends, not judged), quality "bench".
+/// A file without one such line is bad input naming it.
+Expected<RunRecord> bench_run(const std::filesystem::path& summary);
 
 /// What changed from the newest run of `before` to `now`: new failures, fixes, and drift.
 struct HistoryChange {

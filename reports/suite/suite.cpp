@@ -35,15 +35,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string utc_now() {
-    const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    char buf[32];
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
-}
-
 std::string host_name() {
     char buf[256] = {0};
     return ::gethostname(buf, sizeof buf - 1) == 0 ? std::string(buf) : std::string("unknown");
@@ -893,7 +884,9 @@ Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<st
     ReportHistory history;
     std::error_code exists_ec;
     if (fs::exists(o.history, exists_ec)) {
-        if (Expected<HistoryTrends> t = read_history(o.history, k_trend_runs); t)
+        if (Expected<HistoryTrends> t =
+                read_history(o.history, k_trend_runs, HistoryRuns::validate);
+            t)
             trends = std::move(*t);
         else // the run is still worth recording; the report says why it has no trends
             history.note = "The history could not be read: " + t.error().format();

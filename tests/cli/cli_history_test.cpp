@@ -286,7 +286,8 @@ TEST(FlakyCells, AFailedMonteCarloCellIsRerunAndMarkedFlakyWhenTheTriesDisagree)
     // The history keeps both tries; the trend follows the verdict that counted.
     const auto h = s.crosslight("history --history h.sqlite --json");
     ASSERT_EQ(h.code, 0) << h.err;
-    for (const auto& cmp : nlohmann::json::parse(h.out)["comparisons"]) {
+    const auto hj = nlohmann::json::parse(h.out);
+    for (const auto& cmp : hj["comparisons"]) {
         if (cmp["against"] == "analytic") {
             EXPECT_EQ(cmp["verdicts"], nlohmann::json({"warn"})) << cmp.dump();
         }
@@ -326,4 +327,52 @@ TEST(FlakyCells, ADeterministicFailureIsNotRerun) {
         EXPECT_FALSE(c.contains("first_try")) << c.dump();
         EXPECT_EQ(c["flaky"], false);
     }
+}
+
+// cl_bench's ratios recorded in the same history: one run of figures, read back by the verb,
+// left out of validate's trends (its "last run" is the last validate run).
+TEST(HistoryBench, RatiosAreRecordedAsARunAndValidateSkipsThem) {
+    Scratch s;
+    // The summary's ratio lines as tests/bench/bench_main.cpp ratio() prints them, and the
+    // lines around them, which are not figures.
+    std::ofstream(s / "bench.txt")
+        << "==== cl_bench summary: 2 threads (cl::set_thread_count), ratios, not absolute "
+           "times ====\n"
+           "primary rays, 99226 triangles, 512x512:\n"
+           "  ours(intersect+surface) / bare Intersect1       wall  0.912   cpu  0.905   "
+           "(Ours_PrimaryRays / EmbreeBare_Intersect1)\n"
+           "  ours occluded / bare Occluded1                  wall  1.031   cpu    nan   "
+           "(Ours_ShadowRays / EmbreeBare_Occluded1)\n"
+           "  ours packets(occluded16) / bare Occluded16      n/a (case not run)\n";
+    lambert_scene(s);
+    ASSERT_EQ(validate(s).code, 0);
+    Result r = s.crosslight("history --history h.sqlite --record-bench bench.txt");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find("recorded 4 benchmark figure(s) as run 2"), std::string::npos) << r.err;
+    ASSERT_EQ(validate(s).code, 0);
+    EXPECT_NE(slurp(s / "rep/index.html").find("Nothing changed since run 1"), std::string::npos);
+
+    r = s.crosslight("history --history h.sqlite --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    int figures = 0;
+    const auto j = nlohmann::json::parse(r.out);
+    for (const auto& c : j["comparisons"])
+        if (c["scene"] == "cl_bench") {
+            ++figures;
+            EXPECT_EQ(c["runs"], nlohmann::json({2}));
+            if (c["method"] == "ours occluded / bare Occluded1" && c["metric"] == "cpu_ratio") {
+                EXPECT_EQ(c["values"][0], "nan") << "a NaN ratio is kept as NaN";
+            }
+            if (c["method"] == "ours(intersect+surface) / bare Intersect1" &&
+                c["metric"] == "wall_ratio") {
+                EXPECT_DOUBLE_EQ(c["values"][0].get<double>(), 0.912);
+            }
+        }
+    EXPECT_EQ(figures, 4) << r.out;
+
+    std::ofstream(s / "empty.txt") << "no figures here\n";
+    r = s.crosslight("history --history new.sqlite --record-bench empty.txt");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("empty.txt"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(s / "new.sqlite"));
 }
