@@ -7,6 +7,7 @@
 #include "reports/suite/history.h"
 #include "reports/suite/results.h"
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,7 +17,7 @@ namespace cl {
 /// last run" come from it. No trends (a first run, or a history that could not be read, said
 /// in `note`): the report says so instead.
 struct ReportHistory {
-    const HistoryTrends* trends = nullptr;
+    std::optional<HistoryTrends> trends;
     std::vector<HistoryChange> changes;
     std::string note;
 };

@@ -749,7 +749,10 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
 /// (no seed, or a tolerance on an exact metric) are never re-run. Only our method is re-seeded:
 /// an oracle's noise (Cycles, EEVEE) is cached under its own fixed seeds.
 bool judged_on_noise(const Registry& registry, const SceneWork& w, const ComparisonRecord& c) {
-    if (c.verdict != Verdict::fail || (c.kind != "oracle" && c.kind != "cross")) return false;
+    // A NaN or Inf pixel is a defect whatever the seed, never noise to re-roll.
+    if (c.verdict != Verdict::fail || c.nonfinite_pixels > 0 ||
+        (c.kind != "oracle" && c.kind != "cross"))
+        return false;
     const auto tol = tolerance_for(w.scene, c.method, c.against);
     if (!tol || (tol->metric != "bias_z" && tol->metric != "fdr_fraction")) return false;
     const Method* m = registry.method(c.method);
@@ -872,6 +875,23 @@ void distrust_uncalibrated_oracles(RunRecord& run) {
 /// Runs a sparkline shows: four weeks of nightlies, 4 px a run in the report's trend column.
 constexpr int k_trend_runs = 20;
 
+/// What the history holds before this run is appended (the trends end at the previous run), for
+/// the report. A history that cannot be read still takes the run; the report says why it has
+/// no trends.
+ReportHistory report_history(const fs::path& db, const RunRecord& run) {
+    ReportHistory history;
+    std::error_code ec;
+    if (!fs::exists(db, ec)) return history; // the first run
+    Expected<HistoryTrends> t = read_history(db, k_trend_runs, HistoryRuns::validate);
+    if (!t) {
+        history.note = "The history could not be read: " + t.error().format();
+        return history;
+    }
+    history.changes = changes_since_last(*t, run);
+    history.trends = std::move(*t);
+    return history;
+}
+
 /// Phase 5: index.html and junit.xml into the staging folder and the --junit copy beside its
 /// target; then, with interrupts held off, the history first (one transaction, its run id goes
 /// into results.json), the report swap second, the --junit rename last. Any failure before the
@@ -879,22 +899,7 @@ constexpr int k_trend_runs = 20;
 Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<std::string>& notes,
                StagedFolder& staging) {
     const std::string junit_text = render_junit(run);
-    // The history before this run is appended: the trends end at the previous run.
-    std::optional<HistoryTrends> trends;
-    ReportHistory history;
-    std::error_code exists_ec;
-    if (fs::exists(o.history, exists_ec)) {
-        if (Expected<HistoryTrends> t =
-                read_history(o.history, k_trend_runs, HistoryRuns::validate);
-            t)
-            trends = std::move(*t);
-        else // the run is still worth recording; the report says why it has no trends
-            history.note = "The history could not be read: " + t.error().format();
-    }
-    if (trends) {
-        history.trends = &*trends;
-        history.changes = changes_since_last(*trends, run);
-    }
+    const ReportHistory history = report_history(o.history, run);
     if (Status s =
             write_text_atomic(staging.path() / "index.html", render_html(run, notes, history));
         !s)
