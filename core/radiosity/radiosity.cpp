@@ -1,8 +1,8 @@
 /// The `radiosity` method (Goral, Torrance, Greenberg, Battaile, SIGGRAPH 1984; Cohen &
 /// Wallace, "Radiosity and Realistic Image Synthesis", 1993).
 ///
-/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; samples,
-/// subdivide, subdivide_threshold, direct, light_samples and bounces are added here):
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; samples, subdivide,
+/// subdivide_threshold, direct, light_samples and bounces are added here):
 /// - patch_size (metres, "scene"): largest patch edge; a face edge of length l gets
 ///   ceil(l / patch_size) cells along it. "scene" (the default) is the longest side of the
 ///   bounding box of every face (objects and area lights) / patches_per_extent, so the mesh
@@ -172,8 +172,8 @@ constexpr double vertex_merge_quantum = 1e-7;
 // triangles of a planar quad agree to rounding (~1e-16); a crease of 1e-6 rad stays apart.
 constexpr double normal_merge_quantum = 1e-6;
 constexpr int max_light_samples = 1 << 16;
-// 1 GiB of matrix: 11585 patches in double, the ARCHITECTURE.md "Performance" budget (2 GiB at 20k
-// patches) with room for the LU copy of the direct solver at half that count.
+// 1 GiB of matrix: 11585 patches in double, the ARCHITECTURE.md "Performance" budget (2 GiB at 20k patches)
+// with room for the LU copy of the direct solver at half that count.
 constexpr double max_matrix_bytes = double(1u << 30);
 constexpr int tile_size = 16;
 // Near pairs (centroids closer than 2 patch diameters, RAD-5's "r < ~2x the patch size") get

@@ -17,8 +17,8 @@
 /// bound, max_i max_c rho_ic sum_j F_ij; where it is >= 1 (row sums above 1, analytic or
 /// hemicube form factors) the power-iteration estimate of the spectral radius stands in: an
 /// estimate of the asymptotic amplification, not a bound.
-/// Closed box, uniform rho and E (scenes/stress/STIFF-CASES.md RAD-6), row sums 1, so q = rho:
-/// Jacobi from B^0 = E has B^k = E (1 - rho^(k+1)) / (1 - rho) and r(B^k) = rho^(k+1), so
+/// Closed box, uniform rho and E (scenes/stress/STIFF-CASES.md RAD-6), row sums 1, so q = rho: Jacobi from
+/// B^0 = E has B^k = E (1 - rho^(k+1)) / (1 - rho) and r(B^k) = rho^(k+1), so
 ///     error_bound = rho^(k+1) / (1 - rho^(k+1)) = |B* - B^k| / B^k   (the bound is exact),
 /// and it stops after k = ceil(ln(tol / (1 + tol)) / ln rho) - 1 updates. The residual alone
 /// would be 1 - rho times smaller than the error relative to E (1e-3 at rho = 0.999): a

@@ -126,8 +126,8 @@ int64_t for_each_covered(const EdgeSetup& e, int cx0, int cy0, int cx1, int cy1,
 }
 
 /// Screen-space barycentrics of the point (px, py) (sample units) in the triangle a, b, c,
-/// each edge function evaluated relative to one of its own vertices (scenes/stress/STIFF-CASES.md
-/// RZ-6), in double from the unsnapped positions. Returns false for a zero area.
+/// each edge function evaluated relative to one of its own vertices (scenes/stress/STIFF-CASES.md RZ-6), in
+/// double from the unsnapped positions. Returns false for a zero area.
 bool screen_barycentrics(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c,
                          double px, double py, double out[3]);
 

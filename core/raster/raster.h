@@ -1,7 +1,7 @@
 #pragma once
-/// The `raster` method: a tiled, multi-threaded software rasterizer (ARCHITECTURE.md "Methods and
-/// knobs"). The stages are in pipeline.h, the shading and the definitions shared with the OpenGL
-/// twin in shading.h; raster.cpp has the parameter block (knobs, counters, AOVs).
+/// The `raster` method: a tiled, multi-threaded software rasterizer (ARCHITECTURE.md "Methods and knobs"). The
+/// stages are in pipeline.h, the shading and the definitions shared with the OpenGL twin in
+/// shading.h; raster.cpp has the parameter block (knobs, counters, AOVs).
 
 #include "core/scene/method.h"
 

@@ -58,8 +58,7 @@ struct CameraSetup {
         far = s.camera.far;
     }
 
-    /// The ray through image point (px, py) in pixel units (pixel (i, j) spans [i, i+1) x [j,
-    /// j+1)).
+    /// The ray through image point (px, py) in pixel units (pixel (i, j) spans [i, i+1) x [j, j+1)).
     Ray ray(double px, double py) const {
         const double x = (2.0 * px / width - 1.0) * half_h * aspect;
         const double y = (1.0 - 2.0 * py / height) * half_h;

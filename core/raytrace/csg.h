@@ -5,9 +5,9 @@
 /// interval lists by a sweep over their boundaries; the hit is the first boundary of the
 /// root's list inside (t_min, t_max).
 ///
-/// Degenerate and coincident boundaries (scenes/stress/STIFF-CASES.md RT-13) are handled by
-/// sweeping all boundaries with the SAME t as one event: the inside/outside state is evaluated only
-/// after the whole group, so A - A, A u A, touching boxes under union and tangent spheres under
+/// Degenerate and coincident boundaries (scenes/stress/STIFF-CASES.md RT-13) are handled by sweeping all
+/// boundaries with the SAME t as one event: the inside/outside state is evaluated only after
+/// the whole group, so A - A, A u A, touching boxes under union and tangent spheres under
 /// intersection create no zero-length interval, no internal face and no reversed normal.
 /// Normals are outward normals of the resulting solid: the subtrahend's are flipped.
 ///

@@ -6,12 +6,9 @@
 /// Parameter block
 /// | function          | returns                                         | source |
 /// |-------------------|-------------------------------------------------|--------|
-/// | intersect_sphere  | both roots t0 <= t1 of |o + t d - c| = r, or miss | Haines, Guenther,
-/// Akenine-Moeller, "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems (2019)
-/// ch. 7, method 6; factored c as pbrt-v4 Sphere::BasicIntersect | | intersect_quad    | t of the
-/// plane hit inside the parallelogram      | plane equation + dual-basis coordinates | |
-/// intersect_box     | entry/exit t and faces of an axis-aligned box    | Kay and Kajiya slabs
-/// (SIGGRAPH 1986), with d_i = 0 handled exactly |
+/// | intersect_sphere  | both roots t0 <= t1 of |o + t d - c| = r, or miss | Haines, Guenther, Akenine-Moeller, "Precision Improvements for Ray/Sphere Intersection", Ray Tracing Gems (2019) ch. 7, method 6; factored c as pbrt-v4 Sphere::BasicIntersect |
+/// | intersect_quad    | t of the plane hit inside the parallelogram      | plane equation + dual-basis coordinates |
+/// | intersect_box     | entry/exit t and faces of an axis-aligned box    | Kay and Kajiya slabs (SIGGRAPH 1986), with d_i = 0 handled exactly |
 ///
 /// The sphere quadratic (d need not be unit): with f = o - c, a = d.d, b' = -f.d,
 ///   l  = f + (b'/a) d                   the vector from c to the closest point of the line

@@ -1,25 +1,14 @@
 /// The `pathtrace` method: unbiased Monte Carlo path tracing (Kajiya, "The Rendering
 /// Equation", SIGGRAPH 1986) with next-event estimation, for diffuse global illumination.
 ///
-/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; `depth` is
-/// added here) | knob     | type   | default | meaning |
+/// Parameter block (knob names are CLI contract, ARCHITECTURE.md "Methods and knobs"; `depth` is added here)
+/// | knob     | type   | default | meaning                                                      |
 /// |----------|--------|---------|--------------------------------------------------------------|
 /// | spp      | int    | 64      | paths per pixel (1 .. 65536); the pixel value is their mean    |
-/// | bounces  | int or "all" | 4 | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000,
-/// or "all": unbounded, paths ended by Russian roulette (below). The same meaning as radiosity's
-/// knob (issue 11): k = direct light + exactly k indirect bounces, 0 = direct only. With point
-/// lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k,
-/// oracles/CONVENTIONS.md "Diffuse GI and bounce counting"); with emissive SURFACES the path sees
-/// emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV
-/// recursion_limit k and Cycles max_bounces k-1 in the furnace measurements of
-/// oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles adds NEE to emitters at the last
-/// vertex, we do not); "all" gives E / (1 - rho) | | seed     | int    | 0       | decorrelates
-/// renders: enters every random stream and every Sobol scramble | | sampler  | choice | sobol   |
-/// sobol: shuffled Owen-scrambled 2-D Sobol (0,2)-sequence per sample dimension pair (Burley,
-/// "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020); random: PCG32 Rng::for_sample(x, y,
-/// sample, seed) | | depth    | int    | 8       | specular (mirror / glass) bounces allowed along
-/// a path, as raytrace's `depth`; they do NOT consume `bounces`. A branch past it contributes 0 and
-/// counts in max_depth_reached |
+/// | bounces  | int or "all" | 4 | diffuse (BRDF) continuation rays after the first hit, 0 .. 1000, or "all": unbounded, paths ended by Russian roulette (below). The same meaning as radiosity's knob (issue 11): k = direct light + exactly k indirect bounces, 0 = direct only. With point lights bounces k = direct + k indirect reflections (POV recursion_limit k, Cycles max_bounces k, oracles/CONVENTIONS.md "Diffuse GI and bounce counting"); with emissive SURFACES the path sees emission after 0..k reflections: L = E sum_{i=0..k} rho^i in a furnace (k+1 series terms, as POV recursion_limit k and Cycles max_bounces k-1 in the furnace measurements of oracles/CONVENTIONS.md "Diffuse GI and bounce counting": Cycles adds NEE to emitters at the last vertex, we do not); "all" gives E / (1 - rho) |
+/// | seed     | int    | 0       | decorrelates renders: enters every random stream and every Sobol scramble |
+/// | sampler  | choice | sobol   | sobol: shuffled Owen-scrambled 2-D Sobol (0,2)-sequence per sample dimension pair (Burley, "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020); random: PCG32 Rng::for_sample(x, y, sample, seed) |
+/// | depth    | int    | 8       | specular (mirror / glass) bounces allowed along a path, as raytrace's `depth`; they do NOT consume `bounces`. A branch past it contributes 0 and counts in max_depth_reached |
 ///
 /// Estimator, per path vertex on a BRDF surface (lambert, oren-nayar, cook-torrance, phong,
 /// blinn-phong):

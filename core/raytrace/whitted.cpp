@@ -6,12 +6,9 @@
 /// methods raytrace` lists them). What they mean:
 /// | knob          | meaning |
 /// |---------------|---------|
-/// | depth         | max number of specular bounces (reflection/refraction) after the camera ray; a
-/// branch that would exceed it contributes 0 and counts in max_depth_reached | | samples       |
-/// pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a
-/// stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter | |
-/// light_samples | points per area light per shading point: stratified nx x ny grid over the
-/// parallelogram, jittered |
+/// | depth         | max number of specular bounces (reflection/refraction) after the camera ray; a branch that would exceed it contributes 0 and counts in max_depth_reached |
+/// | samples       | pixel samples: 1 = the pixel centre (i+1/2, j+1/2); N > 1 = one jittered point in each cell of a stratified nx x ny grid of the pixel (nx ny = N, lights.h strata_grid), box filter |
+/// | light_samples | points per area light per shading point: stratified nx x ny grid over the parallelogram, jittered |
 ///
 /// Camera (scenes/FORMAT.md): perspective with full vertical field of view `fov`, pixel (i, j)
 /// (j = 0 top) at image-plane point x = (2(i+sx)/W - 1) tan(fov/2) W/H, y = (1 - 2(j+sy)/H)
@@ -28,8 +25,7 @@
 /// - Lights are not geometry: camera and specular rays never see a light, only emissive
 ///   objects. Emissive objects light nothing directly (Whitted: no diffuse interreflection).
 /// - Shadow rays are binary: every object, glass included, blocks them (as Cycles does for
-///   delta lights through sharp glass, oracles/CONVENTIONS.md "POV-Ray finishes"; POV-Ray lets
-///   light through).
+///   delta lights through sharp glass, oracles/CONVENTIONS.md "POV-Ray finishes"; POV-Ray lets light through).
 /// - Glass: both Fresnel branches are traced (reflection weight F, refraction weight
 ///   (1 - F) tint); under TIR the reflection has weight 1. No 1/eta^2 radiance scaling (it
 ///   cancels on any path that enters and leaves, and POV-Ray does not apply it either).

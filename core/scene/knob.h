@@ -56,8 +56,8 @@ struct Knob {
     double min = 0;
     double max = 0;
     std::vector<std::string> choices; ///< choice: the accepted values, in help order
-    /// integer or real: a word accepted besides numbers, a value of its own (is_word), never a
-    /// magic number: "all" (bounces: unlimited), "scene" (samples: image.samples). Empty: none.
+    /// integer or real: a word accepted besides numbers, a value of its own (is_word), never a magic
+    /// number: "all" (bounces: unlimited), "scene" (samples: image.samples). Empty: none.
     std::string word;
     std::string unit;       ///< e.g. "texels", "samples per pixel"; empty when unitless
     bool cost_axis = false; ///< numeric: raising it buys accuracy at a cost (study's axes)

@@ -32,8 +32,7 @@
 //   [material.N] per type; keys with a default in the table are optional, the others required
 //   [[object]]   type, material required; name, transform optional; per-type keys
 //   [check]      methods, oracles, truth, [[check.probe]], [check.tolerance], [check.settings.M],
-//                [[check.study]] (method | oracle, figure, quality, sweep, set, truth_set, why,
-//                ...)
+//                [[check.study]] (method | oracle, figure, quality, sweep, set, truth_set, why, ...)
 // and the limits of core/scene/limits.h: extent, scale, radiometric values and powers,
 // triangles, texture sizes (each reported at the value that crosses it).
 

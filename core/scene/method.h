@@ -1,7 +1,7 @@
 #pragma once
-/// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle
-/// interfaces". Our renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of
-/// methods lives in reports/suite/registry.cpp, one explicit list, no static self-registration.
+/// What a rendering method is: the small virtual interface of ARCHITECTURE.md "Method and oracle interfaces". Our
+/// renderers (raytrace, pathtrace, raster, radiosity) implement it; the table of methods lives
+/// in reports/suite/registry.cpp, one explicit list, no static self-registration.
 
 #include "core/base/diagnostics.h"
 #include "core/image/image.h"
@@ -68,10 +68,9 @@ class Method {
 };
 
 /// Checks that every key in options is a knob of `method` and that every typed knob's value
-/// parses under its declaration (bad_input at the value's location if not). With `image`, also that
-/// no pixel_samples knob asks for more than k_max_pixel_samples pixel samples of that image
-/// (bad_input at the value; "scene" and non-integers are left to the method, which parses the
-/// value).
+/// parses under its declaration (bad_input at the value's location if not). With `image`, also that no pixel_samples knob asks for more than k_max_pixel_samples pixel
+/// samples of that image (bad_input at the value; "scene" and non-integers are left to the
+/// method, which parses the value).
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image = nullptr);
 
 /// The guard every render() starts with: the knobs are the method's and within the work limit

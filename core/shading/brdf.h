@@ -5,18 +5,15 @@
 /// extremes) needs the dot products in double.
 ///
 /// Parameter block (per model; names as in the scene file)
-/// | model         | parameters                                  | radiance toward wo from one
-/// light sample |
+/// | model         | parameters                                  | radiance toward wo from one light sample |
 /// |---------------|---------------------------------------------|-------------------------------------------|
-/// | lambert       | albedo rho                                  | (rho/pi) E_perp (n.l) | | phong
-/// | albedo rho, specular k_s, exponent h        | (rho/pi) E_perp max(0,n.l) + k_s (E_perp/pi)
-/// max(0,r.v)^h, r = reflect(-l, n) | | blinn-phong   | same | as phong with max(0, n.h)^h, h =
-/// normalize(l + v) | | phong, blinn  | + world.ambient I_a                         | + rho (x) I_a
-/// once per shading point (not per light) | | cook-torrance | albedo rho, specular s, roughness,
-/// ior      | [rho/pi + s D G F / (4 (n.l)(n.v))] E_perp (n.l) | | oren-nayar    | albedo rho,
-/// roughness sigma (radians)       | (rho/pi)(A + B max(0,cos(phi_i - phi_r)) sin(alpha) tan(beta))
-/// E_perp (n.l) | | mirror, glass | -                                           | none locally:
-/// recursion (optics.h)          |
+/// | lambert       | albedo rho                                  | (rho/pi) E_perp (n.l)                       |
+/// | phong         | albedo rho, specular k_s, exponent h        | (rho/pi) E_perp max(0,n.l) + k_s (E_perp/pi) max(0,r.v)^h, r = reflect(-l, n) |
+/// | blinn-phong   | same                                        | as phong with max(0, n.h)^h, h = normalize(l + v) |
+/// | phong, blinn  | + world.ambient I_a                         | + rho (x) I_a once per shading point (not per light) |
+/// | cook-torrance | albedo rho, specular s, roughness, ior      | [rho/pi + s D G F / (4 (n.l)(n.v))] E_perp (n.l) |
+/// | oren-nayar    | albedo rho, roughness sigma (radians)       | (rho/pi)(A + B max(0,cos(phi_i - phi_r)) sin(alpha) tan(beta)) E_perp (n.l) |
+/// | mirror, glass | -                                           | none locally: recursion (optics.h)          |
 ///
 /// Sources: Phong, "Illumination for computer generated pictures", CACM 18(6), 1975; Blinn,
 /// "Models of light reflection for computer synthesized pictures", SIGGRAPH 1977, in the

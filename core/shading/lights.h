@@ -7,14 +7,11 @@
 /// Parameter block
 /// | light        | E_perp at point p                                           | source |
 /// |--------------|-------------------------------------------------------------|--------|
-/// | point        | I / r^2                                                     | scenes/FORMAT.md:
-/// irradiance I cos/r^2 | | spot         | I smoothstep(t) / r^2, t = (cos a - cos cone)/((1 - cos
-/// cone) blend), clamped to [0,1]; 0 outside the cone; no extra cos a | scenes/FORMAT.md | |
-/// directional  | E (wi = -direction, distance = +inf)                         | scenes/FORMAT.md |
-/// | area         | per sample k of N: L cos(theta_l) (A / N) / r^2, theta_l at the light between
-/// its normal normalize(u x v) and the direction to p; 0 behind the one-sided emitter | solid-angle
-/// form of the area integral, dw = cos(theta_l) dA / r^2 (PBRT 4th ed., eq. 4.9) | smoothstep(t) =
-/// t^2 (3 - 2t) (the GLSL / Blender smoothstep on [0,1]).
+/// | point        | I / r^2                                                     | scenes/FORMAT.md: irradiance I cos/r^2 |
+/// | spot         | I smoothstep(t) / r^2, t = (cos a - cos cone)/((1 - cos cone) blend), clamped to [0,1]; 0 outside the cone; no extra cos a | scenes/FORMAT.md |
+/// | directional  | E (wi = -direction, distance = +inf)                         | scenes/FORMAT.md |
+/// | area         | per sample k of N: L cos(theta_l) (A / N) / r^2, theta_l at the light between its normal normalize(u x v) and the direction to p; 0 behind the one-sided emitter | solid-angle form of the area integral, dw = cos(theta_l) dA / r^2 (PBRT 4th ed., eq. 4.9) |
+/// smoothstep(t) = t^2 (3 - 2t) (the GLSL / Blender smoothstep on [0,1]).
 ///
 /// Area lights are sampled on a stratified nx x ny grid of the parallelogram
 /// (u, v in [0,1)^2 mapped to position + (s - 1/2) u + (t - 1/2) v), one jittered point per

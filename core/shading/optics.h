@@ -29,8 +29,8 @@ inline Vec3 mirror_direction(const Vec3& d, const Vec3& n) {
 
 /// cos t from cos i: the cosine of the refraction angle, or a negative value for TIR.
 /// 1 - cos^2 i is formed as (1 - cos i)(1 + cos i) so it keeps its relative accuracy near
-/// normal incidence, and the TIR test is on sin^2 t >= 1 in double (scenes/stress/STIFF-CASES.md
-/// RT-9: in float32 the cancellation near the critical angle costs 26% in cos t).
+/// normal incidence, and the TIR test is on sin^2 t >= 1 in double (scenes/stress/STIFF-CASES.md RT-9:
+/// in float32 the cancellation near the critical angle costs 26% in cos t).
 double refracted_cosine(double cos_i, double eta);
 
 /// Exact unpolarised Fresnel reflectance of a smooth dielectric interface; 1 under TIR.

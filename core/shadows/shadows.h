@@ -7,8 +7,7 @@
 /// techniques.
 ///
 /// Use from the raster method:
-///   1. knobs():   append shadow_knobs() (shadows, map_size, bias, pcf, soft: ARCHITECTURE.md
-///   "Methods and knobs").
+///   1. knobs():   append shadow_knobs() (shadows, map_size, bias, pcf, soft: ARCHITECTURE.md "Methods and knobs").
 ///   2. render():  ShadowSettings s = shadow_settings_from(knob_values(...)) (raster's parsed
 ///                 knobs), or parse_shadow_settings(options) (bad_input on bad values)
 ///                 maps = prepare_shadow_maps(scene, world_meshes, s)  (bad_input, light's loc)
@@ -44,10 +43,9 @@ std::vector<Knob> shadow_knobs();
 /// The settings from the parsed knobs above (values that include them, e.g. raster's).
 ShadowSettings shadow_settings_from(const KnobValues& knobs);
 
-/// Parses the knobs above out of `options` (other names are ignored) as raster's knobs. Bias
-/// constants (documented in shadows.cpp): slope scale 1 texel of depth slope (pcf + 1 with pcf > 1:
-/// the kernel's outer taps), normal offset 1 texel, and a constant of 2^-20 of the light's far
-/// depth (8 ulps of float depth) under every model.
+/// Parses the knobs above out of `options` (other names are ignored) as raster's knobs. Bias constants (documented in shadows.cpp): slope scale 1 texel of
+/// depth slope (pcf + 1 with pcf > 1: the kernel's outer taps), normal offset 1 texel, and a
+/// constant of 2^-20 of the light's far depth (8 ulps of float depth) under every model.
 Expected<ShadowSettings> parse_shadow_settings(const Options& options);
 
 /// A light's map, with the index of the light in scene.lights.

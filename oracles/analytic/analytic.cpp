@@ -3,15 +3,12 @@
 /// CMakeLists.txt for why it shares none with the renderers).
 ///
 /// Parameter block
-/// | name            | value                         | meaning |
+/// | name            | value                         | meaning                                       |
 /// |-----------------|-------------------------------|-----------------------------------------------|
-/// | pixel model     | centre (image.samples = 1)    | the radiance along the ray through (i+1/2,
-/// j+1/2), as a one-sample renderer computes | |                 | box filter (image.samples > 1)|
-/// the pixel's mean by 8x8 Gauss-Legendre quadrature (exact to ~1e-15 for the smooth integrands
-/// inside one region), masked where the pixel straddles two regions | | series_cutoff   | 1e-12 |
-/// glass slab: paths with m internal reflections are checked geometrically while F^m >= 1e-12; the
-/// unchecked tail weighs < 1e-12/(1-F), the oracle's stated error | | quality         | ignored | a
-/// closed form has one quality                  |
+/// | pixel model     | centre (image.samples = 1)    | the radiance along the ray through (i+1/2, j+1/2), as a one-sample renderer computes |
+/// |                 | box filter (image.samples > 1)| the pixel's mean by 8x8 Gauss-Legendre quadrature (exact to ~1e-15 for the smooth integrands inside one region), masked where the pixel straddles two regions |
+/// | series_cutoff   | 1e-12                         | glass slab: paths with m internal reflections are checked geometrically while F^m >= 1e-12; the unchecked tail weighs < 1e-12/(1-F), the oracle's stated error |
+/// | quality         | ignored                       | a closed form has one quality                  |
 ///
 /// Recognised scenes (anything else: unsupported() gives each recogniser's reason):
 /// 1. lambert-plane: one quad, lambert (or phong / blinn-phong: see below) material (a
@@ -53,10 +50,8 @@
 ///      L = E / (1 - rho)  per channel, every pixel (infinitely many bounces).
 ///    A method that stops after b bounces gives E (1 - rho^(b+1)) / (1 - rho) (closed_forms.h
 ///    furnace_radiance_truncated): relative deficit rho^(b+1). Source: the furnace test,
-///    scenes/stress/STIFF-CASES.md RAD-6; ARCHITECTURE.md "Calibration". Whitted ray tracing gives
-///    E (no GI).
-/// 5. emitter-quads (camera-projection grid, ARCHITECTURE.md "Calibration"): any number of quads,
-/// all
+///    scenes/stress/STIFF-CASES.md RAD-6; ARCHITECTURE.md "Calibration". Whitted ray tracing gives E (no GI).
+/// 5. emitter-quads (camera-projection grid, ARCHITECTURE.md "Calibration"): any number of quads, all
 ///    lambert with albedo 0 (each may emit), no lights. Per ray: the nearest quad's emission on
 ///    its front face, 0 on its back, background on a miss; albedo 0 makes it exact for GI
 ///    methods too. With samples = 1 this is the point-sampled image, each pixel centre decided

@@ -32,16 +32,15 @@ double spot_factor(double cos_alpha, double cone_degrees, double blend);
 ///     = tint^2 (1-F)^2 F (1 + F^2 + ...) = tint^2 F (1-F)/(1+F)
 ///   R_front (the first, external reflection) = F.
 /// For tint = 1: T + F + R_back = (1-F)/(1+F) + 2F/(1+F) - F + F = 1 (energy conserved).
-/// oracles/CONVENTIONS.md "POV-Ray finishes" measures POV-Ray against (1-F)/(1+F). This
-/// per-interface unpolarised sum is what every Whitted tracer computes; for real (polarised) light
-/// the series is summed per polarisation, which differs off normal incidence.
+/// oracles/CONVENTIONS.md "POV-Ray finishes" measures POV-Ray against (1-F)/(1+F). This per-interface
+/// unpolarised sum is what every Whitted tracer computes; for real (polarised) light the
+/// series is summed per polarisation, which differs off normal incidence.
 double slab_transmittance(double f, double tint);
 double slab_back_reflectance(double f, double tint);
 
 /// Closed box of uniform albedo rho and uniform emitted radiance E on every inner face:
 /// L = E + rho L (every direction sees the same radiance) => L = E / (1 - rho).
-/// (Furnace test; scenes/stress/STIFF-CASES.md RAD-6. Exact for path tracing and radiosity, not
-/// Whitted.)
+/// (Furnace test; scenes/stress/STIFF-CASES.md RAD-6. Exact for path tracing and radiosity, not Whitted.)
 double furnace_radiance(double emission, double rho);
 
 /// The same furnace seen by a method that stops after b bounces (b reflections after the first

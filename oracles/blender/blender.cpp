@@ -74,8 +74,8 @@ void colour_energy(json& j, const Rgb& c, double scale) {
 /// EEVEE makes every point and spot light a sphere of radius >= 1 mm (Blender units), which
 /// darkens a surface r away by about (1 mm / r)^2: measured on lambert-point scaled into an
 /// ordinary scene, gain 1.547 at r = 1.25 mm, +6.4e-3 at 12.5 mm, +7e-4 at 37.6 mm. Beyond
-/// 31.6 mm that stays below 1e-3, which with EEVEE's own 5e-4 fit (measured on scenes/calibration)
-/// keeps a pixel within its 2e-3 calibration bound.
+/// 31.6 mm that stays below 1e-3, which with EEVEE's own 5e-4 fit (measured on scenes/calibration) keeps a pixel
+/// within its 2e-3 calibration bound.
 constexpr double k_eevee_min_light_distance = 0.0316;
 
 /// Distance from p to triangle abc: the closest point by Voronoi regions (Ericson, Real-Time
@@ -275,8 +275,7 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
         jl["shadows"] = l.shadows;
         std::visit(
             Overloaded{
-                // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (oracles/CONVENTIONS.md "Cycles
-                // lights").
+                // Point: Cycles I = P / (4 pi) W/sr, so P = 4 pi I (oracles/CONVENTIONS.md "Cycles lights").
                 [&](const PointLight& p) {
                     jl["type"] = "POINT";
                     colour_energy(jl, p.intensity, 4.0 * k_pi);

@@ -5,18 +5,16 @@
 /// and runs `blender -b --factory-startup --python loader.py -- description.json`.
 ///
 /// Parameter block
-/// | setting            | ci            | full          | meaning |
+/// | setting            | ci            | full          | meaning                                       |
 /// |--------------------|---------------|---------------|-----------------------------------------------|
-/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for
-/// the noise floor; [check.settings.cycles] samples = n overrides both | | cycles bounces     |
-/// diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what
-/// Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k
-/// (blender_cycles_bounces) | | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within
-/// +-0.015 px of the pixel centre | | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA
-/// samples; 1 = the pixel centre      | | eevee shadow maps  | 2048          | 4096          | cube
-/// and cascade size, high bit depth         | | timeout (s)        | 300           | 3600 | then
-/// the process group is killed              | | threads            | 2             | 2 | Blender
-/// render threads                        |
+/// | cycles samples     | 64 (+ seed 1) | 1024          | per pixel; ci renders a second seed for the noise floor; [check.settings.cycles] samples = n overrides both |
+/// | cycles bounces     | diffuse 0, glossy/transmission 16, caustics off | same | direct light plus specular chains: what Whitted ray tracing computes; [check.settings.cycles] bounces = k gives diffuse k (blender_cycles_bounces) |
+/// | pixel filter       | Gaussian 0.01 | Gaussian 0.01 | samples within +-0.015 px of the pixel centre |
+/// | eevee samples      | 1 (16 with area lights) | 1 (64) | TAA samples; 1 = the pixel centre; [check.settings.eevee] samples = n overrides both |
+/// | eevee shadow maps  | 2048          | 4096          | cube and cascade size, high bit depth         |
+/// | timeout (s)        | 300           | 3600          | then the process group is killed              |
+/// | threads            | 2             | 2             | Blender render threads                        |
+/// | textures           | premultiplied float EXR (oracles/common/textures.h) | same | Cycles only: Closest / Linear, REPEAT / EXTEND, on our uv |
 ///
 /// Coordinates: ours are Y-up, Blender's Z-up, both right-handed: (x, y, z) -> (x, -z, y).
 /// Scale: a scene whose extent is outside [0.5, 1024] m is described with every length x 2^n

@@ -7,18 +7,17 @@
 ///
 /// The fixed tolerances (measured with scenes/stress/, the calibration scenes scaled by 1e-4 to
 /// 1e4; povray 3.7.0.10, Blender 3.4), and what the 1e-3 scale did to them before:
-/// | oracle  | tolerance (scene units)                                  | at 1e-3 scale, before |
+/// | oracle  | tolerance (scene units)                                  | at 1e-3 scale, before          |
 /// |---------|----------------------------------------------------------|--------------------------------|
-/// | POV-Ray | our fade_distance FD = 1e-3: 1/(r^2 + FD^2) for 1/r^2     | point light gain 1.546
-/// (now FD = 1e-7, sdl.h) | | POV-Ray | polygon dropped when |u x v|^2 <= EPSILON = 1e-10         |
-/// floor gone below 7e-4 (now a unit polygon, sdl.cpp) | | POV-Ray | MIN_ISECT_DEPTH 1e-4: nearer
-/// hits ignored                  | nothing nearer than 1e-4 seen  | | POV-Ray | SHADOW_TOLERANCE,
-/// SMALL_TOLERANCE 1e-3: occluders nearer than that to either end of a shadow ray ignored | contact
-/// shadows lost | | POV-Ray | MAX_DISTANCE 1e7: farther hits ignored                     | (large
-/// scenes)                 | | EEVEE   | point and spot light radius at least 1e-3 (a sphere light)
-/// | point light gain 1.547         | The last four cannot be set from SDL or Python; normalisation
-/// keeps a uniformly scaled scene away from them. A small feature of an ordinary scene can still
-/// meet them (EEVEE: n.a. for a light nearer than 32 mm to a surface, blender.cpp).
+/// | POV-Ray | our fade_distance FD = 1e-3: 1/(r^2 + FD^2) for 1/r^2     | point light gain 1.546 (now FD = 1e-7, sdl.h) |
+/// | POV-Ray | polygon dropped when |u x v|^2 <= EPSILON = 1e-10         | floor gone below 7e-4 (now a unit polygon, sdl.cpp) |
+/// | POV-Ray | MIN_ISECT_DEPTH 1e-4: nearer hits ignored                  | nothing nearer than 1e-4 seen  |
+/// | POV-Ray | SHADOW_TOLERANCE, SMALL_TOLERANCE 1e-3: occluders nearer than that to either end of a shadow ray ignored | contact shadows lost |
+/// | POV-Ray | MAX_DISTANCE 1e7: farther hits ignored                     | (large scenes)                 |
+/// | EEVEE   | point and spot light radius at least 1e-3 (a sphere light) | point light gain 1.547         |
+/// The last four cannot be set from SDL or Python; normalisation keeps a uniformly scaled scene
+/// away from them. A small feature of an ordinary scene can still meet them (EEVEE: n.a. for a
+/// light nearer than 32 mm to a surface, blender.cpp).
 ///
 /// Scenes whose extent lies in [k_min_extent, k_max_extent] are passed unchanged (k = 1), so
 /// the calibration figures measured on them, and their cached references, stay valid; any

@@ -1,7 +1,6 @@
 #pragma once
 /// What crosses from the `opengl` oracle (the parent, oracles/opengl/opengl.cpp) into the
-/// drawing executable crosslight-gl (gl_main.cpp) and back. Data only (ARCHITECTURE.md principle
-/// 7).
+/// drawing executable crosslight-gl (gl_main.cpp) and back. Data only (ARCHITECTURE.md principle 7).
 ///
 ///   crosslight-gl --version
 ///       prints GL_VERSION=..., GL_RENDERER=..., GLSL=..., PROFILE=... lines and exits 0.
@@ -23,8 +22,7 @@
 
 namespace cl::gl {
 
-/// The drawing settings (the raster method's knobs where they exist, ARCHITECTURE.md "Methods and
-/// knobs").
+/// The drawing settings (the raster method's knobs where they exist, ARCHITECTURE.md "Methods and knobs").
 struct Settings {
     std::string shading = "phong";  ///< flat | gouraud | phong
     std::string depth = "reversed"; ///< standard | reversed

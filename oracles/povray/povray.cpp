@@ -123,8 +123,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
     if (!sdl_options) return sdl_options.error();
     const SdlOptions so = *sdl_options;
     const bool radiosity = so.radiosity.recursion_limit > 0;
-    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and
-    // determinism"); +WT1 is.
+    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and determinism"); +WT1 is.
     const std::string threads = radiosity ? "+WT1" : "+WT2";
     const Sdl sdl = write_sdl(scene, so);
     const int w = scene.image.width, h = scene.image.height;

@@ -4,17 +4,13 @@
 /// Parameter block
 /// | setting          | ci     | full   | meaning                                              |
 /// |------------------|--------|--------|------------------------------------------------------|
-/// | area_light_grid  | 8      | 16     | N x N midpoint point lights per area light (own shadow
-/// rays) | | timeout (s)      | 120    | 1800   | wall time before the process group is killed | |
-/// output           | +FE    | +FE    | OpenEXR half: relative precision 2^-11 = 4.9e-4      | |
-/// anti-aliasing    | -A     | -A     | one ray through each pixel centre (scenes with samples > 1
-/// are n.a.) | | threads          | +WT2   | +WT2   | POV is deterministic without radiosity or
-/// jitter     | | radiosity        | off    | off    | on with [check.settings.povray] bounces = N
-/// (recursion_limit N); then +WT1, the only reproducible radiosity (oracles/CONVENTIONS.md
-/// "Sampling and determinism") | | radiosity preset | count 400, error_bound 0.2, nearest_count 20,
-/// pretrace_end 0.005 | count 1600, error_bound 0.05, low_error_factor 1 | oracles/CONVENTIONS.md
-/// "Diffuse GI and bounce counting" measured presets; count and error_bound may be overridden per
-/// scene |
+/// | area_light_grid  | 8      | 16     | N x N midpoint point lights per area light (own shadow rays) |
+/// | timeout (s)      | 120    | 1800   | wall time before the process group is killed         |
+/// | output           | +FE    | +FE    | OpenEXR half: relative precision 2^-11 = 4.9e-4      |
+/// | anti-aliasing    | -A     | -A     | one ray through each pixel centre (scenes with samples > 1 are n.a.) |
+/// | threads          | +WT2   | +WT2   | POV is deterministic without radiosity or jitter     |
+/// | radiosity        | off    | off    | on with [check.settings.povray] bounces = N (recursion_limit N); then +WT1, the only reproducible radiosity (oracles/CONVENTIONS.md "Sampling and determinism") |
+/// | radiosity preset | count 400, error_bound 0.2, nearest_count 20, pretrace_end 0.005 | count 1600, error_bound 0.05, low_error_factor 1 | oracles/CONVENTIONS.md "Diffuse GI and bounce counting" measured presets; count and error_bound may be overridden per scene |
 ///
 /// File I/O: POV-Ray runs inside a bubblewrap sandbox (Debian package bubblewrap) that sees
 /// /usr and /etc/povray read-only, an empty /tmp, and its work folder as the only writable and

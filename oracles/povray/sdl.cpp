@@ -203,9 +203,9 @@ double far_distance(const Scene& scene) {
 }
 
 /// POV's `shadowless` lights are fill lights: they add no phong or specular highlight
-/// (oracles/CONVENTIONS.md "POV-Ray finishes"; measured: a phong 0.5 sphere under a shadowless
-/// light has no highlight at all). So when no light casts shadows, the lights stay normal and every
-/// object gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
+/// (oracles/CONVENTIONS.md "POV-Ray finishes"; measured: a phong 0.5 sphere under a shadowless light has no
+/// highlight at all). So when no light casts shadows, the lights stay normal and every object
+/// gets `no_shadow` instead; `shadowless` is used only when some lights do cast shadows, and
 /// povray_unsupported() refuses that mix where a material has a highlight.
 bool no_light_casts_shadows(const Scene& scene) {
     return std::none_of(scene.lights.begin(), scene.lights.end(),
@@ -249,10 +249,10 @@ void light(Writer& w, const Scene& scene, const Light& l) {
             },
             // N x N point lights at the midpoints of an N x N grid of cells, each with its
             // own shadow ray. Not POV's area_light: with area_illumination it multiplies
-            // the grid's AVERAGE visibility by the average of cos * atten (oracles/CONVENTIONS.md
-            // "POV-Ray lights"), so where visibility and cos are correlated (a face that sees part
-            // of the light past its own plane, a penumbra) it is biased; measured on the Cornell
-            // box's tall block: -38% direct light. Separate lights make it the plain midpoint rule
+            // the grid's AVERAGE visibility by the average of cos * atten (oracles/CONVENTIONS.md "POV-Ray lights"), so
+            // where visibility and cos are correlated (a face that sees part of the light
+            // past its own plane, a penumbra) it is biased; measured on the Cornell box's
+            // tall block: -38% direct light. Separate lights make it the plain midpoint rule
             // of the visibility-weighted integrand, the same as area_illumination where
             // nothing is shadowed.
             [&](const AreaLight& a) {

@@ -1,8 +1,8 @@
 #pragma once
-/// Image comparison metrics (ARCHITECTURE.md "Comparison and statistics"): pixelwise errors, PSNR,
-/// SSIM, FLIP (LDR and HDR) and the fraction of pixels over a threshold, each with a per-pixel map
-/// for the report; the global gain between the images and the error left after removing it,
-/// reported apart from the raw errors (alignment is reported, never applied silently).
+/// Image comparison metrics (ARCHITECTURE.md "Comparison and statistics"): pixelwise errors, PSNR, SSIM, FLIP (LDR and
+/// HDR) and the fraction of pixels over a threshold, each with a per-pixel map for the report;
+/// the global gain between the images and the error left after removing it, reported apart from
+/// the raw errors (alignment is reported, never applied silently).
 ///
 /// Definitions. a = test, b = reference; sums run over the R, G, B values of the compared pixels
 /// (N pixels, 3N values; a 1-channel image is grey, its value used for R, G and B; alpha and any

@@ -1,7 +1,6 @@
 #pragma once
-/// Statistics for Monte Carlo references (ARCHITECTURE.md "Comparison and statistics"): is the
-/// difference between our image and a noisy reference explained by the reference's own noise, or is
-/// it bias?
+/// Statistics for Monte Carlo references (ARCHITECTURE.md "Comparison and statistics"): is the difference between our
+/// image and a noisy reference explained by the reference's own noise, or is it bias?
 ///
 /// The reference's per-pixel noise is measured, not assumed: two renders with different seeds
 /// r1, r2 give Var[r1(p)] ~ (r1 - r2)^2 / 2, pooled over a (2w+1)^2 window so each estimate

@@ -1,7 +1,7 @@
 /// cl_bench: the ray tracer's throughput as ratios against peers measured in the same run
-/// (ARCHITECTURE.md "Performance"). Google Benchmark prints each case with a rays/s counter; the
-/// custom main() then prints the ratios, which are the figures that matter (absolute times depend
-/// on the machine). Every case runs on 2 threads (cl::set_thread_count(2), which also caps the TBB
+/// (ARCHITECTURE.md "Performance"). Google Benchmark prints each case with a rays/s counter; the custom
+/// main() then prints the ratios, which are the figures that matter (absolute times depend on
+/// the machine). Every case runs on 2 threads (cl::set_thread_count(2), which also caps the TBB
 /// workers Embree builds and traces with), split into the renderer's 16 x 16 pixel tiles.
 ///
 /// Cases
@@ -634,8 +634,7 @@ void BM_Ours_ShadowRays16(benchmark::State& state) {
 
 // ---- POV-Ray peer ---------------------------------------------------------------------------
 
-/// The peer scene of ARCHITECTURE.md "Performance": 3 spheres + a plane, one point light, 512^2, no
-/// AA.
+/// The peer scene of ARCHITECTURE.md "Performance": 3 spheres + a plane, one point light, 512^2, no AA.
 Scene whitted_scene() {
     Scene s;
     s.name = "bench-whitted";

@@ -1,7 +1,7 @@
 /// cl_bench's rasterizer cases: our raster method (core/raster/raster.h) against the opengl
 /// oracle's drawing program crosslight-gl (OpenGL 4.5 on Mesa llvmpipe, oracles/opengl) on the
-/// same scene text, in the same run (ARCHITECTURE.md "Performance": "rasterizer against llvmpipe on
-/// the same frames").
+/// same scene text, in the same run (ARCHITECTURE.md "Performance": "rasterizer against llvmpipe on the
+/// same frames").
 ///
 /// Scenes (the repo's files, the [image] width/height rewritten in memory; every other line as
 /// written, so samples, shading and lights are the scene's):

@@ -203,8 +203,7 @@ TEST(StudyAtlas, TextureMinificationOrdersFailAgainstACoarseTruth) {
 TEST(StudyCli, OracleStudyTimesTheToolsOwnRenderClock) {
     Scratch s;
     copy_scenes(s, "studies");
-    // The truth is POV-Ray's own at a larger count: the plan's (Cycles at full) would cost a
-    // minute.
+    // The truth is POV-Ray's own at a larger count: the plan's (Cycles at full) would cost a minute.
     const Result r =
         s.crosslight("study scenes/studies/cornell-gi.toml --oracle povray --sweep count=20,40 "
                      "--truth-set count=100 --repeat 1 --out st --json");

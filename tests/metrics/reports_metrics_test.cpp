@@ -1,5 +1,5 @@
-// Tests of compare_images() and its helpers (reports/metrics/metrics.h). Expected values are worked
-// out by hand in the comments; inputs are chosen exactly representable in float so the arithmetic
+// Tests of compare_images() and its helpers (reports/metrics/metrics.h). Expected values are worked out
+// by hand in the comments; inputs are chosen exactly representable in float so the arithmetic
 // in the comments is the arithmetic the code does.
 
 #include "reports/metrics/metrics.h"

@@ -128,8 +128,7 @@ TEST(PovrayCalibrationCanFail, NearestTextureAgainstTheBilinearClosedForm) {
 }
 
 // Cycles with delta lights on Lambert is noise-free but for the Gaussian 0.01 filter's
-// +-0.015 px jitter (oracles/CONVENTIONS.md "Known oracle defects": ~1e-3 on steep gradients).
-// Measured 2.7e-4 (point), 9e-7 (sun).
+// +-0.015 px jitter (oracles/CONVENTIONS.md "Known oracle defects": ~1e-3 on steep gradients). Measured 2.7e-4 (point), 9e-7 (sun).
 TEST(CyclesCalibration, LambertUnderPointAndSun) {
     for (const char* name : {"lambert-point", "lambert-directional"}) {
         auto p = render_pair(registry(), load(name), "cycles");
@@ -170,8 +169,8 @@ TEST(CyclesCalibration, TexturesMatchTheirClosedFormsAndTheWrongWrapDoesNot) {
     EXPECT_GT(c->metrics.at("max_rel"), 0.2);
 }
 
-// EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun
-// -5e-4): a global gain, so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
+// EEVEE's light fits are off by ~5e-4 (oracles/CONVENTIONS.md "EEVEE lights": point +5.2e-4, sun -5e-4): a global gain,
+// so the gain is within 1e-3 of 1 and what remains after it is below 1e-3.
 TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
     for (const char* name : {"lambert-point", "lambert-directional", "spot-light"}) {
         auto p = render_pair(registry(), load(name), "eevee");
@@ -183,8 +182,8 @@ TEST(EeveeCalibration, LambertGainIsTheDocumentedFit) {
 }
 
 // Glass in Cycles is stochastic (reflection or refraction per sample): judged by the bias
-// against its own seed-to-seed noise (reports/suite/statistics.h). Measured 0.74 sigma; an emitter
-// 1% brighter must stand out (z ~ 40), so 4 sigma separates the two.
+// against its own seed-to-seed noise (reports/suite/statistics.h). Measured 0.74 sigma; an emitter 1%
+// brighter must stand out (z ~ 40), so 4 sigma separates the two.
 TEST(CyclesCalibration, GlassIsUnbiasedAgainstItsOwnNoiseAndABrighterEmitterIsNot) {
     Scene s = load("glass-slab-emitter");
     auto p = render_pair(registry(), s, "cycles");

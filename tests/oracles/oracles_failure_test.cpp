@@ -32,8 +32,7 @@ const fs::path k_source = CL_SOURCE_DIR;
 
 using cl::cli_test::slurp;
 
-/// The CLI tests' scratch folder (crosslight runs in it with a cache of its own), plus scene
-/// copies.
+/// The CLI tests' scratch folder (crosslight runs in it with a cache of its own), plus scene copies.
 struct Scratch : cl::cli_test::Scratch {
     /// A copy of a calibration scene restricted to `oracles`, in the scratch folder.
     fs::path scene(const std::string& name, const std::string& oracles) const {

@@ -42,9 +42,8 @@ size_t count(const std::string& text, const std::string& what) {
 
 } // namespace
 
-// bounces = N switches on the radiosity block of oracles/CONVENTIONS.md "Diffuse GI and bounce
-// counting" with recursion_limit N and the ci preset; without it the SDL has no radiosity at all
-// (direct light only, as before).
+// bounces = N switches on the radiosity block of oracles/CONVENTIONS.md "Diffuse GI and bounce counting" with recursion_limit N and the ci
+// preset; without it the SDL has no radiosity at all (direct light only, as before).
 TEST(PovraySettings, RadiosityBlockFollowsTheSheet) {
     Scene s = load("scenes/radiosity/cornell-box.toml");
     auto ci = povray_sdl_options(s, Quality::ci);

@@ -1,7 +1,6 @@
 #pragma once
 /// Closed-form configuration factors from Howell's catalogue (thermalradiation.net), in long
-/// double, written from the formulas (scenes/stress/STIFF-CASES.md "Radiosity" lists them with
-/// numbers).
+/// double, written from the formulas (scenes/stress/STIFF-CASES.md "Radiosity" lists them with numbers).
 
 #include <cmath>
 #include <numbers>

@@ -113,8 +113,8 @@ TEST(CornellTable, DISABLED_ErrorVersusTimeAgainstPathtrace) {
         for (const char* ff : {"raycast", "analytic", "hemicube"})
             row(ps, ff, "gauss-seidel");
     // bounces = 4 runs exactly 4 Jacobi updates whatever the solver knob: the solvers are
-    // timed on the converged system (bounces = "all", the default) instead, against the same
-    // 4-bounce reference (the difference is the 5th+ bounces, printed as the bias change).
+    // timed on the converged system (bounces = "all", the default) instead, against the same 4-bounce reference
+    // (the difference is the 5th+ bounces, printed as the bias change).
     for (const char* solver : {"jacobi", "gauss-seidel", "southwell", "direct"}) {
         auto r = radiosity.render(scene, knobs({{"patch_size", "0.1"},
                                                 {"form_factor", "analytic"},

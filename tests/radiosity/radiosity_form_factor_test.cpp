@@ -1,5 +1,5 @@
-// Form factors against Howell's catalogue (scenes/stress/STIFF-CASES.md RAD-1 .. RAD-5): Lambert's
-// contour formula at a point, the analytic and ray-cast patch-to-patch factors, reciprocity and the
+// Form factors against Howell's catalogue (scenes/stress/STIFF-CASES.md RAD-1 .. RAD-5): Lambert's contour
+// formula at a point, the analytic and ray-cast patch-to-patch factors, reciprocity and the
 // row sums of a closed cube. Every expected value is computed here from the closed form.
 
 #include "core/radiosity/form_factor.h"

@@ -1,5 +1,5 @@
-// The four solvers on systems with closed-form answers (scenes/stress/STIFF-CASES.md RAD-6 ..
-// RAD-9): the furnace box B = E/(1 - rho), the cube with only its top emitting (solved here exactly
+// The four solvers on systems with closed-form answers (scenes/stress/STIFF-CASES.md RAD-6 .. RAD-9): the
+// furnace box B = E/(1 - rho), the cube with only its top emitting (solved here exactly
 // from the C-11 / C-14 factors), iteration counts against the spectral radius, the open
 // two-square system, and rho = 1 reported as singular in bounded time.
 

@@ -1,6 +1,5 @@
 // Homogeneous clipping (pipeline.h clip stage): each plane on its own, the shared-edge
-// property, and scenes/stress/STIFF-CASES.md RZ-1 (vertex behind the eye) and RZ-2 (w = 0, w =
-// -1e-30).
+// property, and scenes/stress/STIFF-CASES.md RZ-1 (vertex behind the eye) and RZ-2 (w = 0, w = -1e-30).
 
 #include "core/math/transform.h"
 #include "core/raster/pipeline.h"

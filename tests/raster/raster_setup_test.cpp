@@ -148,8 +148,7 @@ TEST(Setup, RandomSharedEdgeMeshCoversEachPixelExactlyOnce) {
 
 TEST(Setup, RZ6SliverBarycentricsStayAccurateAtLargeCoordinates) {
     // Triangle (o,o), (o+1,o), (o+1/2, o+h): at its centroid each barycentric is exactly 1/3.
-    // RZ-6 bound for a robust evaluation: 3e-8 (scenes/stress/STIFF-CASES.md, relative-to-vertex
-    // form).
+    // RZ-6 bound for a robust evaluation: 3e-8 (scenes/stress/STIFF-CASES.md, relative-to-vertex form).
     constexpr double rz6_bound = 3e-8;
     struct Case {
         double o, h;

@@ -19,8 +19,8 @@ namespace {
 
 using namespace cl::raster_test;
 
-// RZ-9: the far field must be 0.5 within one 8-bit step (scenes/stress/STIFF-CASES.md); here it is
-// exact, since every mip level >= 1 of a 1-texel checkerboard is exactly 0.5.
+// RZ-9: the far field must be 0.5 within one 8-bit step (scenes/stress/STIFF-CASES.md); here it is exact,
+// since every mip level >= 1 of a 1-texel checkerboard is exactly 0.5.
 constexpr double rz9_tolerance = 1.0 / 255.0;
 // RZ-8: a sample far from the uv origin must equal the one near it within 1/256.
 constexpr double rz8_tolerance = 1.0 / 256.0;

@@ -1,7 +1,7 @@
 #pragma once
 /// The comparison the report makes for "raytrace:analytic", by the metrics library itself
-/// (reports/metrics/metrics.h: max_rel = max over compared pixels and channels of |a - b| /
-/// max(|b|, rel_floor)), and the known-wrong input the calibration tests feed it.
+/// (reports/metrics/metrics.h: max_rel = max over compared pixels and channels of |a - b| / max(|b|,
+/// rel_floor)), and the known-wrong input the calibration tests feed it.
 
 #include "core/image/image.h"
 #include "core/scene/scene.h"

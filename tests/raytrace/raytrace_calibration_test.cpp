@@ -1,5 +1,5 @@
-// Raytrace against the analytic oracle on the calibration scenes (ARCHITECTURE.md "Calibration"),
-// each within the tolerance written in its scene file, and the proof that the tolerance can fail:
+// Raytrace against the analytic oracle on the calibration scenes (ARCHITECTURE.md "Calibration"), each
+// within the tolerance written in its scene file, and the proof that the tolerance can fail:
 // the same scene with every light and emitter 1% brighter must exceed it.
 
 #include "core/raytrace/whitted.h"

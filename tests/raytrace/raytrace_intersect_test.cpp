@@ -1,6 +1,6 @@
-// Analytic intersection stress cases of scenes/stress/STIFF-CASES.md "Ray tracer": ray/sphere
-// RT-1..RT-5 (in float, where the doc states its bounds, and in double, which the renderer uses),
-// the ray parallel to a plane RT-14, and self-intersection at large coordinates RT-8 through the
+// Analytic intersection stress cases of scenes/stress/STIFF-CASES.md "Ray tracer": ray/sphere RT-1..RT-5 (in
+// float, where the doc states its bounds, and in double, which the renderer uses), the ray
+// parallel to a plane RT-14, and self-intersection at large coordinates RT-8 through the
 // whole Embree scene and offset_ray_origin.
 
 #include "core/math/robust.h"
@@ -45,8 +45,7 @@ TEST(SphereRT1, TinyNearSphere) {
         // RT-1 expected: |t0 - truth| <= 0.05 r in float32 (naive float loses all of r).
         EXPECT_LE(std::fabs(f.t0 - double(truth_t0(r, D, b))), 0.05 * r) << b;
         const auto d = hit<double>(r, D, b);
-        // Double: the error floor is ulp(t) ~ 2.2e-16 = 2.2e-10 r (RT-1: Haines in float64 at 1e-10
-        // r).
+        // Double: the error floor is ulp(t) ~ 2.2e-16 = 2.2e-10 r (RT-1: Haines in float64 at 1e-10 r).
         EXPECT_LE(std::fabs(d.t0 - double(truth_t0(r, D, b))), 2 * ulp(1.0)) << b;
     }
     EXPECT_FALSE(hit<float>(r, D, 2e-6).hit); // false-hit test: must miss

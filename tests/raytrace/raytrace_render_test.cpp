@@ -1,6 +1,6 @@
 // The raytrace method end to end: determinism across thread counts, counters, NaN
-// accounting, recursion depth semantics (scenes/stress/STIFF-CASES.md RT-10), camera conventions,
-// AOVs, knobs, passes and unsupported scenes.
+// accounting, recursion depth semantics (scenes/stress/STIFF-CASES.md RT-10), camera conventions, AOVs,
+// knobs, passes and unsupported scenes.
 
 #include "core/base/parallel.h"
 #include "core/raytrace/whitted.h"

@@ -1,6 +1,6 @@
-// scenes/stress/STIFF-CASES.md RT-6 (rays aimed exactly at shared edges and vertices of Embree
-// triangles) and RT-7 (sliver triangle barycentrics), on EmbreeScene as the renderers use it:
-// robust traversal, float rays, the hit re-solved in double.
+// scenes/stress/STIFF-CASES.md RT-6 (rays aimed exactly at shared edges and vertices of Embree triangles)
+// and RT-7 (sliver triangle barycentrics), on EmbreeScene as the renderers use it: robust
+// traversal, float rays, the hit re-solved in double.
 
 #include "core/base/rng.h"
 #include "core/math/robust.h"

@@ -1,5 +1,5 @@
-// Dielectric optics (core/shading/optics.h) against scenes/stress/STIFF-CASES.md RT-9 and values
-// derived here in double.
+// Dielectric optics (core/shading/optics.h) against scenes/stress/STIFF-CASES.md RT-9 and values derived
+// here in double.
 
 #include "core/shading/optics.h"
 

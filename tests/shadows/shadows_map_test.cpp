@@ -1,5 +1,5 @@
-// Shadow-map bias and filter cases SM-1 ... SM-6 of scenes/stress/STIFF-CASES.md, on maps filled
-// with the exact depths of analytic planes, half-planes and boxes (analytic_fill.h). Each expected
+// Shadow-map bias and filter cases SM-1 ... SM-6 of scenes/stress/STIFF-CASES.md, on maps filled with
+// the exact depths of analytic planes, half-planes and boxes (analytic_fill.h). Each expected
 // value is derived below from the geometry; each tolerance says where it comes from.
 
 #include "core/shadows/shadow_map.h"
@@ -99,8 +99,7 @@ BiasSettings constant_bias(double b) {
 // fraction above the bias b is f = max(0, 1/2 - b / (s tan theta)).
 TEST(ShadowMap, SM1_AcneFractionMatchesTheClosedForm) {
     const double s = 2.0 * k_sm1_half / k_sm1_size;
-    // The required constant bias (1/2) s tan(theta) of scenes/stress/STIFF-CASES.md SM-1: checks
-    // our s.
+    // The required constant bias (1/2) s tan(theta) of scenes/stress/STIFF-CASES.md SM-1: checks our s.
     EXPECT_NEAR(0.5 * s * std::tan(radians(30)), 0.00282, 5e-6);
     EXPECT_NEAR(0.5 * s * std::tan(radians(80)), 0.02769, 5e-6);
     for (double theta : {30.0, 60.0, 85.0}) {

@@ -3,9 +3,9 @@
 //
 // The maps are filled by the reference depth pass (fill_by_ray_casting: exact depths at texel
 // centres) and by the raster method's depth-only pass (raster::render_depth); the whole raster
-// method with shadows is tested in shadows_raster_method_test.cpp. The world point of each pixel
-// comes from the ray tracer's depth AOV along the pixel-centre camera ray, its normal from the
-// normal AOV, so both sides shade the same surface points.
+// method with shadows is tested in shadows_raster_method_test.cpp. The world point of each pixel comes
+// from the ray tracer's depth AOV along the pixel-centre camera ray, its normal from the normal
+// AOV, so both sides shade the same surface points.
 
 #include "core/shadows/planar.h"
 #include "core/shadows/shadow_volume.h"

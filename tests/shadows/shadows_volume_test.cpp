@@ -325,8 +325,8 @@ TEST(ShadowVolume, SV3_FarCapAtInfinityIsKeptByTheInfiniteProjection) {
     EXPECT_EQ(finite.zfail_wrong, finite.rays);
 }
 
-// SV-4: 8-bit stencil arithmetic (the table of scenes/stress/STIFF-CASES.md), then real geometry: a
-// column of cubes under a high light, a floor point under all of them is inside every volume.
+// SV-4: 8-bit stencil arithmetic (the table of scenes/stress/STIFF-CASES.md), then real geometry: a column of
+// cubes under a high light, a floor point under all of them is inside every volume.
 TEST(ShadowVolume, SV4_EightBitStencilWrapsAt256) {
     EXPECT_EQ(stencil_after(300, 299, StencilOps::wrap), 1);
     EXPECT_EQ(stencil_after(300, 299, StencilOps::saturate), 0); // lit: wrong
