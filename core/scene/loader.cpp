@@ -15,6 +15,7 @@
 #include <map>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 // Reads scenes/FORMAT.md version 1. Every key, default and range below is that document's;
 // where it is silent, the choice made is written next to the code.
@@ -330,6 +331,7 @@ class Loader {
         if (const toml::node* l = root.get("light")) read_lights(*l, scene);
         if (const toml::node* o = root.get("object")) read_objects(*o, scene);
         m_lights = int(scene.lights.size());
+        m_scene = &scene;
         if (const toml::node* c = root.get("check"))
             scene.check = read_check(table(*c, "check", "[check]"));
         scene.warnings = std::move(m_warnings);
@@ -1260,7 +1262,7 @@ class Loader {
     Check read_check(const toml::table& t) {
         check_keys(t,
                    {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study",
-                    "metamorphic"},
+                    "metamorphic", "breakpoint"},
                    "[check]");
         Check c;
         c.loc = loc(t.source());
@@ -1328,7 +1330,260 @@ class Loader {
                     read_metamorphic(*relations.get(i)->as_table(),
                                      fmt::format("[[check.metamorphic]] #{}", i + 1)));
         }
+        if (const toml::node* bp = t.get("breakpoint")) {
+            const toml::array& sweeps = table_array(*bp, "check.breakpoint");
+            for (size_t i = 0; i < sweeps.size(); ++i) {
+                const toml::table& st = *sweeps.get(i)->as_table();
+                BreakpointSpec spec =
+                    read_breakpoint(st, fmt::format("[[check.breakpoint]] #{}", i + 1));
+                if (std::any_of(c.breakpoints.begin(), c.breakpoints.end(),
+                                [&](const BreakpointSpec& o) { return o.name == spec.name; }))
+                    fail(*st.get("name"),
+                         fmt::format("two [[check.breakpoint]] sweeps are named '{}': the report "
+                                     "and results.json key them by name",
+                                     spec.name));
+                c.breakpoints.push_back(std::move(spec));
+            }
+        }
         return c;
+    }
+
+    // ---- [[check.breakpoint]] ------------------------------------------------------------
+
+    BreakpointSpec read_breakpoint(const toml::table& t, const std::string& context) const {
+        check_keys(t,
+                   {"name", "parameter", "values", "direction", "material", "light", "toward",
+                    "axis", "probe", "methods", "oracles", "tolerance", "quality", "expect_break"},
+                   context);
+        BreakpointSpec b;
+        b.loc = loc(t.source());
+        const toml::node& name = required(t, "name", context);
+        b.name = string(name, "name");
+        if (!valid_name(b.name, true))
+            fail(name, fmt::format("sweep name '{}' must match {}", b.name, element_name_pattern));
+        static const KeyList parameters = {"translation", "uniform-scale",  "near-ratio",
+                                           "albedo",      "light-distance", "light-angle"};
+        b.parameter = choice(required(t, "parameter", context), "parameter", parameters);
+        read_sweep_values(t, context, b);
+        read_sweep_target(t, context, b);
+        if (const toml::node* p = t.get("probe")) {
+            if (b.invariance())
+                fail(*p, fmt::format("'{}' is an invariance sweep (its truth is the scene's own "
+                                     "image): it takes no probes",
+                                     b.parameter));
+            const toml::array& probes = table_array(*p, "check.breakpoint.probe");
+            for (size_t i = 0; i < probes.size(); ++i)
+                b.probes.push_back(read_sweep_probe(*probes.get(i)->as_table(), b.values.size(),
+                                                    fmt::format("{} probe #{}", context, i + 1)));
+        } else if (!b.invariance()) {
+            fail(loc(t.source()),
+                 fmt::format("'{}' is a closed-form sweep: give each probe's expected value at "
+                             "every value in [[check.breakpoint.probe]] (values = [...])",
+                             b.parameter));
+        }
+        std::vector<SourceLoc> locs;
+        if (const toml::node* o = t.get("methods")) b.methods = name_list(*o, "methods", locs);
+        if (const toml::node* o = t.get("oracles")) b.oracles = name_list(*o, "oracles", locs);
+        b.tolerance = read_sweep_tolerance(t, context, b.invariance());
+        if (const toml::node* q = t.get("quality"))
+            b.quality = choice(*q, "quality", KeyList{"ci", "full"});
+        if (const toml::node* e = t.get("expect_break"))
+            for (const auto& [key, value] :
+                 in_file_order(table(*e, "expect_break", "{ NAME = [lo, hi] or \"holds\" }")))
+                b.expect_break.push_back(read_expected_break(*key, *value, b.values));
+        return b;
+    }
+
+    /// `values`: numbers, strictly monotone (file order walks toward the limit), each within the
+    /// range its parameter allows.
+    void read_sweep_values(const toml::table& t, const std::string& context,
+                           BreakpointSpec& b) const {
+        const toml::node& vs = required(t, "values", context);
+        const toml::array* a = vs.as_array();
+        if (!a || a->empty())
+            fail(vs, fmt::format("'values' must be a non-empty array of numbers, got {}",
+                                 a ? std::string("an empty array") : type_name(vs)));
+        for (size_t i = 0; i < a->size(); ++i) {
+            const toml::node& e = *a->get(i);
+            const double v = number(e, fmt::format("values[{}]", i));
+            check_sweep_value(e, b.parameter, v);
+            if (b.values.size() >= 2 && (v - b.values.back()) * (b.values[1] - b.values[0]) <= 0)
+                fail(e, fmt::format("'values' must walk toward the limit, strictly increasing or "
+                                    "strictly decreasing in file order: {} after {}",
+                                    number_text(v), number_text(b.values.back())));
+            if (b.values.size() == 1 && v == b.values[0])
+                fail(e, fmt::format("'values' lists {} twice", number_text(v)));
+            b.values.push_back(v);
+        }
+    }
+
+    /// The range of one value: what a scene file could hold after the change.
+    void check_sweep_value(const toml::node& at, const std::string& parameter, double v) const {
+        auto within = [&](bool ok, const std::string& range) {
+            if (!ok)
+                fail(at, fmt::format("a {} value must be in {}, got {}", parameter, range,
+                                     number_text(v)));
+        };
+        if (parameter == "translation")
+            within(std::abs(v) <= k_max_extent / 2,
+                   fmt::format("[-{0}, {0}] (half the extent limit: the scene itself takes the "
+                               "rest)",
+                               number_text(k_max_extent / 2)));
+        else if (parameter == "uniform-scale")
+            within(v >= k_min_scale && v <= k_max_scale,
+                   fmt::format("[{}, {}] (the scale limits)", number_text(k_min_scale),
+                               number_text(k_max_scale)));
+        else if (parameter == "near-ratio")
+            within(v > 0 && v < 1, "(0, 1): the near plane stays in front of the far one");
+        else if (parameter == "albedo")
+            within(v >= 0 && v <= 1, "[0, 1] (energy conservation)");
+        else if (parameter == "light-distance")
+            within(v > 0 && v <= k_max_extent / 2,
+                   fmt::format("(0, {}]", number_text(k_max_extent / 2)));
+        else // light-angle
+            within(std::abs(v) <= 360, "[-360, 360] degrees");
+    }
+
+    /// The keys that say what a parameter changes: each only with its parameter.
+    void read_sweep_target(const toml::table& t, const std::string& context,
+                           BreakpointSpec& b) const {
+        // clang-format off
+        static const std::vector<std::pair<std::string, std::string>> owners = {
+            {"direction", "translation"},
+            {"material",  "albedo"},
+            {"light",     "light-distance light-angle"},
+            {"toward",    "light-distance"},
+            {"axis",      "light-angle"},
+        };
+        // clang-format on
+        for (const auto& [key, owner] : owners) {
+            const toml::node* n = t.get(key);
+            const bool mine =
+                (" " + owner + " ").find(" " + b.parameter + " ") != std::string::npos;
+            if (n && !mine)
+                fail(*n, fmt::format("'{}' is for {}, not {}", key, owner, b.parameter));
+            if (!n && mine) required(t, key, context);
+        }
+        if (b.parameter == "translation") b.direction = direction(*t.get("direction"), "direction");
+        if (b.parameter == "light-angle") b.axis = direction(*t.get("axis"), "axis");
+        if (b.parameter == "light-distance") b.toward = vec3(*t.get("toward"), "toward");
+        if (b.parameter == "albedo") {
+            const toml::node& m = *t.get("material");
+            b.material = string(m, "material");
+            const int i = m_scene->find_material(b.material);
+            if (i < 0) fail(m, fmt::format("unknown material '{}'", b.material));
+            if (std::holds_alternative<Mirror>(m_scene->materials[size_t(i)].model) ||
+                std::holds_alternative<Glass>(m_scene->materials[size_t(i)].model))
+                fail(m, fmt::format("material '{}' has no albedo (it is a mirror or glass)",
+                                    b.material));
+        }
+        if (const toml::node* l = t.get("light")) read_sweep_light(*l, b);
+    }
+
+    void read_sweep_light(const toml::node& l, BreakpointSpec& b) const {
+        b.light = string(l, "light");
+        const auto it = std::find_if(m_scene->lights.begin(), m_scene->lights.end(),
+                                     [&](const Light& x) { return x.name == b.light; });
+        if (it == m_scene->lights.end())
+            fail(l, fmt::format("no light is named '{}' (a swept light needs a name)", b.light));
+        const bool positioned = std::holds_alternative<PointLight>(it->shape) ||
+                                std::holds_alternative<SpotLight>(it->shape);
+        const bool aimed = std::holds_alternative<DirectionalLight>(it->shape) ||
+                           std::holds_alternative<SpotLight>(it->shape);
+        if (b.parameter == "light-distance" && !positioned)
+            fail(l, fmt::format("light '{}' has no position to move: light-distance sweeps a "
+                                "point or spot light",
+                                b.light));
+        if (b.parameter == "light-angle" && !aimed)
+            fail(l, fmt::format("light '{}' has no direction to turn: light-angle sweeps a "
+                                "directional or spot light",
+                                b.light));
+    }
+
+    BreakpointProbe read_sweep_probe(const toml::table& t, size_t count,
+                                     const std::string& context) const {
+        check_keys(t, {"pixel", "values", "why"}, context);
+        BreakpointProbe p;
+        p.loc = loc(t.source());
+        std::tie(p.x, p.y) = probe_pixel(required(t, "pixel", context));
+        const toml::node& vs = required(t, "values", context);
+        const toml::array* a = vs.as_array();
+        if (!a || a->size() != count)
+            fail(vs, fmt::format("a sweep probe's 'values' gives one expected value per value of "
+                                 "the sweep ({}), got {}",
+                                 count, a ? fmt::format("{}", a->size()) : type_name(vs)));
+        for (size_t i = 0; i < a->size(); ++i)
+            p.values.push_back(scalar_or_colour(*a->get(i), fmt::format("values[{}]", i)));
+        const toml::node* why = t.get("why");
+        if (!why)
+            fail(loc(t.source()),
+                 fmt::format("missing required key 'why' in {}: the derivation of its values",
+                             context));
+        p.why = reason(*why, "why");
+        return p;
+    }
+
+    /// invariance: an image metric as in [check.tolerance]; closed form: { metric = "probe_rel",
+    /// max, why }.
+    Tolerance read_sweep_tolerance(const toml::table& t, const std::string& context,
+                                   bool invariance) const {
+        const toml::node& tol = required(t, "tolerance", context);
+        const toml::table& tt = table(tol, "tolerance", "{ metric, max, why }");
+        const std::string shown = fmt::format("{} tolerance", context);
+        const toml::node* metric = tt.get("metric");
+        const bool probe_rel =
+            metric && metric->as_string() && metric->as_string()->get() == "probe_rel";
+        if (invariance && probe_rel)
+            fail(*metric, "'probe_rel' is for closed-form sweeps: an invariance sweep compares "
+                          "images (max_rel, fraction_over, ...)");
+        if (!invariance && !probe_rel)
+            fail(metric ? *metric : tol,
+                 "a closed-form sweep is judged on its probes: tolerance metric must be "
+                 "\"probe_rel\" (the worst relative error over probes and channels)");
+        if (invariance) return read_tolerance_table(tt, shown);
+        check_keys(tt, {"metric", "max", "why"}, shown);
+        Tolerance out;
+        out.loc = loc(tt.source());
+        out.metric = "probe_rel";
+        out.max = non_negative(required(tt, "max", shown), "max");
+        const toml::node* why = tt.get("why");
+        if (!why)
+            fail(loc(tt.source()),
+                 fmt::format("missing required key 'why' in {}: every tolerance needs a reason",
+                             shown));
+        out.why = reason(*why, "why");
+        return out;
+    }
+
+    /// NAME = [lo, hi] (the break point lies in it) or NAME = "holds" (no break point).
+    ExpectedBreak read_expected_break(const toml::key& key, const toml::node& v,
+                                      const std::vector<double>& values) const {
+        ExpectedBreak e;
+        e.subject = std::string(key.str());
+        e.loc = loc(v);
+        if (!valid_name(e.subject, true))
+            fail(key,
+                 fmt::format("expect_break key '{}' must be a method or oracle name", e.subject));
+        if (const auto* s = v.as_string()) {
+            if (s->get() != "holds")
+                fail(v, fmt::format("expect_break {} must be [lo, hi] or \"holds\", got '{}'",
+                                    e.subject, s->get()));
+            e.holds = true;
+            return e;
+        }
+        const toml::array* a = v.as_array();
+        if (!a || a->size() != 2)
+            fail(v, fmt::format("expect_break {} must be [lo, hi] or \"holds\", got {}", e.subject,
+                                type_name(v)));
+        e.lo = number(*a->get(0), "lo");
+        e.hi = number(*a->get(1), "hi");
+        if (e.lo > e.hi) std::swap(e.lo, e.hi);
+        if (std::none_of(values.begin(), values.end(),
+                         [&](double x) { return x >= e.lo && x <= e.hi; }))
+            fail(v, fmt::format("expect_break {} [{}, {}] holds none of the sweep's values: the "
+                                "break point is one of them",
+                                e.subject, number_text(e.lo), number_text(e.hi)));
+        return e;
     }
 
     MetamorphicSpec read_metamorphic(const toml::table& t, const std::string& context) const {
@@ -1479,20 +1734,7 @@ class Loader {
         check_keys(t, {"pixel", "value", "rel_tol", "abs_tol", "why"}, context);
         Probe p;
         p.loc = loc(t.source());
-        const toml::node& px = required(t, "pixel", context);
-        const toml::array* a = px.as_array();
-        if (!a || a->size() != 2)
-            fail(px, fmt::format("'pixel' must be an array of 2 integers [i, j], got {}",
-                                 a ? fmt::format("{} elements", a->size()) : type_name(px)));
-        const int64_t x = integer(*a->get(0), "pixel[0]");
-        const int64_t y = integer(*a->get(1), "pixel[1]");
-        if (x < 0 || x >= m_image.width || y < 0 || y >= m_image.height)
-            fail(px,
-                 fmt::format(
-                     "probe pixel [{}, {}] is outside the {}x{} image (i in 0..{}, j in 0..{})", x,
-                     y, m_image.width, m_image.height, m_image.width - 1, m_image.height - 1));
-        p.x = int(x);
-        p.y = int(y);
+        std::tie(p.x, p.y) = probe_pixel(required(t, "pixel", context));
         p.value = colour(required(t, "value", context), "value");
         p.rel_tol = k_default_probe_rel_tol;
         if (const toml::node* r = t.get("rel_tol")) p.rel_tol = non_negative(*r, "rel_tol");
@@ -1504,6 +1746,22 @@ class Loader {
                              context));
         p.why = reason(*why, "why");
         return p;
+    }
+
+    /// A probe's `pixel` [i, j], inside the image.
+    std::pair<int, int> probe_pixel(const toml::node& px) const {
+        const toml::array* a = px.as_array();
+        if (!a || a->size() != 2)
+            fail(px, fmt::format("'pixel' must be an array of 2 integers [i, j], got {}",
+                                 a ? fmt::format("{} elements", a->size()) : type_name(px)));
+        const int64_t x = integer(*a->get(0), "pixel[0]");
+        const int64_t y = integer(*a->get(1), "pixel[1]");
+        if (x < 0 || x >= m_image.width || y < 0 || y >= m_image.height)
+            fail(px,
+                 fmt::format(
+                     "probe pixel [{}, {}] is outside the {}x{} image (i in 0..{}, j in 0..{})", x,
+                     y, m_image.width, m_image.height, m_image.width - 1, m_image.height - 1));
+        return {int(x), int(y)};
     }
 
     double non_negative(const toml::node& n, std::string_view what) const {
@@ -1604,6 +1862,7 @@ class Loader {
     fs::path m_root;       ///< the folder, canonical (computed when a path first needs it)
     ImageSpec m_image;
     int m_lights = 0; ///< the scene's light count, for [[check.metamorphic]] superposition
+    const Scene* m_scene = nullptr; ///< the scene read so far, for [[check.breakpoint]] targets
     std::vector<Diagnostic> m_warnings;
     double m_camera_reach = 0;              ///< largest |coordinate| of the camera position
     std::vector<SourceLoc> m_emission_locs; ///< per material: its `emission` value, if given

@@ -229,6 +229,35 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
             }
     }
 
+    // [[check.breakpoint]] names real methods and oracles; expect_break names one it sweeps.
+    for (const BreakpointSpec& bp : check.breakpoints) {
+        auto known_method = [&](const std::string& name) {
+            return std::any_of(methods.begin(), methods.end(),
+                               [&](const Method* m) { return m->name() == name; });
+        };
+        for (const std::string& name : bp.methods.value_or(std::vector<std::string>{}))
+            if (!known_method(name) && !methods.empty())
+                return make_error(
+                    bp.loc,
+                    fmt::format("[[check.breakpoint]] {}: unknown method '{}'", bp.name, name));
+        for (const std::string& name : bp.oracles)
+            if (std::none_of(oracles.begin(), oracles.end(),
+                             [&](const OracleCandidate& c) { return c.name == name; }))
+                return make_error(
+                    bp.loc,
+                    fmt::format("[[check.breakpoint]] {}: unknown oracle '{}'", bp.name, name));
+        for (const ExpectedBreak& e : bp.expect_break) {
+            const bool swept = contains(bp.oracles, e.subject) ||
+                               (bp.methods ? contains(*bp.methods, e.subject)
+                                           : known_method(e.subject) || methods.empty());
+            if (!swept)
+                return make_error(
+                    e.loc, fmt::format("expect_break names '{}', which this sweep does not render "
+                                       "(its methods and oracles)",
+                                       e.subject));
+        }
+    }
+
     for (const Method* m : methods) {
         PlannedMethod pm;
         pm.name = m->name();

@@ -282,6 +282,61 @@ struct MetamorphicSpec {
     SourceLoc loc;
 };
 
+/// One probe of a closed-form [[check.breakpoint]]: a pixel and its expected value at each of
+/// the sweep's values, derived in the scene file.
+struct BreakpointProbe {
+    int x = 0, y = 0;        ///< pixel (i, j), j = 0 the top row
+    std::vector<Rgb> values; ///< one per value of the sweep
+    std::string why;
+    SourceLoc loc;
+};
+
+/// One entry of a sweep's expect_break: where a method or oracle is declared to break.
+struct ExpectedBreak {
+    std::string subject;   ///< a method or oracle name
+    bool holds = false;    ///< "holds": it must not break at any value
+    double lo = 0, hi = 0; ///< otherwise the break point lies in [lo, hi]
+    SourceLoc loc;
+};
+
+/// One [[check.breakpoint]]: a sweep of one stiffness parameter toward its limit, over the
+/// listed values in file order, for every method that runs (or those listed) and each oracle
+/// listed. The error at each value is judged against the tolerance; the break point is the
+/// first value whose error exceeds it (reports/suite/breakpoint.h).
+///   invariance (the variant must render the base image):
+///     translation:    the scene and its camera moved by value x direction (metres)
+///     uniform-scale:  every length x value, radiometry compensated
+///     near-ratio:     the camera's near plane at far x value
+///   closed form (each probe gives its expected value per value):
+///     albedo:         the material's albedo (every channel) = value
+///     light-distance: the light moved along the line from `toward` through it, value m from it
+///     light-angle:    the light's direction turned by value degrees about `axis`
+struct BreakpointSpec {
+    std::string name; ///< unique in the scene
+    std::string parameter;
+    std::vector<double> values;          ///< strictly monotone: file order walks toward the limit
+    Vec3 direction;                      ///< translation, unit
+    std::string material;                ///< albedo
+    std::string light;                   ///< light-distance, light-angle: the light's name
+    Vec3 toward;                         ///< light-distance
+    Vec3 axis;                           ///< light-angle, unit
+    std::vector<BreakpointProbe> probes; ///< closed form only
+    std::optional<std::vector<std::string>> methods; ///< unset: every one that runs
+    std::vector<std::string> oracles;                ///< oracles swept too (a render per value)
+    /// invariance: an image metric against the base image; closed form: metric "probe_rel",
+    /// the worst relative error over the probes and channels.
+    Tolerance tolerance;
+    std::string quality; ///< "ci", "full" or empty (every quality), as a study's
+    std::vector<ExpectedBreak> expect_break; ///< empty: the sweep is informational
+    SourceLoc loc;
+
+    /// Whether the truth is the unmodified scene's image (else the probes' closed form).
+    bool invariance() const {
+        return parameter == "translation" || parameter == "uniform-scale" ||
+               parameter == "near-ratio";
+    }
+};
+
 struct Check {
     std::optional<std::vector<std::string>> methods; ///< default: every method that supports it
     std::optional<std::vector<std::string>> oracles;
@@ -295,6 +350,7 @@ struct Check {
         settings;                             ///< method -> knob -> value
     std::vector<StudySpec> studies;           ///< [[check.study]], in file order
     std::vector<MetamorphicSpec> metamorphic; ///< [[check.metamorphic]], in file order
+    std::vector<BreakpointSpec> breakpoints;  ///< [[check.breakpoint]], in file order
     SourceLoc loc;
 };
 

@@ -1,5 +1,6 @@
 #include "reports/suite/html.h"
 
+#include "reports/suite/breakpoint.h"
 #include "reports/suite/junit.h"
 #include "reports/suite/study.h"
 
@@ -108,13 +109,24 @@ std::string comparison_card(const SceneRecord& s, const ComparisonRecord& c) {
     return h;
 }
 
+// Where each method breaks: every [[check.breakpoint]] sweep of the run, plotted.
+std::string breakpoint_sections(const RunRecord& run) {
+    std::string h;
+    for (const auto& s : run.scenes)
+        for (const auto& b : s.breakpoints)
+            h += breakpoint_html(s.name, b);
+    return h.empty() ? h : "<h3 id=breakpoints>Break points</h3>" + h;
+}
+
 // The Stability section: every stiff case of scenes/stress against its expected value, per method.
 std::string stability_table(const RunRecord& run) {
     const auto rows = stability_rows(run);
     std::string h = "<h2 id=stability>Stability</h2>";
     if (rows.empty())
-        return h + "<p>No stress scenes in this run (they live in scenes/stress/, listed in "
-                   "scenes/stress/STIFF-CASES.md).</p>";
+        return h +
+               "<p>No stress scenes in this run (they live in scenes/stress/, listed in "
+               "scenes/stress/STIFF-CASES.md).</p>" +
+               breakpoint_sections(run);
     h += "<table><tr><th>case</th><th>method</th><th>against</th><th>expected</th><th>got</"
          "th><th>error</th>"
          "<th>tolerance</th><th>verdict</th><th>why</th></tr>";
@@ -125,7 +137,7 @@ std::string stability_table(const RunRecord& run) {
             "class=num>{}</td><td>{}</td><td>{}</td><td><small>{}</small></td></tr>",
             esc(r.scene), esc(r.scene), esc(r.method), esc(r.against), esc(r.expected), esc(r.got),
             num(r.error), esc(r.tolerance), badge(r.verdict), esc(r.why));
-    return h + "</table>";
+    return h + "</table>" + breakpoint_sections(run);
 }
 
 } // namespace

@@ -1,5 +1,6 @@
 #include "reports/suite/results.h"
 
+#include "reports/suite/breakpoint.h"
 #include "reports/suite/study.h"
 
 #include <fmt/format.h>
@@ -43,6 +44,12 @@ int verdict_rank(Verdict v) {
     return 5;
 }
 
+json json_number(double v) {
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    return v;
+}
+
 namespace {
 
 Verdict verdict_from(const std::string& s) {
@@ -51,13 +58,6 @@ Verdict verdict_from(const std::string& s) {
     return Verdict::error;
 }
 
-/// JSON has no inf/NaN: they are written as strings so nothing is lost (PSNR of identical
-/// images is +inf; a NaN metric must stay visible).
-json number(double v) {
-    if (std::isnan(v)) return "nan";
-    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-    return v;
-}
 double number_from(const json& j) {
     if (j.is_number()) return j.get<double>();
     if (j.is_string()) {
@@ -71,7 +71,7 @@ double number_from(const json& j) {
 json numbers(const std::map<std::string, double>& m) {
     json o = json::object();
     for (const auto& [k, v] : m)
-        o[k] = number(v);
+        o[k] = json_number(v);
     return o;
 }
 
@@ -133,7 +133,7 @@ json stability_json(const RunRecord& run) {
                         {"against", r.against},
                         {"expected", r.expected},
                         {"got", r.got},
-                        {"error", number(r.error)},
+                        {"error", json_number(r.error)},
                         {"tolerance", r.tolerance},
                         {"verdict", verdict_name(r.verdict)},
                         {"why", r.why}});
@@ -217,13 +217,13 @@ json to_json(const RunRecord& run) {
                              {"verdict", verdict_name(c.verdict)},
                              {"reason", c.reason},
                              {"metric", c.metric},
-                             {"value", number(c.value)},
-                             {"limit", number(c.limit)},
+                             {"value", json_number(c.value)},
+                             {"limit", json_number(c.limit)},
                              {"limit_is_min", c.limit_is_min},
                              {"why", c.why},
                              {"metrics", numbers(c.metrics)},
                              {"after_gain", numbers(c.after_gain)},
-                             {"gain", number(c.gain)},
+                             {"gain", json_number(c.gain)},
                              {"nonfinite_pixels", c.nonfinite_pixels},
                              {"image_test", c.image_test},
                              {"image_ref", c.image_ref},
@@ -238,11 +238,12 @@ json to_json(const RunRecord& run) {
                 {{"method", p.method},
                  {"pixel", {p.x, p.y}},
                  {"expected",
-                  {number(p.expected[0]), number(p.expected[1]), number(p.expected[2])}},
-                 {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
+                  {json_number(p.expected[0]), json_number(p.expected[1]),
+                   json_number(p.expected[2])}},
+                 {"got", {json_number(p.got[0]), json_number(p.got[1]), json_number(p.got[2])}},
                  {"rel_tol", p.rel_tol},
                  {"abs_tol", p.abs_tol},
-                 {"worst_rel", number(p.worst_rel)},
+                 {"worst_rel", json_number(p.worst_rel)},
                  {"pass", p.pass},
                  {"why", p.why}});
         js["probes"] = probes;
@@ -268,6 +269,11 @@ json to_json(const RunRecord& run) {
     }
     j["scenes"] = scenes;
     j["stability"] = stability_json(run);
+    json sweeps = json::array();
+    for (const auto& s : run.scenes)
+        for (const auto& b : s.breakpoints)
+            sweeps.push_back(breakpoint_json(s.name, b));
+    j["breakpoints"] = sweeps;
     return j;
 }
 

@@ -141,6 +141,32 @@ struct StudyRecord {
     StudyOutcome outcome;
 };
 
+/// One method's or oracle's curve of a [[check.breakpoint]] sweep.
+struct BreakpointCurve {
+    std::string subject;
+    bool is_oracle = false;
+    std::vector<double> errors;     ///< per value; NaN: not measured (see notes)
+    std::vector<std::string> notes; ///< per value: why it was not measured, non-finite pixels
+    /// The first value, in the sweep's order, whose error exceeds the tolerance (NaN counts as
+    /// exceeding); none: the curve holds through the last value.
+    std::optional<size_t> break_index;
+};
+
+/// One [[check.breakpoint]] as validate ran it (informational unless it has expect_break: then
+/// each entry is also a comparison of kind "breakpoint").
+struct BreakpointRecord {
+    std::string name, parameter;
+    bool invariance = true;
+    std::string expected;             ///< the truth in words
+    std::vector<double> values;       ///< in the sweep's order, toward the limit
+    std::vector<std::string> expects; ///< per value: the expected value (closed form) or "= base"
+    std::string metric;               ///< the tolerance's metric ("probe_rel": closed form)
+    double tolerance = 0.0;
+    bool tolerance_is_min = false;
+    std::string why;
+    std::vector<BreakpointCurve> curves;
+};
+
 struct SceneRecord {
     std::string name;
     std::string file;
@@ -152,6 +178,7 @@ struct SceneRecord {
     std::vector<ComparisonRecord> comparisons;
     std::vector<ProbeRecord> probes;
     std::vector<StudyRecord> studies;
+    std::vector<BreakpointRecord> breakpoints;
 };
 
 struct RunRecord {
@@ -186,6 +213,10 @@ struct StabilityRow {
 /// The Stability rows of a run, in scene order (probes, then comparisons other than goldens);
 /// empty without stress scenes.
 std::vector<StabilityRow> stability_rows(const RunRecord& run);
+
+/// A number for JSON, which has no inf or NaN: those are written as the strings "inf", "-inf"
+/// and "nan", so nothing is lost (PSNR of identical images is +inf; a NaN must stay visible).
+nlohmann::json json_number(double v);
 
 nlohmann::json to_json(const RunRecord& run);
 /// Reads back what to_json wrote (for `crosslight accept`).

@@ -7,6 +7,7 @@
 #include "reports/suite/evaluate.h"
 #include "reports/suite/junit.h"
 #include "reports/suite/outputs.h"
+#include "reports/suite/plot.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -684,44 +685,6 @@ std::string study_csv(const StudyOutcome& o) {
 
 namespace {
 
-/// Series colours of every study plot, in order.
-constexpr const char* colours[] = {"#1565c0", "#c62828", "#2e7d32", "#6a1b9a",
-                                   "#ef6c00", "#00838f", "#4e342e"};
-
-/// A log-log SVG frame over [x0, x1] x [y0, y1] (log10 units), padded to whole decades so the
-/// axes read as powers of ten, with its grid and axis labels.
-struct LogFrame {
-    static constexpr double W = 560, H = 360, L = 60, B = 40;
-    double x0, x1, y0, y1;
-    LogFrame(double lx0, double lx1, double ly0, double ly1)
-        : x0(std::floor(lx0)), x1(std::max(std::ceil(lx1), std::floor(lx0) + 1)),
-          y0(std::floor(ly0)), y1(std::max(std::ceil(ly1), std::floor(ly0) + 1)) {}
-    double px(double lx) const { return L + (lx - x0) / (x1 - x0) * (W - L - 10); }
-    double py(double ly) const { return H - B - (ly - y0) / (y1 - y0) * (H - B - 10); }
-    /// The opening tag, the grid and the labels; the caller closes with "</svg>".
-    std::string open(const std::string& x_label) const {
-        std::string s = fmt::format("<svg width={} height={} xmlns='http://www.w3.org/2000/svg' "
-                                    "style='background:#fff;border:1px solid #ccc'>",
-                                    W, H);
-        for (double d = x0; d <= x1; d += 1)
-            s += fmt::format(
-                "<line x1={0} x2={0} y1=10 y2={1} stroke='#eee'/><text x={0} y={2} font-size=11 "
-                "text-anchor=middle>1e{3}</text>",
-                px(d), H - B, H - B + 15, int(d));
-        for (double d = y0; d <= y1; d += 1)
-            s += fmt::format(
-                "<line x1={0} x2={1} y1={2} y2={2} stroke='#eee'/><text x={3} y={2} font-size=11 "
-                "text-anchor=end>1e{4}</text>",
-                L, W - 10, py(d), L - 4, int(d));
-        s += fmt::format("<text x={} y={} font-size=12 text-anchor=middle>{}</text>", (L + W) / 2,
-                         H - 5, xml_escape(x_label));
-        s += fmt::format("<text x=12 y={0} font-size=12 transform='rotate(-90 12 {0})' "
-                         "text-anchor=middle>RMSE</text>",
-                         H / 2);
-        return s;
-    }
-};
-
 /// Log-log SVG of RMSE against `against` ("time" or a numeric axis): one series per group of
 /// the other axes' settings, hollow markers for truth-limited points, the fitted line of each
 /// group with its 95% interval as a fan about the data's centre, and the truth's own error as
@@ -772,7 +735,7 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
         if (std::find(labels.begin(), labels.end(), label_of(p)) == labels.end())
             labels.push_back(label_of(p));
     for (size_t g = 0; g < labels.size(); ++g) {
-        const char* colour = colours[g % std::size(colours)];
+        const char* colour = plot_colours[g % std::size(plot_colours)];
         std::string path;
         for (const auto& p : o.points) {
             if (label_of(p) != labels[g] || !(x_of(p) > 0) || !(p.rmse > 0)) continue;
@@ -815,7 +778,7 @@ std::string study_svg(const StudyOutcome& o, const std::string& against) {
     std::string legend;
     for (size_t g = 0; g < labels.size(); ++g)
         legend += fmt::format(
-            "<span style='color:{}'>&#9679; {}</span> ", colours[g % std::size(colours)],
+            "<span style='color:{}'>&#9679; {}</span> ", plot_colours[g % std::size(plot_colours)],
             xml_escape(labels[g].empty() ? std::string("all points") : labels[g]));
     return s + "</svg><div style='font-size:12px'>" + legend +
            "&#9675; truth-limited (not fitted); dashed: the fit's 95% interval</div>";
@@ -998,7 +961,7 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
                            first.truth_rmse);
     std::string legend;
     for (size_t m = 0; m < members.size(); ++m) {
-        const char* colour = colours[m % std::size(colours)];
+        const char* colour = plot_colours[m % std::size(plot_colours)];
         std::string path;
         for (const auto& p : members[m].outcome->points) {
             if (!(p.seconds.median > 0) || !(p.rmse > 0)) continue;

@@ -5,6 +5,7 @@
 #include "core/image/image_io.h"
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
+#include "reports/suite/breakpoint.h"
 #include "reports/suite/evaluate.h"
 #include "reports/suite/history.h"
 #include "reports/suite/html.h"
@@ -706,6 +707,41 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
     return c;
 }
 
+/// A method's image of a derived scene (metamorphic relations, break-point sweeps).
+Expected<Image> render_derived(const Method& m, const Scene& s) {
+    Expected<Options> opt = method_options(s, m, {});
+    if (!opt) return opt.error();
+    Expected<RenderResult> res = m.render(s, *opt);
+    if (!res) return res.error();
+    return std::move(res->image);
+}
+
+/// An oracle's image of a derived scene, rendered in its own work folder (`task` names it)
+/// inside the staging folder.
+Expected<Image> render_derived(const Oracle& o, const Scene& s, Quality quality,
+                               const ImageWriter& images, const std::string& scene,
+                               const std::string& task) {
+    const TempPath work(images.root() / "work" / scene / task);
+    if (Status st = make_folders(work.path()); !st) return st.error();
+    Expected<Reference> ref = o.render(s, quality, work.path());
+    if (!ref) return ref.error();
+    return std::move(ref->image);
+}
+
+/// Whether a derived-scene check that lists `methods` (unset: every one) checks `name`.
+bool lists(const std::optional<std::vector<std::string>>& methods, const std::string& name) {
+    return !methods || std::find(methods->begin(), methods->end(), name) != methods->end();
+}
+
+/// The cell of oracle `name` when it ran and succeeded (else null: not in the plan, or its
+/// failure is reported already).
+const Reference* oracle_cell(const SceneWork& w, const std::string& name) {
+    const auto fi = std::find_if(w.record.references.begin(), w.record.references.end(),
+                                 [&](const ReferenceRecord& r) { return r.oracle == name; });
+    if (fi == w.record.references.end() || !fi->ok) return nullptr;
+    return &*w.refs[size_t(fi - w.record.references.begin())];
+}
+
 /// [[check.metamorphic]]: every relation for every method that rendered the scene and for each
 /// oracle the relation lists (phase 4, after the cells, whose images are the bases).
 void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, ImageWriter& images,
@@ -715,39 +751,57 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
         for (size_t i = 0; i < w.record.renders.size(); ++i) {
             const RenderRecord& r = w.record.renders[i];
             const Method* m = registry.method(r.method);
-            const bool listed =
-                !spec.methods || std::find(spec.methods->begin(), spec.methods->end(), r.method) !=
-                                     spec.methods->end();
-            if (!r.ok || !m || !listed) continue;
-            auto render = [&](const Scene& s) -> Expected<Image> {
-                Expected<Options> opt = method_options(s, *m, {});
-                if (!opt) return opt.error();
-                Expected<RenderResult> res = m->render(s, *opt);
-                if (!res) return res.error();
-                return std::move(res->image);
-            };
+            if (!r.ok || !m || !lists(spec.methods, r.method)) continue;
+            auto render = [&](const Scene& s) { return render_derived(*m, s); };
             w.record.comparisons.push_back(
                 judge_relation(w, spec, mc, r.method, w.results[i].image, render, images, notes));
         }
         for (const std::string& name : spec.oracles) {
-            const auto fi =
-                std::find_if(w.record.references.begin(), w.record.references.end(),
-                             [&](const ReferenceRecord& r) { return r.oracle == name; });
             const Oracle* o = registry.oracle(name);
-            if (fi == w.record.references.end() || !fi->ok || !o)
-                continue; // not in the plan, or failed (reported)
-            const Reference& base = *w.refs[size_t(fi - w.record.references.begin())];
-            auto render = [&](const Scene& s) -> Expected<Image> {
-                const TempPath work(images.root() / "work" / w.scene.name /
-                                    (name + "-metamorphic"));
-                if (Status st = make_folders(work.path()); !st) return st.error();
-                Expected<Reference> ref = o->render(s, quality, work.path());
-                if (!ref) return ref.error();
-                return std::move(ref->image);
+            const Reference* base = oracle_cell(w, name);
+            if (!o || !base) continue;
+            auto render = [&](const Scene& s) {
+                return render_derived(*o, s, quality, images, w.scene.name, name + "-metamorphic");
             };
             w.record.comparisons.push_back(
-                judge_relation(w, spec, mc, name, base.image, render, images, notes));
+                judge_relation(w, spec, mc, name, base->image, render, images, notes));
         }
+    }
+}
+
+/// [[check.breakpoint]]: every sweep at this quality, for every method that rendered the scene
+/// (or those listed) and each oracle listed, then the verdict of each expect_break entry.
+void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
+                       const ImageWriter& images) {
+    for (const BreakpointSpec& spec : w.scene.check.breakpoints) {
+        if (!spec.quality.empty() && spec.quality != quality_name(quality)) continue;
+        BreakpointRecord rec = breakpoint_record(spec);
+        for (size_t i = 0; i < w.record.renders.size(); ++i) {
+            const RenderRecord& r = w.record.renders[i];
+            const Method* m = registry.method(r.method);
+            if (!r.ok || !m || !lists(spec.methods, r.method)) continue;
+            rec.curves.push_back(
+                sweep_curve(w.scene, spec, r.method, false, w.results[i].image,
+                            [&](const Scene& s) { return render_derived(*m, s); }));
+        }
+        for (const std::string& name : spec.oracles) {
+            const Oracle* o = registry.oracle(name);
+            const Reference* base = oracle_cell(w, name);
+            if (!o || !base) continue;
+            rec.curves.push_back(
+                sweep_curve(w.scene, spec, name, true, base->image, [&](const Scene& s) {
+                    return render_derived(*o, s, quality, images, w.scene.name,
+                                          name + "-breakpoint");
+                }));
+        }
+        for (const ExpectedBreak& e : spec.expect_break) {
+            const auto c =
+                std::find_if(rec.curves.begin(), rec.curves.end(),
+                             [&](const BreakpointCurve& k) { return k.subject == e.subject; });
+            w.record.comparisons.push_back(
+                expect_break_verdict(rec, c == rec.curves.end() ? nullptr : &*c, e));
+        }
+        w.record.breakpoints.push_back(std::move(rec));
     }
 }
 
@@ -774,6 +828,7 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images,
         w.record.comparisons.push_back(compare_planned(w, pc, images, notes));
     calibrate_oracles(w, images, notes);
     check_metamorphic(registry, w, quality, images, notes);
+    check_breakpoints(registry, w, quality, images);
     // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
     std::map<std::string, std::shared_ptr<const StudyTruth>> figure_truths;
     for (const StudySpec& spec : w.scene.check.studies) {

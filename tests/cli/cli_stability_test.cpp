@@ -147,3 +147,82 @@ TEST(CliMetamorphic, RelationsHoldAndAFarTranslationBreaksTheRasterizer) {
 }
 
 } // namespace
+
+namespace {
+
+// [[check.breakpoint]] end to end: a translation sweep finds the rasterizer's float32 break
+// between 1e3 and 1e6 m (measured on this scene: every pixel equal at 64 m, 3.4% of them off by
+// more than 1e-3 at 65536 m and 10% at 1e7 m), writes it to results.json and the Stability section,
+// and an expect_break bracket that declares a later break fails the run (a regression). Cheap
+// enough for CI: 32 x 24 pixels, one sample, raster only, no oracle, 3 values.
+std::string sweep_scene(const std::string& bracket) {
+    return R"(format = 1
+name = "sweep-translation"
+[image]
+width = 32
+height = 24
+[camera]
+position = [0.0, 1.6, 3.2]
+look_at = [0.0, 0.4, 0.0]
+fov = 45.0
+near = 0.05
+far = 50.0
+[[light]]
+type = "point"
+position = [1.2, 2.5, 1.0]
+intensity = [6.0, 5.0, 4.0]
+[material.grey]
+type = "lambert"
+albedo = [0.7, 0.7, 0.7]
+[[object]]
+type = "quad"
+material = "grey"
+position = [0.0, 0.0, 0.0]
+u = [5.0, 0.0, 0.0]
+v = [0.0, 0.0, -5.0]
+[[object]]
+type = "sphere"
+material = "grey"
+center = [0.0, 0.5, 0.0]
+radius = 0.5
+[check]
+methods = ["raster"]
+oracles = []
+[[check.breakpoint]]
+name = "translation"
+parameter = "translation"
+direction = [2.0, 0.0, 1.0]
+values = [64.0, 65536.0, 1e7]
+tolerance = { metric = "fraction_over", threshold = 1e-3, max = 0.01, why = "the same image up to rounding" }
+expect_break = { raster = )" +
+           bracket + " }\n";
+}
+
+TEST(CliBreakpoint, TranslationSweepFindsTheRasterBreakAndABadBracketFails) {
+    Scratch s;
+    fs::create_directories(s / "stress");
+    std::ofstream(s / "stress/sweep.toml") << sweep_scene("[1e3, 1e6]");
+    {
+        const Result r = s.crosslight("validate stress --out rep --no-progress");
+        ASSERT_EQ(r.code, 0) << r.err << r.out;
+        const auto j = nlohmann::json::parse(slurp(s / "rep/results.json"));
+        ASSERT_EQ(j.at("breakpoints").size(), 1u) << j.dump(2);
+        const auto& sweep = j["breakpoints"][0];
+        EXPECT_EQ(sweep.at("name"), "translation");
+        EXPECT_EQ(sweep.at("values").size(), 3u);
+        const auto& raster = sweep.at("methods").at("raster");
+        EXPECT_EQ(raster.at("break_point"), 65536.0) << sweep.dump(2);
+        EXPECT_EQ(raster.at("errors")[0], 0.0) << sweep.dump(2);
+        const std::string html = slurp(s / "rep/index.html");
+        EXPECT_NE(html.find("id=breakpoints"), std::string::npos);
+        EXPECT_NE(html.find("<svg"), std::string::npos);
+    }
+    // Declared to hold until 1e6 at least: breaking at 65536 is earlier, a regression.
+    std::ofstream(s / "stress/sweep.toml") << sweep_scene("[1e6, 1e7]");
+    const Result r = s.crosslight("validate stress --out rep --no-progress");
+    EXPECT_EQ(r.code, 1) << r.err << r.out;
+    EXPECT_NE(r.err.find("raster vs translation"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("regression"), std::string::npos) << r.err;
+}
+
+} // namespace
