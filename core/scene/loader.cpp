@@ -1434,7 +1434,7 @@ class Loader {
                    fmt::format("[{}, {}] (the scale limits)", number_text(k_min_scale),
                                number_text(k_max_scale)));
         else if (parameter == "near-ratio")
-            within(v > 0 && v < 1, "(0, 1): the near plane stays in front of the far one");
+            within(v > 0 && v < 1, "(0, 1) (the near plane stays in front of the far one)");
         else if (parameter == "albedo")
             within(v >= 0 && v <= 1, "[0, 1] (energy conservation)");
         else if (parameter == "light-distance")
