@@ -183,10 +183,12 @@ BreakpointCurve sweep_curve(const Scene& scene, const BreakpointSpec& spec,
         const Scene variant = breakpoint_scene(scene, spec, i);
         std::string note;
         double error = NAN;
-        if (Expected<Image> im = render(variant); !im)
+        if (Expected<Image> im = render(variant); !im) {
             note = "did not render: " + im.error().format();
-        else
+            if (!c.failed_render) c.failed_render = i;
+        } else {
             error = point_error(variant, spec, subject, *im, base, note);
+        }
         c.errors.push_back(error);
         c.notes.push_back(std::move(note));
     }
@@ -216,6 +218,13 @@ ComparisonRecord expect_break_verdict(const BreakpointRecord& r, const Breakpoin
     const auto first = std::find_if(r.values.begin(), r.values.end(), in_bracket);
     const auto last = std::find_if(r.values.rbegin(), r.values.rend(), in_bracket);
     const std::optional<size_t> b = curve->break_index;
+    if (b && b == curve->failed_render) {
+        // A render that failed is no measurement: an error (exit 3), never a regression.
+        c.verdict = Verdict::error;
+        c.reason = fmt::format("{}: the render at {} failed, so its break point is not known: {}",
+                               e.subject, num(r.values[*b]), curve->notes[*b]);
+        return c;
+    }
     if (e.holds) {
         c.verdict = b ? Verdict::fail : Verdict::pass;
     } else if (first == r.values.end()) {

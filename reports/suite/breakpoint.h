@@ -45,7 +45,7 @@ BreakpointCurve sweep_curve(const Scene& scene, const BreakpointSpec& spec,
 /// The verdict of one expect_break entry (a comparison of kind "breakpoint"): pass when the
 /// break point lies in the bracket (or, for "holds", there is none), fail when it comes earlier
 /// (a regression), warn when it comes later or never (an improvement: narrow the bracket), n.a.
-/// when the subject did not run (`curve` null).
+/// when the subject did not run (`curve` null), error when the render at the break failed.
 ComparisonRecord expect_break_verdict(const BreakpointRecord& record, const BreakpointCurve* curve,
                                       const ExpectedBreak& expected);
 

@@ -150,6 +150,8 @@ struct BreakpointCurve {
     /// The first value, in the sweep's order, whose error exceeds the tolerance (NaN counts as
     /// exceeding); none: the curve holds through the last value.
     std::optional<size_t> break_index;
+    /// The first value whose render failed (a tool or renderer error, not a measured error).
+    std::optional<size_t> failed_render;
 };
 
 /// One [[check.breakpoint]] as validate ran it (informational unless it has expect_break: then

@@ -106,6 +106,17 @@ TEST(Breakpoint, HoldsFailsOnAnyBreakAndPassesOnNone) {
     EXPECT_EQ(expect_break_verdict(r, nullptr, holds).verdict, Verdict::na);
 }
 
+TEST(Breakpoint, AFailedRenderIsAnErrorNotARegression) {
+    const BreakpointRecord r = sweep({1e3, 1e4, 1e5});
+    BreakpointCurve c = curve(r, 0);
+    c.errors[0] = NAN;
+    c.notes[0] = "did not render: povray crashed";
+    c.failed_render = 0;
+    const ComparisonRecord v = expect_break_verdict(r, &c, bracket(1e4, 1e5));
+    EXPECT_EQ(v.verdict, Verdict::error) << v.reason;
+    EXPECT_NE(v.reason.find("povray crashed"), std::string::npos) << v.reason;
+}
+
 TEST(Breakpoint, PlotAxisPutsTheLimitAtZeroForAlbedoAndAngle) {
     EXPECT_DOUBLE_EQ(plot_x("albedo", 0.999), 1.0 - 0.999);
     EXPECT_DOUBLE_EQ(plot_x("light-angle", 89.9), 90.0 - 89.9);
