@@ -489,8 +489,8 @@ void build_elements(Model& m, const std::vector<bool>& split) {
 struct Visibility {
     const EmbreeScene& rt;
     bool operator()(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny) const {
-        const Vec3f o = offset_ray_origin(Vec3f(x), Vec3f(nx), Vec3f(y - x));
-        const Vec3f e = offset_ray_origin(Vec3f(y), Vec3f(ny), Vec3f(x - y));
+        const Vec3f o = offset_ray_origin(Vec3f(x), Vec3f(nx), Vec3f(y - x), rt.ray_offset());
+        const Vec3f e = offset_ray_origin(Vec3f(y), Vec3f(ny), Vec3f(x - y), rt.ray_offset());
         const Vec3f d = e - o;
         const float dist = length(d);
         if (!(dist > 0.0f)) return true;
@@ -520,7 +520,7 @@ Rgb direct_radiance(const Scene& scene, const EmbreeScene& rt, const MaterialMod
             if (ls.e_perp == Rgb(0.0) || !(dot(s.ns, ls.wi) > 0.0)) continue;
             if (light.shadows) {
                 ++rays;
-                if (rt.occluded(shadow_ray_to(s.p, s.ng, ls), true)) continue;
+                if (rt.occluded(shadow_ray_to(s.p, s.ng, ls, rt.ray_offset()), true)) continue;
             }
             L += reflected_radiance(model, s.ns, wo, ls.wi, ls.e_perp);
         }
@@ -541,7 +541,8 @@ Rgb direct_irradiance(const Scene& scene, const EmbreeScene& rt, const Polygon& 
             if (c <= 0.0 || ls.e_perp == Rgb(0.0)) continue;
             if (light.shadows) {
                 ++rays;
-                if (rt.occluded(shadow_ray_to(p, poly.normal, ls), false)) continue;
+                if (rt.occluded(shadow_ray_to(p, poly.normal, ls, rt.ray_offset()), false))
+                    continue;
             }
             sum += ls.e_perp * c;
         }
@@ -740,7 +741,8 @@ void hemisphere_row(const Model& model, const Scene& scene, const EmbreeScene& r
             const double u2 = ((d / g) + rng.next_double()) / g;
             double cos_t = 0;
             const Vec3 wi = cosine_direction(n, u1, u2, cos_t);
-            const rt::Ray ray{Vec3(offset_ray_origin(Vec3f(pts[k]), Vec3f(n), Vec3f(wi))), wi};
+            const rt::Ray ray{
+                Vec3(offset_ray_origin(Vec3f(pts[k]), Vec3f(n), Vec3f(wi), rt.ray_offset())), wi};
             ++count.rays;
             const RtHit h = rt.intersect(ray.embree(), false);
             if (h.object < 0) {

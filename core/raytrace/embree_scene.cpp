@@ -318,9 +318,10 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
 
 } // namespace
 
-RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls) {
+RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls,
+                    const RayOffsetScale& offset) {
     RtRay r;
-    r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi));
+    r.o = offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(ls.wi), offset);
     r.t_near = 0.0f;
     if (std::isinf(ls.distance)) {
         r.d = Vec3f(ls.wi);
@@ -486,6 +487,12 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
     }
     rtcCommitScene(im.scene);
     if (auto e = self->check_errors(); !e) return e.error();
+    RTCBounds b;
+    rtcGetSceneBounds(im.scene, &b);
+    // Empty scene: lower > upper, the extent is negative and for_extent keeps the constants.
+    const double extent = std::max({double(b.upper_x) - b.lower_x, double(b.upper_y) - b.lower_y,
+                                    double(b.upper_z) - b.lower_z});
+    self->m_offset = RayOffsetScale::for_extent(extent);
     return self;
 }
 

@@ -15,7 +15,8 @@
 ///   ray direction (amplified ~30x by a spot light's smoothstep band) does not reach the
 ///   shading. Embree's float t is used only when the double ray misses that surface (a
 ///   silhouette within float rounding).
-/// - Every secondary ray starts at offset_ray_origin() (core/math/robust.h), in float.
+/// - Every secondary ray starts at offset_ray_origin() (core/math/robust.h), in float, with
+///   the scene's ray_offset() (its near-origin step follows the scene's extent).
 ///
 /// Object transforms: meshes are transformed to world space once (positions by M, normals
 /// by the inverse transpose); quads are parallelograms in any affine map, so their corner
@@ -28,6 +29,7 @@
 /// object (never prints); build() and check_errors() turn the list into a Diagnostic.
 
 #include "core/base/diagnostics.h"
+#include "core/math/robust.h"
 #include "core/math/vec.h"
 #include "core/scene/scene.h"
 #include "core/shading/lights.h"
@@ -47,10 +49,12 @@ struct RtRay {
 };
 
 /// THE shadow ray (raytrace, pathtrace and radiosity all trace this one): from p, moved off
-/// the side of ng that ls.wi points to by offset_ray_origin, to the light sample and stopped
+/// the side of ng that ls.wi points to by offset_ray_origin (with the scene's `offset`,
+/// EmbreeScene::ray_offset()), to the light sample and stopped
 /// one float before it (an occluder exactly at the light's point is not one); unbounded along
 /// ls.wi for a light at infinity.
-RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls);
+RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls,
+                    const RayOffsetScale& offset);
 
 /// What Embree reports.
 struct RtHit {
@@ -118,6 +122,10 @@ class EmbreeScene {
     bool surface_uv(const RtHit& hit, const SurfaceHit& s, SurfaceUv& out) const;
 
     int64_t triangle_count() const { return m_triangles; }
+    /// The size part of offset_ray_origin for this scene: RayOffsetScale::for_extent of the
+    /// largest side of the bounds of every object (Embree's scene bounds), so every secondary
+    /// ray of every method on it moves by amounts that follow the scene's size.
+    const RayOffsetScale& ray_offset() const { return m_offset; }
     /// Errors Embree reported since the last call (as one Diagnostic), or Ok.
     Status check_errors() const;
 
@@ -127,6 +135,7 @@ class EmbreeScene {
     EmbreeScene();
     std::unique_ptr<Impl> m_impl;
     int64_t m_triangles = 0;
+    RayOffsetScale m_offset;
 };
 
 } // namespace cl

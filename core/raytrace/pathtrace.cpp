@@ -335,7 +335,9 @@ class Tracer {
                     ++c.n[Counter::bounce];
                     chain.emplace_back(L, w);
                     beta = beta * w;
-                    ray = Ray{Vec3(offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi))), wi};
+                    ray = Ray{Vec3(offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi),
+                                                     m_rt.ray_offset())),
+                              wi};
                     ++bounce;
                     continue;
                 }
@@ -356,7 +358,8 @@ class Tracer {
             return Rgb(0.0);
         }
         ++c.n[kind];
-        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
+        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir), m_rt.ray_offset())),
+              normalize(dir)};
         r.diff = diff;
         return trace(r, bounce, spec + 1, smp, c);
     }
@@ -365,7 +368,7 @@ class Tracer {
     /// same construction as raytrace's.
     bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
         ++c.n[shadow];
-        return !m_rt.occluded(shadow_ray_to(p, ng, ls), false);
+        return !m_rt.occluded(shadow_ray_to(p, ng, ls, m_rt.ray_offset()), false);
     }
 
     /// Next-event estimation to every light: one sample each (area: uniform by area).

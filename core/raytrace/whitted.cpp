@@ -169,7 +169,7 @@ class Tracer {
                 const bool front = dot(rays[lane[k]].d, pr.s.ng) < 0.0;
                 const Vec3 ng = front ? pr.s.ng : -pr.s.ng;
                 const LightSample ls = sample_light(light.shape, pr.s.p, StrataGrid{}, 0, 0.5, 0.5);
-                sr[k] = shadow_ray_to(pr.s.p, ng, ls);
+                sr[k] = shadow_ray_to(pr.s.p, ng, ls, m_rt.ray_offset());
             }
             m_rt.occluded16(sr, m, blocked, true);
             for (int k = 0; k < m; ++k)
@@ -236,7 +236,8 @@ class Tracer {
             return Rgb(0.0);
         }
         ++c.n[kind];
-        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir))), normalize(dir)};
+        Ray r{Vec3(offset_ray_origin(Vec3f(p), Vec3f(ng), Vec3f(dir), m_rt.ray_offset())),
+              normalize(dir)};
         r.diff = diff;
         return trace(r, depth + 1, rng, c, nullptr);
     }
@@ -244,7 +245,7 @@ class Tracer {
     /// Shadow ray from p (leaving the side of ng that wi points to) to the light sample.
     bool visible(const Vec3& p, const Vec3& ng, const LightSample& ls, Counts& c) const {
         ++c.n[shadow];
-        return !m_rt.occluded(shadow_ray_to(p, ng, ls), true);
+        return !m_rt.occluded(shadow_ray_to(p, ng, ls, m_rt.ray_offset()), true);
     }
 
     /// Direct light at p for a local model (null: only the shadow mask of a first hit).

@@ -259,7 +259,7 @@ struct MeshFixture {
             const Vec3 wi = normalize(light_pos - s.p);
             if (dot(ns, wi) <= 0.0) continue; // no contribution: the renderer casts no ray
             RtRay r;
-            r.o = offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi));
+            r.o = offset_ray_origin(Vec3f(s.p), Vec3f(ng), Vec3f(wi), ours->ray_offset());
             const Vec3 to = light_pos - Vec3(r.o);
             const double dist = length(to);
             r.d = Vec3f(to / dist);

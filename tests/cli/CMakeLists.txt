@@ -11,3 +11,7 @@ add_dependencies(cl_cli_inputs_tests crosslight)
 cl_test(cl_cli_study_tests SOURCES cli_study_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_study_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_study_tests crosslight)
+# [[check.metamorphic]] end to end: exact relations and each relation shown able to fail.
+cl_test(cl_cli_metamorphic_tests SOURCES cli_metamorphic_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(cl_cli_metamorphic_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
+add_dependencies(cl_cli_metamorphic_tests crosslight)

@@ -191,8 +191,8 @@ int self_hits(const EmbreeScene& rt, double scale) {
         const SurfaceHit s = rt.surface(down, h);
         const double a = 80.0 * 3.14159265358979323846 / 180;
         for (const Vec3& w : {Vec3(0, 1, 0), Vec3(std::sin(a), std::cos(a), 0)}) {
-            RtRay up{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w)), Vec3f(w), 0.0f,
-                     std::numeric_limits<float>::infinity()};
+            RtRay up{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w), rt.ray_offset()),
+                     Vec3f(w), 0.0f, std::numeric_limits<float>::infinity()};
             bad += rt.occluded(up, false) ? 1 : 0;
         }
     }
@@ -225,8 +225,8 @@ TEST(SelfIntersectionRT8, SphereFarFromTheOrigin) {
             const SurfaceHit s = (*rt)->surface(ray, h);
             const Vec3 w = normalize(s.ng + Vec3(0.3, 0.1, 0.0) * 0.5);
             if (dot(w, s.ng) <= 0) continue;
-            RtRay out{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w)), Vec3f(w), 0.0f,
-                      std::numeric_limits<float>::infinity()};
+            RtRay out{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w), (*rt)->ray_offset()),
+                      Vec3f(w), 0.0f, std::numeric_limits<float>::infinity()};
             bad += (*rt)->occluded(out, false) ? 1 : 0;
         }
         EXPECT_EQ(bad, 0) << "sphere at x = " << c;
@@ -243,7 +243,8 @@ TEST(SelfIntersectionRT8, MillimetreStepCastsItsContactShadow) {
     // 1e-4 would start it at the step's height scale; ours (1.5e-5 near 0) does not.
     const Vec3 p{1.5e-3, 0, 0.5e-3};
     const Vec3 w = normalize(Vec3{-1, 0.2, 0});
-    RtRay r{offset_ray_origin(Vec3f(p), Vec3f(0, 1, 0), Vec3f(w)), Vec3f(w), 0.0f, 10.0f};
+    RtRay r{offset_ray_origin(Vec3f(p), Vec3f(0, 1, 0), Vec3f(w), (*rt)->ray_offset()), Vec3f(w),
+            0.0f, 10.0f};
     EXPECT_TRUE((*rt)->occluded(r, false));
 }
 
