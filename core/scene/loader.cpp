@@ -1332,16 +1332,20 @@ class Loader {
     }
 
     MetamorphicSpec read_metamorphic(const toml::table& t, const std::string& context) const {
-        check_keys(t, {"relation", "factor", "offset", "methods", "oracles", "tolerance"}, context);
+        check_keys(t,
+                   {"relation", "factor", "offset", "axis", "expect_weight", "flip", "methods",
+                    "oracles", "tolerance"},
+                   context);
         MetamorphicSpec m;
         m.loc = loc(t.source());
         const toml::node& r = required(t, "relation", context);
         static const KeyList relations = {"light-power", "superposition", "translation",
-                                          "uniform-scale"};
+                                          "uniform-scale", "mirror"};
         m.relation = choice(r, "relation", relations);
-        if (m.relation == "superposition" && m_lights < 2)
-            fail(r, fmt::format("'superposition' needs at least 2 lights; the scene has {}",
-                                m_lights));
+        // With one light the relation still splits it from the other sources (emission,
+        // background, ambient); without any it would compare the scene with itself.
+        if (m.relation == "superposition" && m_lights < 1)
+            fail(r, "'superposition' needs at least 1 light; the scene has none");
         if (const toml::node* f = t.get("factor")) {
             if (m.relation != "light-power" && m.relation != "uniform-scale")
                 fail(*f, fmt::format("'factor' is for light-power and uniform-scale, not {}",
@@ -1362,6 +1366,12 @@ class Loader {
         } else if (const toml::node* o = t.get("offset")) {
             fail(*o, "'offset' is for translation");
         }
+        read_mirror_keys(t, m);
+        if (const toml::node* w = t.get("expect_weight")) {
+            m.expect_weight = number(*w, "expect_weight");
+            if (!std::isfinite(*m.expect_weight))
+                fail(*w, "'expect_weight' must be a finite number");
+        }
         std::vector<SourceLoc> locs;
         if (const toml::node* o = t.get("methods")) m.methods = name_list(*o, "methods", locs);
         if (const toml::node* o = t.get("oracles")) m.oracles = name_list(*o, "oracles", locs);
@@ -1369,6 +1379,21 @@ class Loader {
         m.tolerance = read_tolerance_table(table(tol, "tolerance", "{ metric, max, why }"),
                                            fmt::format("{} tolerance", context));
         return m;
+    }
+
+    /// [[check.metamorphic]] `axis` (required for mirror) and `flip` (mirror only).
+    void read_mirror_keys(const toml::table& t, MetamorphicSpec& m) const {
+        const bool mirror = m.relation == "mirror";
+        if (mirror) {
+            static const KeyList axes = {"x", "y", "z"};
+            m.axis = int(choice(required(t, "axis", "mirror"), "axis", axes)[0] - 'x');
+        } else if (const toml::node* a = t.get("axis")) {
+            fail(*a, "'axis' is for mirror");
+        }
+        if (const toml::node* f = t.get("flip")) {
+            if (!mirror) fail(*f, "'flip' is for mirror");
+            m.flip = boolean(*f, "flip");
+        }
     }
 
     /// "knob=value" strings (sweep: "knob=v1,v2,..."); the planner checks the knob names and

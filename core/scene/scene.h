@@ -267,13 +267,22 @@ struct StudySpec {
 ///   light-power:   every source (lights, emission, background, ambient) x factor: image x factor
 ///   superposition: the sum of the images with one light each (other sources off), plus the
 ///                  image with no light (other sources on), is the image with all lights
+///                  (with one light: the light and the other sources add up)
 ///   translation:   the whole scene with its camera moved by offset: the same image
 ///   uniform-scale: every length x factor, radiometry compensated (point and spot intensities
 ///                  x factor^2): the same image
+///   mirror:        the whole scene with its camera mirrored across the plane through the
+///                  origin with normal along `axis`: the image flipped left to right
 struct MetamorphicSpec {
     std::string relation;
     double factor = 2.0; ///< light-power, uniform-scale
     Vec3 offset;         ///< translation
+    int axis = 0;        ///< mirror: the plane's normal, 0 = x, 1 = y, 2 = z
+    /// A deliberately wrong relation, to show that it can fail: the weight the scene's own
+    /// image is judged against (default the relation's: factor for light-power, else 1), and
+    /// for mirror whether the mirrored image is flipped back (default true).
+    std::optional<double> expect_weight;
+    bool flip = true;
     /// Methods checked (those that run in the plan); unset: every one that runs. A relation may
     /// need its own tolerance for some renderer: then it is a second entry naming that one.
     std::optional<std::vector<std::string>> methods;

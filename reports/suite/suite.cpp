@@ -670,8 +670,8 @@ void calibrate_oracles(SceneWork& w, ImageWriter& images, std::vector<std::strin
 /// (phase 4).
 /// One metamorphic relation for one renderer: the weighted sum of its images of the derived
 /// scenes against base_weight x its image of the scene (the cell's), with the relation's own
-/// tolerance.
-ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
+/// tolerance; its images are written under `prefix` (one per relation entry and renderer).
+ComparisonRecord judge_relation(const std::string& prefix, const MetamorphicSpec& spec,
                                 const MetamorphicCase& mc, const std::string& subject,
                                 const Image& base,
                                 const std::function<Expected<Image>(const Scene&)>& render,
@@ -681,8 +681,10 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
     c.method = subject;
     c.against = spec.relation;
     const Tolerance& t = spec.tolerance;
-    const ToleranceSpec tol{t.metric, t.max, t.is_min, t.threshold, t.why, true};
-    c.why = mc.expected + ": " + t.why;
+    // The relation in words goes with its reason into the record (apply_tolerance sets why).
+    const ToleranceSpec tol{t.metric, t.max, t.is_min, t.threshold, mc.expected + ": " + t.why,
+                            true};
+    c.why = tol.why; // kept when a derived scene does not render
     const Stopwatch sw;
     Image sum;
     for (size_t k = 0; k < mc.scenes.size(); ++k) {
@@ -693,6 +695,7 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
                                    mc.scenes.size(), im.error().format());
             return c;
         }
+        if (mc.flip) *im = flipped_left_right(*im);
         if (sum.empty()) sum = Image(im->width(), im->height(), im->channels());
         for (size_t i = 0; i < sum.data().size() && i < im->data().size(); ++i)
             sum.data()[i] += float(mc.weights[k] * im->data()[i]);
@@ -701,8 +704,7 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
     Image expected = base;
     for (float& v : expected.data())
         v = float(mc.base_weight * v);
-    compare_judged(c, tol, sum, expected, Image(), images,
-                   fmt::format("images/{}/{}-{}", w.scene.name, subject, spec.relation), notes);
+    compare_judged(c, tol, sum, expected, Image(), images, prefix, notes);
     return c;
 }
 
@@ -710,8 +712,13 @@ ComparisonRecord judge_relation(const SceneWork& w, const MetamorphicSpec& spec,
 /// oracle the relation lists (phase 4, after the cells, whose images are the bases).
 void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, ImageWriter& images,
                        std::vector<std::string>& notes) {
-    for (const MetamorphicSpec& spec : w.scene.check.metamorphic) {
+    for (size_t k = 0; k < w.scene.check.metamorphic.size(); ++k) {
+        const MetamorphicSpec& spec = w.scene.check.metamorphic[k];
         const MetamorphicCase mc = metamorphic_case(w.scene, spec);
+        // Entry number in the name: two entries of one relation (x1024, x1/1024) keep both.
+        auto prefix = [&](const std::string& subject) {
+            return fmt::format("images/{}/{}-{}-{}", w.scene.name, subject, spec.relation, k + 1);
+        };
         for (size_t i = 0; i < w.record.renders.size(); ++i) {
             const RenderRecord& r = w.record.renders[i];
             const Method* m = registry.method(r.method);
@@ -726,8 +733,8 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
                 if (!res) return res.error();
                 return std::move(res->image);
             };
-            w.record.comparisons.push_back(
-                judge_relation(w, spec, mc, r.method, w.results[i].image, render, images, notes));
+            w.record.comparisons.push_back(judge_relation(
+                prefix(r.method), spec, mc, r.method, w.results[i].image, render, images, notes));
         }
         for (const std::string& name : spec.oracles) {
             const auto fi =
@@ -746,7 +753,7 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
                 return std::move(ref->image);
             };
             w.record.comparisons.push_back(
-                judge_relation(w, spec, mc, name, base.image, render, images, notes));
+                judge_relation(prefix(name), spec, mc, name, base.image, render, images, notes));
         }
     }
 }

@@ -89,4 +89,91 @@ tolerance = { metric = "max_rel", max = 1e-6, why = "power-of-two scale: float r
         EXPECT_EQ(c["verdict"], "pass") << c.dump(2);
 }
 
+// Issue 12, item 3: the mirror relation holds for every axis and every method that renders the
+// sphere (raster, raytrace, pathtrace), and fails without the flip back: the two lights sit on
+// opposite sides (x = 1.2 and -1.5), so the unflipped image has its highlights and shadows on
+// the wrong sides.
+TEST(CliMetamorphic, MirrorHoldsOnEveryAxisAndFailsUnflipped) {
+    Scratch s;
+    std::string scene = two_light_scene() + R"(
+[check]
+methods = ["raster", "raytrace", "pathtrace"]
+oracles = []
+
+[check.settings.pathtrace]
+bounces = 0
+spp = 4
+)";
+    // Measured: raytrace and pathtrace 0 (negation is exact: mirrored positions, directions and
+    // the camera frame are the same numbers with signs flipped), raster 1.1e-7 (its float
+    // interpolation across mirrored triangles); 1e-6 is float rounding, nothing more.
+    const std::string tolerance =
+        R"(tolerance = { metric = "max_rel", max = 1e-6, why = "a mirror )"
+        R"(of scene and camera is exact but for float rounding" })";
+    for (const char* axis : {"x", "y", "z"})
+        scene += std::string("\n[[check.metamorphic]]\nrelation = \"mirror\"\naxis = \"") + axis +
+                 "\"\n" + tolerance + "\n";
+    scene += "\n[[check.metamorphic]]\nrelation = \"mirror\"\naxis = \"x\"\nflip = false\n" +
+             tolerance + "\n";
+    const Validation run = validate(s, "mirror", scene);
+    EXPECT_EQ(run.result.code, 1) << run.result.err;
+    ASSERT_EQ(run.relations.size(), 12u) << run.result.err;
+    int passed = 0;
+    for (const auto& c : run.relations) { // failures come first: told apart by the relation
+        const bool unflipped = c["why"].get<std::string>().find("not flipped") != std::string::npos;
+        EXPECT_EQ(c["verdict"], unflipped ? "fail" : "pass") << c.dump(2);
+        passed += c["verdict"] == "pass" ? 1 : 0;
+    }
+    EXPECT_EQ(passed, 9);
+}
+
+// Issue 12, item 4: every relation can fail. Each is judged against a deliberately wrong weight
+// of the scene's own image (expect_weight): 1% off, ten thousand times the relations' float
+// rounding (max_rel 1e-6), on the ray tracer (one sample at each pixel centre, deterministic).
+TEST(CliMetamorphic, EveryRelationFailsAgainstAWrongWeight) {
+    Scratch s;
+    const std::string tol =
+        R"(tolerance = { metric = "max_rel", max = 1e-5, why = "a wrong weight must fail" })";
+    const std::string scene = two_light_scene() + R"(
+[check]
+methods = ["raytrace"]
+oracles = []
+
+[[check.metamorphic]]
+relation = "light-power"
+factor = 2.0
+expect_weight = 2.02
+)" + tol + R"(
+
+[[check.metamorphic]]
+relation = "superposition"
+expect_weight = 1.01
+)" + tol + R"(
+
+[[check.metamorphic]]
+relation = "translation"
+offset = [1.0, 0.0, 0.0]
+expect_weight = 1.01
+)" + tol + R"(
+
+[[check.metamorphic]]
+relation = "uniform-scale"
+factor = 4.0
+expect_weight = 1.01
+)" + tol + R"(
+
+[[check.metamorphic]]
+relation = "mirror"
+axis = "x"
+expect_weight = 1.01
+)" + tol + "\n";
+    const Validation run = validate(s, "wrong", scene);
+    EXPECT_EQ(run.result.code, 1) << run.result.err;
+    ASSERT_EQ(run.relations.size(), 5u) << run.result.err;
+    for (const auto& c : run.relations) {
+        EXPECT_EQ(c["verdict"], "fail") << c.dump(2);
+        EXPECT_NE(c["why"].get<std::string>().find("expect_weight"), std::string::npos);
+    }
+}
+
 } // namespace
