@@ -240,12 +240,27 @@ TEST(SelfIntersectionRT8, MillimetreStepCastsItsContactShadow) {
     ASSERT_TRUE(rt.has_value());
     // A point 0.5 mm beside the step, light low from the step's side (slope 0.2): the ray
     // meets the step's face at height 1e-4 < 1e-3 and must be blocked. An offset of a fixed
-    // 1e-4 would start it at the step's height scale; ours (1.5e-5 near 0) does not.
+    // 1e-4 would start it at the step's height scale; ours (near 0: 2^-16 x 2^(ilogb(extent) - 2),
+    // 3.8e-6 for this 1 m plane) does not.
     const Vec3 p{1.5e-3, 0, 0.5e-3};
     const Vec3 w = normalize(Vec3{-1, 0.2, 0});
     RtRay r{offset_ray_origin(Vec3f(p), Vec3f(0, 1, 0), Vec3f(w), (*rt)->ray_offset()), Vec3f(w),
             0.0f, 10.0f};
     EXPECT_TRUE((*rt)->occluded(r, false));
+}
+
+// The ray offset's near-origin threshold and step follow the scene's bounds by a power of two:
+// Ray Tracing Gems' constants for a 5 m floor, exactly 1/1024 of them for the 5 mm one, so a
+// scene scaled by 2^k moves its secondary rays' origins by exactly 2^k times as much.
+TEST(EmbreeScene, RayOffsetFollowsTheSceneBounds) {
+    auto metre = EmbreeScene::build(plane_scene(Quad{{0, 0, 0}, {5, 0, 0}, {0, 0, -5}}));
+    auto milli =
+        EmbreeScene::build(plane_scene(Quad{{0, 0, 0}, {5.0 / 1024, 0, 0}, {0, 0, -5.0 / 1024}}));
+    ASSERT_TRUE(metre.has_value() && milli.has_value());
+    EXPECT_EQ((*metre)->ray_offset().origin, 1.0f / 32.0f);
+    EXPECT_EQ((*metre)->ray_offset().step, 1.0f / 65536.0f);
+    EXPECT_EQ((*milli)->ray_offset().origin, 1.0f / 32.0f / 1024.0f);
+    EXPECT_EQ((*milli)->ray_offset().step, 1.0f / 65536.0f / 1024.0f);
 }
 
 TEST(EmbreeScene, TransformedSphereAndBox) {
