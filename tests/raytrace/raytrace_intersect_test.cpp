@@ -190,8 +190,8 @@ int self_hits(const EmbreeScene& rt, double scale) {
         const SurfaceHit s = rt.surface(down, h);
         const double a = 80.0 * 3.14159265358979323846 / 180;
         for (const Vec3& w : {Vec3(0, 1, 0), Vec3(std::sin(a), std::cos(a), 0)}) {
-            RtRay up{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w)), Vec3f(w), 0.0f,
-                     std::numeric_limits<float>::infinity()};
+            RtRay up{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w), rt.ray_offset()),
+                     Vec3f(w), 0.0f, std::numeric_limits<float>::infinity()};
             bad += rt.occluded(up, false) ? 1 : 0;
         }
     }
@@ -224,8 +224,8 @@ TEST(SelfIntersectionRT8, SphereFarFromTheOrigin) {
             const SurfaceHit s = (*rt)->surface(ray, h);
             const Vec3 w = normalize(s.ng + Vec3(0.3, 0.1, 0.0) * 0.5);
             if (dot(w, s.ng) <= 0) continue;
-            RtRay out{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w)), Vec3f(w), 0.0f,
-                      std::numeric_limits<float>::infinity()};
+            RtRay out{offset_ray_origin(Vec3f(s.p), Vec3f(s.ng), Vec3f(w), (*rt)->ray_offset()),
+                      Vec3f(w), 0.0f, std::numeric_limits<float>::infinity()};
             bad += (*rt)->occluded(out, false) ? 1 : 0;
         }
         EXPECT_EQ(bad, 0) << "sphere at x = " << c;
@@ -239,11 +239,27 @@ TEST(SelfIntersectionRT8, MillimetreStepCastsItsContactShadow) {
     ASSERT_TRUE(rt.has_value());
     // A point 0.5 mm beside the step, light low from the step's side (slope 0.2): the ray
     // meets the step's face at height 1e-4 < 1e-3 and must be blocked. An offset of a fixed
-    // 1e-4 would start it at the step's height scale; ours (1.5e-5 near 0) does not.
+    // 1e-4 would start it at the step's height scale; ours (near 0: 2^-16 x 2^(ilogb(extent) - 2),
+    // 3.8e-6 for this 1 m plane) does not.
     const Vec3 p{1.5e-3, 0, 0.5e-3};
     const Vec3 w = normalize(Vec3{-1, 0.2, 0});
-    RtRay r{offset_ray_origin(Vec3f(p), Vec3f(0, 1, 0), Vec3f(w)), Vec3f(w), 0.0f, 10.0f};
+    RtRay r{offset_ray_origin(Vec3f(p), Vec3f(0, 1, 0), Vec3f(w), (*rt)->ray_offset()), Vec3f(w),
+            0.0f, 10.0f};
     EXPECT_TRUE((*rt)->occluded(r, false));
+}
+
+// The ray offset's near-origin threshold and step follow the scene's bounds by a power of two:
+// Ray Tracing Gems' constants for a 5 m floor, exactly 1/1024 of them for the 5 mm one, so a
+// scene scaled by 2^k moves its secondary rays' origins by exactly 2^k times as much.
+TEST(EmbreeScene, RayOffsetFollowsTheSceneBounds) {
+    auto metre = EmbreeScene::build(plane_scene(Quad{{0, 0, 0}, {5, 0, 0}, {0, 0, -5}}));
+    auto milli =
+        EmbreeScene::build(plane_scene(Quad{{0, 0, 0}, {5.0 / 1024, 0, 0}, {0, 0, -5.0 / 1024}}));
+    ASSERT_TRUE(metre.has_value() && milli.has_value());
+    EXPECT_EQ((*metre)->ray_offset().origin, 1.0f / 32.0f);
+    EXPECT_EQ((*metre)->ray_offset().step, 1.0f / 65536.0f);
+    EXPECT_EQ((*milli)->ray_offset().origin, 1.0f / 32.0f / 1024.0f);
+    EXPECT_EQ((*milli)->ray_offset().step, 1.0f / 65536.0f / 1024.0f);
 }
 
 TEST(EmbreeScene, TransformedSphereAndBox) {
