@@ -847,40 +847,77 @@ struct FormFactorResult {
     std::vector<uint8_t> two_sided;
 };
 
+/// One row of F by a pairwise kernel (raycast or analytic); near pairs refined (RAD-5).
+void pairwise_row(const Model& model, const FormFactorSetup& o,
+                  const std::vector<std::vector<Vec3>>& points,
+                  const radiosity::Visibility& visible, size_t i, double* row, int64_t& rays) {
+    const size_t n = model.patches.size();
+    const FormFactorKind kind = o.kind;
+    const int nsamples = o.nsamples;
+    const Patch& pi = model.patches[i];
+    std::vector<Vec3> fine_i; // built on the first near pair of the row
+    for (size_t j = 0; j < n; ++j) {
+        const Patch& pj = model.patches[j];
+        // Coplanar (the same face, or its other side): F = 0.
+        if (pj.face == pi.face || pj.face == model.faces[size_t(pi.face)].twin) continue;
+        // RAD-5: where patches are closer than near_pair_reach patch diameters the
+        // point kernel varies across the patch and the m x m rule is coarse (a
+        // touching pair's reciprocity was 1.7e-2 at 16 points): refine that pair.
+        const double diam = std::sqrt(2.0 * std::max(pi.poly.area, pj.poly.area));
+        const bool near = length(pi.poly.centroid - pj.poly.centroid) < near_pair_reach * diam;
+        if (near) {
+            // analytic: 16x receiver points (the contour is exact at each, and the
+            // far end only aims the visibility ray); raycast: 4x points at both ends
+            // (16x point pairs, so the double sum's cost stays bounded).
+            const int refine =
+                kind == FormFactorKind::analytic ? near_refinement : near_refinement / 4;
+            if (fine_i.empty()) fine_i = radiosity::sample_points(pi.poly, nsamples * refine);
+            const std::vector<Vec3> fine_j =
+                kind == FormFactorKind::analytic
+                    ? points[j]
+                    : radiosity::sample_points(pj.poly, nsamples * refine);
+            row[j] =
+                radiosity::patch_form_factor(pi.poly, fine_i, pj.poly, fine_j, kind, visible, rays);
+            continue;
+        }
+        row[j] = radiosity::patch_form_factor(pi.poly, points[i], pj.poly, points[j], kind, visible,
+                                              rays);
+    }
+}
+
+/// The hemicube inputs: both sides of a surface share its id (the face a point lies on is not
+/// drawn from it, neither side), and a two-sided patch is drawn only from its front.
+void hemicube_inputs(const Model& model, FormFactorResult& out) {
+    const size_t n = model.patches.size();
+    out.all_polys.resize(n);
+    out.all_ids.resize(n);
+    out.all_faces.resize(n);
+    out.two_sided.resize(n);
+    for (size_t j = 0; j < n; ++j) {
+        const Face& f = model.faces[size_t(model.patches[j].face)];
+        out.all_polys[j] = model.patches[j].poly;
+        out.all_ids[j] = int(j);
+        out.all_faces[j] = f.back ? f.twin : model.patches[j].face;
+        out.two_sided[j] = f.twin >= 0 ? 1 : 0;
+    }
+}
+
 /// The "form factors" pass: F for every patch pair by the chosen kind, and every row's
 /// closure by its hemisphere rays (the energy diagnostics).
 FormFactorResult form_factors(const Model& model, const Scene& scene, const EmbreeScene& rt,
                               const radiosity::Visibility& visible, const FormFactorSetup& o) {
     const size_t n = model.patches.size();
-    const FormFactorKind kind = o.kind;
     const bool hemisphere = o.hemisphere, hemicube = o.hemicube;
-    const int nsamples = o.nsamples;
     FormFactorResult out;
     std::vector<std::vector<Vec3>>& points = out.points;
     points.resize(n);
     for (size_t i = 0; i < n; ++i)
-        points[i] = radiosity::sample_points(model.patches[i].poly, nsamples);
+        points[i] = radiosity::sample_points(model.patches[i].poly, o.nsamples);
     out.F.assign(n * n, 0.0);
     out.row_rays.assign(n, 0);
     std::vector<double>& F = out.F;
     std::vector<int64_t>& row_rays = out.row_rays;
-    // Hemicube inputs: both sides of a surface share its id (the face a point lies on is not
-    // drawn from it, neither side), and a two-sided patch is drawn only from its front.
-    std::vector<Polygon>& all_polys = out.all_polys;
-    std::vector<int>& all_ids = out.all_ids;
-    std::vector<int>& all_faces = out.all_faces;
-    std::vector<uint8_t>& two_sided = out.two_sided;
-    all_polys.resize(n);
-    all_ids.resize(n);
-    all_faces.resize(n);
-    two_sided.resize(n);
-    for (size_t j = 0; j < n; ++j) {
-        const Face& f = model.faces[size_t(model.patches[j].face)];
-        all_polys[j] = model.patches[j].poly;
-        all_ids[j] = int(j);
-        all_faces[j] = f.back ? f.twin : model.patches[j].face;
-        two_sided[j] = f.twin >= 0 ? 1 : 0;
-    }
+    hemicube_inputs(model, out);
     out.closure.assign(n, HemisphereCount{});
     std::vector<HemisphereCount>& closure = out.closure;
     std::vector<size_t> light_columns;
@@ -917,42 +954,14 @@ FormFactorResult form_factors(const Model& model, const Scene& scene, const Embr
                 row.assign(n, 0.0);
                 const auto& pts = points[size_t(i)];
                 for (const Vec3& x : pts)
-                    hc->accumulate(x, pi.poly.normal, all_polys, all_ids, all_faces[size_t(i)],
-                                   all_faces, 1.0 / double(pts.size()), row, two_sided);
+                    hc->accumulate(x, pi.poly.normal, out.all_polys, out.all_ids,
+                                   out.all_faces[size_t(i)], out.all_faces,
+                                   1.0 / double(pts.size()), row, out.two_sided);
                 std::copy(row.begin(), row.end(), F.begin() + i * int64_t(n));
                 continue;
             }
-            std::vector<Vec3> fine_i; // built on the first near pair of the row
-            for (size_t j = 0; j < n; ++j) {
-                const Patch& pj = model.patches[j];
-                // Coplanar (the same face, or its other side): F = 0.
-                if (pj.face == pi.face || pj.face == model.faces[size_t(pi.face)].twin) continue;
-                // RAD-5: where patches are closer than near_pair_reach patch diameters the
-                // point kernel varies across the patch and the m x m rule is coarse (a
-                // touching pair's reciprocity was 1.7e-2 at 16 points): refine that pair.
-                const double diam = std::sqrt(2.0 * std::max(pi.poly.area, pj.poly.area));
-                const bool near =
-                    length(pi.poly.centroid - pj.poly.centroid) < near_pair_reach * diam;
-                if (near) {
-                    // analytic: 16x receiver points (the contour is exact at each, and the
-                    // far end only aims the visibility ray); raycast: 4x points at both ends
-                    // (16x point pairs, so the double sum's cost stays bounded).
-                    const int refine =
-                        kind == FormFactorKind::analytic ? near_refinement : near_refinement / 4;
-                    if (fine_i.empty())
-                        fine_i = radiosity::sample_points(pi.poly, nsamples * refine);
-                    const std::vector<Vec3> fine_j =
-                        kind == FormFactorKind::analytic
-                            ? points[j]
-                            : radiosity::sample_points(pj.poly, nsamples * refine);
-                    F[size_t(i) * n + j] = radiosity::patch_form_factor(
-                        pi.poly, fine_i, pj.poly, fine_j, kind, visible, row_rays[size_t(i)]);
-                    continue;
-                }
-                F[size_t(i) * n + j] =
-                    radiosity::patch_form_factor(pi.poly, points[size_t(i)], pj.poly, points[j],
-                                                 kind, visible, row_rays[size_t(i)]);
-            }
+            pairwise_row(model, o, points, visible, size_t(i), F.data() + size_t(i) * n,
+                         row_rays[size_t(i)]);
         }
     });
     return out;
@@ -994,6 +1003,559 @@ SourceLoc knob_loc(const Options& o, const std::string& k, const Scene& scene) {
     auto it = o.values.find(k);
     if (it != o.values.end() && it->second.loc.known()) return it->second.loc;
     return SourceLoc{scene.file.string(), 0, 0};
+}
+
+/// The knobs as render's stages read them (parsed and checked by the declarations in knobs()).
+struct RadiositySettings {
+    bool scene_patch = false; ///< patch_size = "scene": resolved by meshing from the extent
+    double patch_size = 0.0;
+    std::string form_factor; ///< the knob's word (the energy warning names it)
+    FormFactorKind kind = FormFactorKind::raycast;
+    bool hemicube = false, hemisphere = false;
+    int64_t directions = 0, hemicube_res = 0, light_samples = 0;
+    int nsamples = 0;
+    SolverKind solver = SolverKind::gauss_seidel;
+    double tolerance = 0.0, threshold = 0.0;
+    int64_t max_iterations = 0, bounce_cap = 0;
+    bool gouraud = false, subdivide = false, gather = false;
+};
+
+RadiositySettings read_settings(const KnobValues& knob) {
+    RadiositySettings s;
+    s.scene_patch = knob.is_word("patch_size");
+    s.patch_size = s.scene_patch ? 0.0 : knob.real("patch_size");
+    s.form_factor = knob.choice("form_factor");
+    s.kind = s.form_factor == "analytic" ? FormFactorKind::analytic : FormFactorKind::raycast;
+    s.hemicube = s.form_factor == "hemicube";
+    s.hemisphere = s.form_factor == "hemisphere";
+    s.directions = knob.integer("rays");
+    s.hemicube_res = knob.integer("hemicube_res");
+    s.nsamples = int(knob.integer("samples"));
+    const std::string solver = knob.choice("solver");
+    s.solver = solver == "jacobi"      ? SolverKind::jacobi
+               : solver == "southwell" ? SolverKind::southwell
+               : solver == "direct"    ? SolverKind::direct
+                                       : SolverKind::gauss_seidel;
+    s.tolerance = knob.real("tolerance");
+    s.max_iterations = knob.integer("max_iterations");
+    s.gouraud = knob.choice("display") == "gouraud";
+    s.subdivide = knob.choice("subdivide") == "on";
+    s.threshold = knob.real("subdivide_threshold");
+    s.gather = knob.choice("direct") == "gather";
+    s.light_samples = knob.integer("light_samples");
+    s.bounce_cap = knob.is_word("bounces") ? all_bounces : knob.integer("bounces");
+    return s;
+}
+
+/// The form-factor matrix (and the LU copy of the direct solver) for `count` patches.
+double matrix_bytes(const RadiositySettings& s, double count) {
+    return count * count * sizeof(double) * (s.solver == SolverKind::direct ? 2.0 : 1.0);
+}
+
+Diagnostic over_budget(const Options& options, const Scene& scene, const RadiositySettings& s,
+                       double count) {
+    return make_error(knob_loc(options, "patch_size", scene),
+                      fmt::format("patch_size = {} gives {:.0f} patches: the form-factor "
+                                  "matrix {}needs {:.2f} GiB, above the {:.0f} GiB limit; use "
+                                  "a larger patch_size",
+                                  s.patch_size, count,
+                                  s.solver == SolverKind::direct ? "and its LU " : "",
+                                  matrix_bytes(s, count) / double(1u << 30),
+                                  max_matrix_bytes / double(1u << 30)));
+}
+
+/// Every object face and area light as a face (not yet meshed).
+std::vector<Face> scene_faces(const Scene& scene) {
+    std::vector<Face> faces;
+    for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
+        const Object& obj = scene.objects[oi];
+        const Material& mat = scene.materials[size_t(scene.material_index_of(obj))];
+        const Rgb rho = std::get<Lambert>(mat.model).albedo;
+        for (Face f : object_faces(obj)) {
+            f.object = int(oi);
+            f.rho = rho;
+            f.exitance = mat.emission * std::numbers::pi;
+            faces.push_back(std::move(f));
+        }
+    }
+    for (const Light& light : scene.lights)
+        if (const auto* al = std::get_if<AreaLight>(&light.shape)) {
+            Face f =
+                parallelogram_face(al->position - al->u * 0.5 - al->v * 0.5, al->u, al->v, false);
+            f.exitance = al->radiance * std::numbers::pi;
+            faces.push_back(std::move(f));
+        }
+    return faces;
+}
+
+/// The "meshing" pass, front faces: resolves patch_size = "scene" and checks the patch count
+/// against the memory limit before any patch is built (a tiny patch_size must fail fast, not
+/// allocate). `planned` is the patch count so far.
+Expected<Model> mesh_front_faces(const Scene& scene, const Options& options, RadiositySettings& s,
+                                 double& planned) {
+    std::vector<Face> faces = scene_faces(scene);
+    if (s.scene_patch) s.patch_size = scene_extent(faces) / patches_per_extent;
+    if (!(s.patch_size > 0.0)) s.patch_size = 1.0; // no face at all: nothing is meshed
+    planned = 0.0;
+    for (const Face& f : faces)
+        planned += patch_count_of(f, s.patch_size);
+    if (matrix_bytes(s, planned) > max_matrix_bytes) return over_budget(options, scene, s, planned);
+    Model model;
+    model.object_faces.resize(scene.objects.size());
+    for (Face& f : faces) {
+        f.scale = s.subdivide ? 2 : 1;
+        if (f.object >= 0) model.object_faces[size_t(f.object)].push_back(int(model.faces.size()));
+        add_patches(model, std::move(f), s.patch_size);
+    }
+    return model;
+}
+
+/// The "meshing" pass, back sides: those that light reaches directly get patches of their own,
+/// after every front patch (parameter block: two-sided surfaces); then the elements.
+Status mesh_back_sides(Model& model, const Scene& scene, const Options& options,
+                       const EmbreeScene& rt, const radiosity::Visibility& visible,
+                       const RadiositySettings& s, double planned, int64_t& back_test_rays) {
+    const std::vector<int> backs = directly_lit_back_sides(model, scene, rt, s.patch_size,
+                                                           s.nsamples, visible, back_test_rays);
+    for (int fi : backs)
+        planned += patch_count_of(model.faces[size_t(fi)], s.patch_size);
+    if (matrix_bytes(s, planned) > max_matrix_bytes) return over_budget(options, scene, s, planned);
+    for (int fi : backs) {
+        Face b = back_side(model.faces[size_t(fi)]);
+        b.scale = s.subdivide ? 2 : 1;
+        b.twin = fi;
+        model.faces[size_t(fi)].twin = int(model.faces.size());
+        add_patches(model, std::move(b), s.patch_size);
+    }
+    build_elements(model, {});
+    return Ok{};
+}
+
+FormFactorSetup form_factor_setup(const RadiositySettings& s) {
+    FormFactorSetup ffs;
+    ffs.kind = s.kind;
+    ffs.hemisphere = s.hemisphere;
+    ffs.hemicube = s.hemicube;
+    ffs.hemicube_res = int(s.hemicube_res);
+    ffs.nsamples = s.nsamples;
+    ffs.directions = int(s.directions);
+    return ffs;
+}
+
+/// The "first gather (delta lights)" pass: every element's emission E + rho H, H from shadow
+/// rays to the delta lights at its sample points; `elem_rays` counts them per element.
+void first_gather(Model& model, const Scene& scene, const EmbreeScene& rt, int nsamples,
+                  std::vector<int64_t>& elem_rays) {
+    elem_rays.resize(model.elements.size(), 0);
+    parallel_for(int64_t(model.elements.size()), 4, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            Element& el = model.elements[size_t(k)];
+            const Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
+            const Rgb H = direct_irradiance(scene, rt, el.poly, nsamples, elem_rays[size_t(k)]);
+            el.emission = f.exitance + f.rho * H;
+        }
+    });
+}
+
+/// The light patches' exitance (area lights: rho 0, exitance E_l; zero elsewhere), and the
+/// system's area, rho and source S. Light patches reach the other patches through the source D
+/// (parameter block), so in the solve they emit nothing: B'_l = 0.
+std::vector<Rgb> set_up_system(const Model& model, radiosity::System& sys) {
+    const size_t n = model.patches.size();
+    std::vector<int> light_patches;
+    std::vector<Rgb> light_exitance(n, Rgb(0.0));
+    for (size_t i = 0; i < n; ++i) {
+        const Face& f = model.faces[size_t(model.patches[i].face)];
+        if (f.object >= 0) continue;
+        light_patches.push_back(int(i));
+        light_exitance[i] = f.exitance;
+    }
+    std::vector<bool> is_light(n, false);
+    for (int l : light_patches)
+        is_light[size_t(l)] = true;
+    sys.area.resize(n);
+    sys.rho.resize(n);
+    sys.emission.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+        const Patch& p = model.patches[i];
+        sys.area[i] = p.poly.area;
+        sys.rho[i] = model.faces[size_t(p.face)].rho;
+        if (is_light[i]) continue; // emission 0 (see above)
+        Rgb arriving(0.0);         // sum_l F_il E_l
+        for (int l : light_patches)
+            arriving += light_exitance[size_t(l)] * sys.F[i * n + size_t(l)];
+        // S_i = E_i + rho_i (H_i + sum_l F_il E_l); the element's emission holds E_i + rho H_i.
+        sys.emission[i] = model.elements[size_t(p.first_element)].emission + sys.rho[i] * arriving;
+    }
+    return light_exitance;
+}
+
+/// What each patch displays after the solve: R_i = rho_i sum_j F_ij feed_j (+ the Southwell
+/// ambient) with direct = gather, else B' (+ ambient); written into each patch's first element.
+std::vector<Rgb> patch_display(Model& model, const radiosity::System& sys,
+                               const radiosity::SolveResult& sol, const std::vector<Rgb>& feed,
+                               bool gather) {
+    const size_t n = model.patches.size();
+    std::vector<Rgb> indirect(n, Rgb(0.0));
+    if (gather)
+        parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
+            for (int64_t i = b; i < e; ++i)
+                indirect[size_t(i)] = sys.rho[size_t(i)] * row_product(sys, int(i), feed) +
+                                      sol.ambient_display[size_t(i)];
+        });
+    for (size_t i = 0; i < n; ++i)
+        model.elements[size_t(model.patches[i].first_element)].B =
+            gather ? indirect[i] : sol.B[i] + sol.ambient_display[i];
+    return indirect;
+}
+
+/// The patches whose solved radiosity differs from a neighbour's (centroids closer than 1.5
+/// patch diameters) by more than the threshold, relative to the brighter.
+std::vector<bool> patches_to_split(const Model& model, const std::vector<Rgb>& B,
+                                   double threshold) {
+    std::vector<bool> split(model.patches.size(), false);
+    for (const Face& f : model.faces)
+        for (int a = f.first_patch; a < f.first_patch + f.patch_count; ++a)
+            for (int b = a + 1; b < f.first_patch + f.patch_count; ++b) {
+                const Patch& pa = model.patches[size_t(a)];
+                const Patch& pb = model.patches[size_t(b)];
+                // Neighbours: centroids closer than 1.5 patch diameters.
+                const double reach = 1.5 * std::sqrt(2.0 * std::max(pa.poly.area, pb.poly.area));
+                if (length(pa.poly.centroid - pb.poly.centroid) > reach) continue;
+                const Rgb ba = B[size_t(a)], bb = B[size_t(b)];
+                const double step = max_component(vabs(ba - bb));
+                const double level = std::max(max_component(ba), max_component(bb));
+                if (level > 0.0 && step > threshold * level)
+                    split[size_t(a)] = split[size_t(b)] = true;
+            }
+    return split;
+}
+
+/// What the solve hands the subdivision pass.
+struct SolvedPatches {
+    const radiosity::SolveResult& sol;
+    const std::vector<Rgb>& feed;           ///< B' the indirect term gathers from
+    const std::vector<Rgb>& indirect;       ///< R per patch (direct = gather)
+    const std::vector<Rgb>& light_exitance; ///< E_l on light patches
+    const FormFactorResult& ffr;            ///< sample points and hemicube inputs
+};
+
+/// One subdivided element's radiosity: it gathers from every solved patch,
+/// B_e = E_e + rho sum_j F_ej B_j (direct = gather: only the indirect part R).
+Rgb element_radiosity(const Model& model, const Element& el, const SolvedPatches& in,
+                      const radiosity::Visibility& visible, const RadiositySettings& s,
+                      int64_t& rays) {
+    const size_t n = model.patches.size();
+    const Patch& own = model.patches[size_t(el.patch)];
+    const std::vector<int>& all_faces = in.ffr.all_faces;
+    const std::vector<Vec3> pts = radiosity::sample_points(el.poly, s.nsamples);
+    // gathered = sum_j F_ej feed_j (light patches have feed 0), lit = sum_l F_el E_l.
+    Rgb gathered(0.0), lit(0.0);
+    if (s.hemicube) {
+        radiosity::Hemicube hc{int(s.hemicube_res)};
+        std::vector<double> row(n, 0.0);
+        for (const Vec3& x : pts)
+            hc.accumulate(x, el.poly.normal, in.ffr.all_polys, in.ffr.all_ids,
+                          all_faces[size_t(el.patch)], all_faces, 1.0 / double(pts.size()), row,
+                          in.ffr.two_sided);
+        for (size_t j = 0; j < n; ++j) {
+            gathered += in.feed[j] * row[j];
+            lit += in.light_exitance[j] * row[j];
+        }
+    } else {
+        for (size_t j = 0; j < n; ++j) {
+            if (all_faces[j] == all_faces[size_t(el.patch)]) continue; // coplanar
+            const double f = radiosity::patch_form_factor(el.poly, pts, model.patches[j].poly,
+                                                          in.ffr.points[j], s.kind, visible, rays);
+            gathered += in.feed[j] * f;
+            lit += in.light_exitance[j] * f;
+        }
+    }
+    const Face& face = model.faces[size_t(own.face)];
+    const Rgb R = face.rho * gathered + in.sol.ambient_display[size_t(el.patch)];
+    return s.gather ? R : el.emission + face.rho * lit + R;
+}
+
+/// The "subdivision pass" (subdivide = on): patches at high radiosity gradients split into 4
+/// elements, each gathering from every solved patch. Returns the number of split patches;
+/// `ff_rays` and `elem_rays` count the rays cast.
+int64_t subdivision_pass(Model& model, const Scene& scene, const EmbreeScene& rt,
+                         const radiosity::Visibility& visible, const RadiositySettings& s,
+                         const SolvedPatches& in, std::vector<int64_t>& elem_rays,
+                         int64_t& ff_rays) {
+    const std::vector<bool> split = patches_to_split(model, in.sol.B, s.threshold);
+    int64_t split_count = 0;
+    for (bool b : split)
+        split_count += b ? 1 : 0;
+    build_elements(model, split);
+    elem_rays.assign(model.elements.size(), 0);
+    first_gather(model, scene, rt, s.nsamples, elem_rays);
+    std::vector<int64_t> sub_rays(model.elements.size(), 0);
+    parallel_for(int64_t(model.elements.size()), 4, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) {
+            Element& el = model.elements[size_t(k)];
+            const size_t p = size_t(el.patch);
+            if (model.patches[p].element_count == 1) {
+                el.B = s.gather ? in.indirect[p] : in.sol.B[p] + in.sol.ambient_display[p];
+                continue;
+            }
+            el.B = element_radiosity(model, el, in, visible, s, sub_rays[size_t(k)]);
+        }
+    });
+    for (int64_t r : sub_rays)
+        ff_rays += r;
+    return split_count;
+}
+
+/// Mesh triangles are faces of their own, so two coplanar triangles of one quad (the Cornell
+/// box's blocks and walls) would each average only their own elements at the shared edge and
+/// show a seam along the diagonal: lattice vertices at the same position (to
+/// vertex_merge_quantum) on coplanar triangles (same unit normal to normal_merge_quantum) of
+/// the same object pool their sums. Creases (different normals) are kept apart.
+void pool_coplanar_vertices(Model& model) {
+    using Key = std::array<int64_t, 7>;
+    std::map<Key, std::pair<Rgb, double>> pooled;
+    std::vector<std::pair<size_t, Key>> members; // (face * 2^32 + vertex, key)
+    for (size_t fi = 0; fi < model.faces.size(); ++fi) {
+        const Face& f = model.faces[fi];
+        if (!f.triangle || f.object < 0 || f.patch_count == 0) continue;
+        const int ru = f.lattice_u(), rv = f.lattice_v();
+        for (int j = 0; j <= rv; ++j)
+            for (int i = 0; i + j <= ru; ++i) {
+                const size_t v = size_t(f.vertex_index(i, j));
+                if (!(f.vertex_area[v] > 0.0)) continue;
+                const Vec3 p = f.o + f.a * (double(i) / ru) + f.b * (double(j) / rv);
+                const Key key{f.object,
+                              std::llround(p.x / vertex_merge_quantum),
+                              std::llround(p.y / vertex_merge_quantum),
+                              std::llround(p.z / vertex_merge_quantum),
+                              std::llround(f.normal.x / normal_merge_quantum),
+                              std::llround(f.normal.y / normal_merge_quantum),
+                              std::llround(f.normal.z / normal_merge_quantum)};
+                auto& [sum, area] = pooled[key];
+                sum += f.vertex_sum[v];
+                area += f.vertex_area[v];
+                members.push_back({(fi << 32) | v, key});
+            }
+    }
+    for (const auto& [id, key] : members) {
+        Face& f = model.faces[id >> 32];
+        const size_t v = id & 0xffffffffu;
+        f.vertex_sum[v] = pooled[key].first;
+        f.vertex_area[v] = pooled[key].second;
+    }
+}
+
+/// The vertex radiosities of every face (the Gouraud display's input): the area-weighted
+/// average of the elements around each lattice vertex.
+void vertex_radiosities(Model& model) {
+    for (const Element& el : model.elements) {
+        Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
+        for (int k = 0; k < el.corners; ++k) {
+            f.vertex_sum[size_t(el.corner[size_t(k)])] += el.B * el.poly.area;
+            f.vertex_area[size_t(el.corner[size_t(k)])] += el.poly.area;
+        }
+    }
+    pool_coplanar_vertices(model);
+    for (Face& f : model.faces)
+        for (size_t v = 0; v < f.vertex_sum.size(); ++v)
+            if (f.vertex_area[v] > 0.0) f.vertex_sum[v] = f.vertex_sum[v] / f.vertex_area[v];
+}
+
+/// The radiance a camera ray sees at a hit: the displayed radiosity / pi, plus with
+/// direct = gather the emission and the direct term of every light.
+struct DisplayShader {
+    const Model& model;
+    const Scene& scene;
+    const EmbreeScene& rt;
+    const RadiositySettings& s;
+    StrataGrid area_grid;
+    std::vector<const MaterialModel*> object_model;
+
+    DisplayShader(const Model& m, const Scene& sc, const EmbreeScene& r,
+                  const RadiositySettings& st)
+        : model(m), scene(sc), rt(r), s(st), area_grid(strata_grid(int(st.light_samples))),
+          object_model(sc.objects.size()) {
+        for (size_t oi = 0; oi < scene.objects.size(); ++oi)
+            object_model[oi] =
+                &scene.materials[size_t(scene.material_index_of(scene.objects[oi]))].model;
+    }
+
+    Rgb operator()(const RtHit& h, const SurfaceHit& sh, const Vec3& d, Rng& rng,
+                   int64_t& shadow) const {
+        double bs = 0, bt = 0;
+        const int best = hit_face(model, scene, h, sh.p, bs, bt);
+        if (best < 0) return Rgb(0.0);
+        const Face& front = model.faces[size_t(best)];
+        if (front.patch_count == 0) return Rgb(0.0);
+        // Two-sided surfaces (parameter block): a back hit shows the back side's patches (a and
+        // b swapped, so are s and t), none when light never reaches that side directly, and
+        // its direct term uses the normals turned toward the viewer, as raytrace does.
+        const bool back = dot(d, front.normal) >= 0.0;
+        SurfaceHit seen = sh;
+        if (back) {
+            std::swap(bs, bt);
+            seen.ng = -sh.ng;
+            seen.ns = -sh.ns;
+        }
+        const Face* f = !back             ? &front
+                        : front.twin >= 0 ? &model.faces[size_t(front.twin)]
+                                          : nullptr;
+        Rgb B(0.0);
+        if (f) {
+            const std::optional<Rgb> b = displayed_radiosity(model, *f, bs, bt, s.gouraud);
+            if (!b) return Rgb(0.0);
+            B = *b;
+        }
+        Rgb L = B / std::numbers::pi;
+        if (s.gather) { // E/pi + direct + R/pi (parameter block); emission is front-only
+            if (!back) L += front.exitance / std::numbers::pi;
+            L += direct_radiance(scene, rt, *object_model[size_t(h.object)], seen, -d, area_grid,
+                                 rng, shadow);
+        }
+        return L;
+    }
+};
+
+/// The display pass's counters.
+struct DisplayCounts {
+    int64_t nan_samples = 0, camera_rays = 0, shadow_rays = 0;
+};
+
+/// The "display" pass (and "direct light at display"): camera rays, each pixel the mean of its
+/// stratified samples, never clamped.
+DisplayCounts display(const Model& model, const Scene& scene, const EmbreeScene& rt,
+                      const RadiositySettings& s, Image& image) {
+    const rt::CameraSetup cam(scene);
+    const int W = scene.image.width, H = scene.image.height, N = std::max(1, scene.image.samples);
+    const StrataGrid pixel_grid = strata_grid(N);
+    image = Image(W, H, 3);
+    std::atomic<int64_t> nan_count{0}, camera_rays{0}, display_shadow_rays{0};
+    const DisplayShader radiance_at(model, scene, rt, s);
+    parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
+        int64_t nans = 0, rays = 0, shadow = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                Rgb sum(0.0);
+                for (int k = 0; k < N; ++k) {
+                    double sx = 0.5, sy = 0.5;
+                    // The raytrace stream: pixel jitter first, then the area-light jitter.
+                    Rng rng = Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k));
+                    if (N > 1) {
+                        sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
+                        sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
+                    }
+                    const rt::Ray ray = cam.ray(x + sx, y + sy);
+                    ++rays;
+                    const RtHit h = rt.intersect(ray.embree(), true);
+                    Rgb L = scene.world.background;
+                    if (h.object >= 0)
+                        L = radiance_at(h, rt.surface(ray.o, ray.d, h), ray.d, rng, shadow);
+                    if (!is_finite(L)) ++nans;
+                    sum += L; // never clamped
+                }
+                image.set_rgb(x, y, Vec3f(sum / double(N)));
+            }
+        nan_count += nans;
+        camera_rays += rays;
+        display_shadow_rays += shadow;
+    });
+    return {nan_count.load(), camera_rays.load(), display_shadow_rays.load()};
+}
+
+/// Row sums and reciprocity of F (parameter block: counters).
+struct MatrixChecks {
+    double row_min = std::numeric_limits<double>::infinity(), row_max = 0.0, reciprocity = 0.0;
+};
+
+MatrixChecks matrix_checks(const radiosity::System& sys) {
+    const size_t n = size_t(sys.n);
+    MatrixChecks c;
+    double max_area = 0.0;
+    for (double a : sys.area)
+        max_area = std::max(max_area, a);
+    for (size_t i = 0; i < n; ++i) {
+        double sum = 0.0;
+        for (size_t j = 0; j < n; ++j) {
+            sum += sys.F[i * n + j];
+            if (j <= i) continue;
+            const double tij = sys.area[i] * sys.F[i * n + j], tji = sys.area[j] * sys.F[j * n + i];
+            const double big = std::max(tij, tji);
+            if (big >= reciprocity_floor * max_area)
+                c.reciprocity = std::max(c.reciprocity, std::abs(tij - tji) / big);
+        }
+        c.row_min = std::min(c.row_min, sum);
+        c.row_max = std::max(c.row_max, sum);
+    }
+    return c;
+}
+
+/// What the stages measured, for the counters.
+struct RenderTally {
+    double ff_seconds = 0.0, solve_seconds = 0.0;
+    int64_t ff_rays = 0, closure_rays = 0, shadow_rays = 0, split_count = 0, back_test_rays = 0;
+    DisplayCounts display;
+};
+
+/// The counters of a render (parameter block) and the energy warning.
+void write_counters(RenderResult& res, const Model& model, const radiosity::System& sys,
+                    const radiosity::SolveResult& sol, const FormFactorResult& ffr,
+                    const RenderTally& t, const RadiositySettings& s, const EmbreeScene& rt) {
+    const size_t n = size_t(sys.n);
+    const MatrixChecks m = matrix_checks(sys);
+    const int64_t bounce_cap = s.bounce_cap;
+    const double radius = radiosity::spectral_radius_power(sys, 30);
+    const EnergyBalance balance = energy_balance(model, sys, ffr.closure, radius, bounce_cap);
+    if (auto w = energy_warning(balance, s.form_factor, radius)) res.warnings.push_back(*w);
+    res.counters["energy_deficit_mean"] = balance.mean;
+    res.counters["energy_deficit_max"] = balance.max_abs;
+    res.counters["energy_deficit_sigma"] = balance.sigma;
+    res.counters["escaped_fraction"] = balance.escaped;
+    res.counters["predicted_energy_error"] = balance.predicted;
+    res.counters["rays_closure"] = double(t.closure_rays);
+    res.counters["patches"] = double(n);
+    res.counters["elements"] = double(model.elements.size());
+    res.counters["elements_subdivided"] = double(t.split_count);
+    res.counters["form_factor_seconds"] = t.ff_seconds;
+    res.counters["solve_seconds"] = t.solve_seconds;
+    res.counters["rays_form_factor"] = double(t.ff_rays);
+    res.counters["rays_shadow"] = double(t.shadow_rays);
+    res.counters["rays_camera"] = double(t.display.camera_rays);
+    res.counters["rays_shadow_display"] = double(t.display.shadow_rays);
+    res.counters["solver_iterations"] = double(sol.iterations);
+    res.counters["final_residual"] = sol.residual;
+    if (bounce_cap == all_bounces) { // k bounces: truncated on purpose, no solver bound
+        res.counters["error_bound"] = sol.error_bound;      // solver.h: residual / (1 - q)
+        res.counters["stop_contraction"] = sol.contraction; // q of that bound
+    }
+    res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
+    res.counters["bounces"] = double(bounce_cap);                      // -1: "all"
+    res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
+    res.counters["spectral_radius_estimate"] = radius;
+    res.counters["convergence_rate"] = sol.rate;
+    res.counters["row_sum_min"] = n ? m.row_min : 0.0;
+    res.counters["row_sum_max"] = m.row_max;
+    res.counters["reciprocity_error"] = m.reciprocity;
+    res.counters["matrix_bytes"] = double(n * n * sizeof(double));
+    res.counters["nan_samples"] = double(t.display.nan_samples);
+    res.counters["triangles"] = double(rt.triangle_count());
+    int64_t back_patches = 0;
+    for (const Face& f : model.faces)
+        back_patches += f.back ? f.patch_count : 0;
+    res.counters["back_patches"] = double(back_patches);
+    res.counters["rays_back_side"] = double(t.back_test_rays);
+}
+
+/// Every knob as declared and given, then the values resolved by the stages.
+void write_settings(RenderResult& res, const KnobValues& knob, const RadiositySettings& s) {
+    echo_knobs(knob, res.settings);
+    res.settings["patch_size"] = fmt::format("{}", s.patch_size);
+    res.settings["hemicube_res"] =
+        fmt::format("{}{}", s.hemicube_res, s.hemicube ? "" : " (unused)");
+    res.settings["samples"] = fmt::format("{}", s.nsamples);
+    res.settings["light_samples"] =
+        fmt::format("{}{}", s.light_samples, s.gather ? "" : " (unused: direct = patches)");
+    res.settings["threads"] = fmt::format("{}", thread_count());
 }
 
 } // namespace
@@ -1119,89 +1681,16 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
     const Expected<KnobValues> knob = knob_values(*this, options);
     if (!knob) return knob.error();
-    // Parsed and checked by the declarations in knobs(); optionals keep the names the stages read.
-    const bool scene_patch = knob->is_word("patch_size");
-    std::optional<double> patch_size = scene_patch ? 0.0 : knob->real("patch_size");
-    const std::optional<std::string> ff = knob->choice("form_factor");
-    const std::optional<int64_t> directions = knob->integer("rays");
-    const std::optional<int64_t> hemicube_res = knob->integer("hemicube_res");
-    const std::optional<int64_t> samples = knob->integer("samples");
-    const std::optional<std::string> solver = knob->choice("solver");
-    const std::optional<double> tolerance = knob->real("tolerance");
-    const std::optional<int64_t> max_it = knob->integer("max_iterations");
-    const std::optional<std::string> display = knob->choice("display");
-    const std::optional<std::string> subdivide = knob->choice("subdivide");
-    const std::optional<double> threshold = knob->real("subdivide_threshold");
-    const std::optional<std::string> direct = knob->choice("direct");
-    const std::optional<int64_t> light_samples = knob->integer("light_samples");
-    const std::optional<int64_t> bounces =
-        knob->is_word("bounces") ? all_bounces : knob->integer("bounces");
+    RadiositySettings s = read_settings(*knob);
     if (scene.image.width < 1 || scene.image.height < 1)
         return make_error(scene.camera.loc, "image size must be at least 1 x 1");
-    const FormFactorKind kind =
-        *ff == "analytic" ? FormFactorKind::analytic : FormFactorKind::raycast;
-    const bool hemicube = *ff == "hemicube";
-    const bool hemisphere = *ff == "hemisphere";
-    const SolverKind skind = *solver == "jacobi"      ? SolverKind::jacobi
-                             : *solver == "southwell" ? SolverKind::southwell
-                             : *solver == "direct"    ? SolverKind::direct
-                                                      : SolverKind::gauss_seidel;
-    const bool sub = *subdivide == "on";
-    const int nsamples = int(*samples);
-    const bool gather = *direct == "gather";
-    const int64_t bounce_cap = *bounces;
+    RenderTally tally;
 
-    // ---- meshing ----------------------------------------------------------------------
-    // Faces first; their patch count is checked against the memory limit before any patch
-    // is built (a tiny patch_size must fail fast, not allocate).
-    std::vector<Face> faces;
-    std::vector<int> face_object;
-    for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
-        const Object& obj = scene.objects[oi];
-        const Material& mat = scene.materials[size_t(scene.material_index_of(obj))];
-        const Rgb rho = std::get<Lambert>(mat.model).albedo;
-        for (Face f : object_faces(obj)) {
-            f.object = int(oi);
-            f.rho = rho;
-            f.exitance = mat.emission * std::numbers::pi;
-            faces.push_back(std::move(f));
-        }
-    }
-    for (const Light& light : scene.lights)
-        if (const auto* al = std::get_if<AreaLight>(&light.shape)) {
-            Face f =
-                parallelogram_face(al->position - al->u * 0.5 - al->v * 0.5, al->u, al->v, false);
-            f.exitance = al->radiance * std::numbers::pi;
-            faces.push_back(std::move(f));
-        }
-    if (scene_patch) patch_size = scene_extent(faces) / patches_per_extent;
-    if (!(*patch_size > 0.0)) patch_size = 1.0; // no face at all: nothing is meshed
+    // The stages are those of passes(), in its order.
     double planned = 0.0;
-    for (const Face& f : faces)
-        planned += patch_count_of(f, *patch_size);
-    // The form-factor matrix (and the LU copy of the direct solver) for `count` patches.
-    auto matrix_bytes = [&](double count) {
-        return count * count * sizeof(double) * (skind == SolverKind::direct ? 2.0 : 1.0);
-    };
-    auto over_budget = [&](double count) {
-        return make_error(knob_loc(options, "patch_size", scene),
-                          fmt::format("patch_size = {} gives {:.0f} patches: the form-factor "
-                                      "matrix {}needs {:.2f} GiB, above the {:.0f} GiB limit; use "
-                                      "a larger patch_size",
-                                      *patch_size, count,
-                                      skind == SolverKind::direct ? "and its LU " : "",
-                                      matrix_bytes(count) / double(1u << 30),
-                                      max_matrix_bytes / double(1u << 30)));
-    };
-    if (matrix_bytes(planned) > max_matrix_bytes) return over_budget(planned);
-    Model model;
-    model.object_faces.resize(scene.objects.size());
-    for (Face& f : faces) {
-        f.scale = sub ? 2 : 1;
-        if (f.object >= 0) model.object_faces[size_t(f.object)].push_back(int(model.faces.size()));
-        add_patches(model, std::move(f), *patch_size);
-    }
-
+    Expected<Model> meshed = mesh_front_faces(scene, options, s, planned);
+    if (!meshed) return meshed.error();
+    Model& model = *meshed;
     auto rt_scene = EmbreeScene::build(scene);
     if (!rt_scene) return rt_scene.error();
     const EmbreeScene& rt = **rt_scene;
@@ -1210,388 +1699,56 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
                                                     const Vec3& ny) {
         return vis_fn(x, nx, y, ny);
     };
+    if (Status ok =
+            mesh_back_sides(model, scene, options, rt, visible, s, planned, tally.back_test_rays);
+        !ok)
+        return ok.error();
 
-    // Back sides that light reaches directly get patches of their own, after every front
-    // patch (parameter block: two-sided surfaces).
-    int64_t back_test_rays = 0;
-    const std::vector<int> backs =
-        directly_lit_back_sides(model, scene, rt, *patch_size, nsamples, visible, back_test_rays);
-    for (int fi : backs)
-        planned += patch_count_of(model.faces[size_t(fi)], *patch_size);
-    if (matrix_bytes(planned) > max_matrix_bytes) return over_budget(planned);
-    for (int fi : backs) {
-        Face b = back_side(model.faces[size_t(fi)]);
-        b.scale = sub ? 2 : 1;
-        b.twin = fi;
-        model.faces[size_t(fi)].twin = int(model.faces.size());
-        add_patches(model, std::move(b), *patch_size);
-    }
-    const size_t n = model.patches.size();
-    build_elements(model, {});
-
-    // ---- form factors -----------------------------------------------------------------
     const Stopwatch ff_clock;
-    FormFactorSetup ffs;
-    ffs.kind = kind;
-    ffs.hemisphere = hemisphere;
-    ffs.hemicube = hemicube;
-    ffs.hemicube_res = int(*hemicube_res);
-    ffs.nsamples = nsamples;
-    ffs.directions = int(*directions);
-    FormFactorResult ffr = form_factors(model, scene, rt, visible, ffs);
-    const std::vector<std::vector<Vec3>>& points = ffr.points;
-    const std::vector<int64_t>& row_rays = ffr.row_rays;
-    const std::vector<HemisphereCount>& closure = ffr.closure;
-    const std::vector<Polygon>& all_polys = ffr.all_polys;
-    const std::vector<int>& all_ids = ffr.all_ids;
-    const std::vector<int>& all_faces = ffr.all_faces;
-    const std::vector<uint8_t>& two_sided = ffr.two_sided;
+    FormFactorResult ffr = form_factors(model, scene, rt, visible, form_factor_setup(s));
     radiosity::System sys;
-    sys.n = int(n);
+    sys.n = int(model.patches.size());
     sys.F = std::move(ffr.F);
-    const double ff_seconds = ff_clock.wall_seconds();
-    int64_t ff_rays = 0, closure_rays = 0;
-    for (int64_t r : row_rays)
-        ff_rays += r;
-    if (!hemisphere)
-        for (const HemisphereCount& c : closure)
-            closure_rays += c.rays;
+    tally.ff_seconds = ff_clock.wall_seconds();
+    for (int64_t r : ffr.row_rays)
+        tally.ff_rays += r;
+    if (!s.hemisphere)
+        for (const HemisphereCount& c : ffr.closure)
+            tally.closure_rays += c.rays;
 
-    // ---- first gather of delta lights, emission -----------------------------------------
-    std::vector<int64_t> elem_rays(model.elements.size(), 0);
-    auto gather_direct = [&](size_t first, size_t last) {
-        elem_rays.resize(model.elements.size(), 0);
-        parallel_for(int64_t(last - first), 4, [&](int64_t b, int64_t e) {
-            for (int64_t k = b; k < e; ++k) {
-                Element& el = model.elements[first + size_t(k)];
-                const Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
-                const Rgb H =
-                    direct_irradiance(scene, rt, el.poly, nsamples, elem_rays[first + size_t(k)]);
-                el.emission = f.exitance + f.rho * H;
-            }
-        });
-    };
-    gather_direct(0, model.elements.size());
-    // Light patches (area lights: rho 0, exitance E_l) and their exitance. Their light
-    // reaches the other patches through the source D (parameter block), so in the solve they
-    // emit nothing: B'_l = 0.
-    std::vector<int> light_patches;
-    std::vector<Rgb> light_exitance(n, Rgb(0.0));
-    for (size_t i = 0; i < n; ++i) {
-        const Face& f = model.faces[size_t(model.patches[i].face)];
-        if (f.object >= 0) continue;
-        light_patches.push_back(int(i));
-        light_exitance[i] = f.exitance;
-    }
-    std::vector<bool> is_light(n, false);
-    for (int l : light_patches)
-        is_light[size_t(l)] = true;
-    sys.area.resize(n);
-    sys.rho.resize(n);
-    sys.emission.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-        const Patch& p = model.patches[i];
-        sys.area[i] = p.poly.area;
-        sys.rho[i] = model.faces[size_t(p.face)].rho;
-        if (is_light[i]) continue; // emission 0 (see above)
-        Rgb arriving(0.0);         // sum_l F_il E_l
-        for (int l : light_patches)
-            arriving += light_exitance[size_t(l)] * sys.F[i * n + size_t(l)];
-        // S_i = E_i + rho_i (H_i + sum_l F_il E_l); the element's emission holds E_i + rho H_i.
-        sys.emission[i] = model.elements[size_t(p.first_element)].emission + sys.rho[i] * arriving;
-    }
+    std::vector<int64_t> elem_rays;
+    first_gather(model, scene, rt, s.nsamples, elem_rays);
+    const std::vector<Rgb> light_exitance = set_up_system(model, sys);
 
-    // ---- solve --------------------------------------------------------------------------
     const Stopwatch solve_clock;
     radiosity::SolveOptions so;
-    so.kind = skind;
-    so.tolerance = *tolerance;
-    so.max_iterations = *max_it;
+    so.kind = s.solver;
+    so.tolerance = s.tolerance;
+    so.max_iterations = s.max_iterations;
     std::vector<Rgb> feed;
-    radiosity::SolveResult sol = solve_pass(sys, so, bounce_cap, feed);
+    radiosity::SolveResult sol = solve_pass(sys, so, s.bounce_cap, feed);
     if (sol.status != radiosity::SolveStatus::converged)
         return make_error(knob_loc(options, "solver", scene),
                           fmt::format("radiosity solver {} did not converge ({}): {}",
-                                      radiosity::solver_name(skind),
+                                      radiosity::solver_name(s.solver),
                                       radiosity::status_name(sol.status), sol.message));
-    const double solve_seconds = solve_clock.wall_seconds();
+    tally.solve_seconds = solve_clock.wall_seconds();
+    const std::vector<Rgb> indirect = patch_display(model, sys, sol, feed, s.gather);
 
-    // R_i = rho_i sum_j F_ij feed_j (+ the Southwell ambient): what gather displays.
-    std::vector<Rgb> indirect(n, Rgb(0.0));
-    if (gather)
-        parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
-            for (int64_t i = b; i < e; ++i)
-                indirect[size_t(i)] = sys.rho[size_t(i)] * row_product(sys, int(i), feed) +
-                                      sol.ambient_display[size_t(i)];
-        });
-    for (size_t i = 0; i < n; ++i)
-        model.elements[size_t(model.patches[i].first_element)].B =
-            gather ? indirect[i] : sol.B[i] + sol.ambient_display[i];
+    if (s.subdivide)
+        tally.split_count = subdivision_pass(
+            model, scene, rt, visible, s, SolvedPatches{sol, feed, indirect, light_exitance, ffr},
+            elem_rays, tally.ff_rays);
 
-    // ---- optional subdivision pass ------------------------------------------------------
-    int64_t split_count = 0;
-    if (sub) {
-        std::vector<bool> split(n, false);
-        for (const Face& f : model.faces)
-            for (int a = f.first_patch; a < f.first_patch + f.patch_count; ++a)
-                for (int b = a + 1; b < f.first_patch + f.patch_count; ++b) {
-                    const Patch& pa = model.patches[size_t(a)];
-                    const Patch& pb = model.patches[size_t(b)];
-                    // Neighbours: centroids closer than 1.5 patch diameters.
-                    const double reach =
-                        1.5 * std::sqrt(2.0 * std::max(pa.poly.area, pb.poly.area));
-                    if (length(pa.poly.centroid - pb.poly.centroid) > reach) continue;
-                    const Rgb ba = sol.B[size_t(a)], bb = sol.B[size_t(b)];
-                    const double step = max_component(vabs(ba - bb));
-                    const double level = std::max(max_component(ba), max_component(bb));
-                    if (level > 0.0 && step > *threshold * level)
-                        split[size_t(a)] = split[size_t(b)] = true;
-                }
-        for (bool s : split)
-            split_count += s ? 1 : 0;
-        build_elements(model, split);
-        elem_rays.assign(model.elements.size(), 0);
-        gather_direct(0, model.elements.size());
-        // Each element gathers from every solved patch: B_e = E_e + rho sum_j F_ej B_j.
-        std::vector<int64_t> sub_rays(model.elements.size(), 0);
-        parallel_for(int64_t(model.elements.size()), 4, [&](int64_t b, int64_t e) {
-            for (int64_t k = b; k < e; ++k) {
-                Element& el = model.elements[size_t(k)];
-                const Patch& own = model.patches[size_t(el.patch)];
-                if (own.element_count == 1) {
-                    el.B = gather ? indirect[size_t(el.patch)]
-                                  : sol.B[size_t(el.patch)] + sol.ambient_display[size_t(el.patch)];
-                    continue;
-                }
-                const std::vector<Vec3> pts = radiosity::sample_points(el.poly, nsamples);
-                // gathered = sum_j F_ej feed_j (light patches have feed 0), lit = sum_l F_el E_l.
-                Rgb gathered(0.0), lit(0.0);
-                if (hemicube) {
-                    radiosity::Hemicube hc{int(*hemicube_res)};
-                    std::vector<double> row(n, 0.0);
-                    for (const Vec3& x : pts)
-                        hc.accumulate(x, el.poly.normal, all_polys, all_ids,
-                                      all_faces[size_t(el.patch)], all_faces,
-                                      1.0 / double(pts.size()), row, two_sided);
-                    for (size_t j = 0; j < n; ++j) {
-                        gathered += feed[j] * row[j];
-                        lit += light_exitance[j] * row[j];
-                    }
-                } else {
-                    for (size_t j = 0; j < n; ++j) {
-                        if (all_faces[j] == all_faces[size_t(el.patch)]) continue; // coplanar
-                        const double f = radiosity::patch_form_factor(
-                            el.poly, pts, model.patches[j].poly, points[j], kind, visible,
-                            sub_rays[size_t(k)]);
-                        gathered += feed[j] * f;
-                        lit += light_exitance[j] * f;
-                    }
-                }
-                const Face& face = model.faces[size_t(own.face)];
-                const Rgb R = face.rho * gathered + sol.ambient_display[size_t(el.patch)];
-                el.B = gather ? R : el.emission + face.rho * lit + R;
-            }
-        });
-        for (int64_t r : sub_rays)
-            ff_rays += r;
-    }
-
-    // ---- vertex radiosities --------------------------------------------------------------
-    for (const Element& el : model.elements) {
-        Face& f = model.faces[size_t(model.patches[size_t(el.patch)].face)];
-        for (int k = 0; k < el.corners; ++k) {
-            f.vertex_sum[size_t(el.corner[size_t(k)])] += el.B * el.poly.area;
-            f.vertex_area[size_t(el.corner[size_t(k)])] += el.poly.area;
-        }
-    }
-    // Mesh triangles are faces of their own, so two coplanar triangles of one quad (the
-    // Cornell box's blocks and walls) would each average only their own elements at the
-    // shared edge and show a seam along the diagonal: lattice vertices at the same position
-    // (to vertex_merge_quantum) on coplanar triangles (same unit normal to normal_merge_quantum)
-    // of the same object pool their sums. Creases (different normals) are kept apart.
-    {
-        using Key = std::array<int64_t, 7>;
-        std::map<Key, std::pair<Rgb, double>> pooled;
-        std::vector<std::pair<size_t, Key>> members; // (face * 2^32 + vertex, key)
-        for (size_t fi = 0; fi < model.faces.size(); ++fi) {
-            const Face& f = model.faces[fi];
-            if (!f.triangle || f.object < 0 || f.patch_count == 0) continue;
-            const int ru = f.lattice_u(), rv = f.lattice_v();
-            for (int j = 0; j <= rv; ++j)
-                for (int i = 0; i + j <= ru; ++i) {
-                    const size_t v = size_t(f.vertex_index(i, j));
-                    if (!(f.vertex_area[v] > 0.0)) continue;
-                    const Vec3 p = f.o + f.a * (double(i) / ru) + f.b * (double(j) / rv);
-                    const Key key{f.object,
-                                  std::llround(p.x / vertex_merge_quantum),
-                                  std::llround(p.y / vertex_merge_quantum),
-                                  std::llround(p.z / vertex_merge_quantum),
-                                  std::llround(f.normal.x / normal_merge_quantum),
-                                  std::llround(f.normal.y / normal_merge_quantum),
-                                  std::llround(f.normal.z / normal_merge_quantum)};
-                    auto& [sum, area] = pooled[key];
-                    sum += f.vertex_sum[v];
-                    area += f.vertex_area[v];
-                    members.push_back({(fi << 32) | v, key});
-                }
-        }
-        for (const auto& [id, key] : members) {
-            Face& f = model.faces[id >> 32];
-            const size_t v = id & 0xffffffffu;
-            f.vertex_sum[v] = pooled[key].first;
-            f.vertex_area[v] = pooled[key].second;
-        }
-    }
-    for (Face& f : model.faces)
-        for (size_t v = 0; v < f.vertex_sum.size(); ++v)
-            if (f.vertex_area[v] > 0.0) f.vertex_sum[v] = f.vertex_sum[v] / f.vertex_area[v];
-    const bool gouraud = *display == "gouraud";
-
-    // ---- display by camera rays -------------------------------------------------------------
-    const rt::CameraSetup cam(scene);
-    const int W = scene.image.width, H = scene.image.height, N = std::max(1, scene.image.samples);
-    const StrataGrid pixel_grid = strata_grid(N);
+    vertex_radiosities(model);
     RenderResult res;
-    res.image = Image(W, H, 3);
-    std::atomic<int64_t> nan_count{0}, camera_rays{0}, display_shadow_rays{0};
-    const StrataGrid area_grid = strata_grid(int(*light_samples));
-    std::vector<const MaterialModel*> object_model(scene.objects.size());
-    for (size_t oi = 0; oi < scene.objects.size(); ++oi)
-        object_model[oi] =
-            &scene.materials[size_t(scene.material_index_of(scene.objects[oi]))].model;
-    auto radiance_at = [&](const RtHit& h, const SurfaceHit& s, const Vec3& d, Rng& rng,
-                           int64_t& shadow) -> Rgb {
-        double bs = 0, bt = 0;
-        const int best = hit_face(model, scene, h, s.p, bs, bt);
-        if (best < 0) return Rgb(0.0);
-        const Face& front = model.faces[size_t(best)];
-        if (front.patch_count == 0) return Rgb(0.0);
-        // Two-sided surfaces (parameter block): a back hit shows the back side's patches (a and
-        // b swapped, so are s and t), none when light never reaches that side directly, and
-        // its direct term uses the normals turned toward the viewer, as raytrace does.
-        const bool back = dot(d, front.normal) >= 0.0;
-        SurfaceHit seen = s;
-        if (back) {
-            std::swap(bs, bt);
-            seen.ng = -s.ng;
-            seen.ns = -s.ns;
-        }
-        const Face* f = !back             ? &front
-                        : front.twin >= 0 ? &model.faces[size_t(front.twin)]
-                                          : nullptr;
-        Rgb B(0.0);
-        if (f) {
-            const std::optional<Rgb> b = displayed_radiosity(model, *f, bs, bt, gouraud);
-            if (!b) return Rgb(0.0);
-            B = *b;
-        }
-        Rgb L = B / std::numbers::pi;
-        if (gather) { // E/pi + direct + R/pi (parameter block); emission is front-only
-            if (!back) L += front.exitance / std::numbers::pi;
-            L += direct_radiance(scene, rt, *object_model[size_t(h.object)], seen, -d, area_grid,
-                                 rng, shadow);
-        }
-        return L;
-    };
-    parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
-        int64_t nans = 0, rays = 0, shadow = 0;
-        for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x) {
-                Rgb sum(0.0);
-                for (int k = 0; k < N; ++k) {
-                    double sx = 0.5, sy = 0.5;
-                    // The raytrace stream: pixel jitter first, then the area-light jitter.
-                    Rng rng = Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k));
-                    if (N > 1) {
-                        sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
-                        sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
-                    }
-                    const rt::Ray ray = cam.ray(x + sx, y + sy);
-                    ++rays;
-                    const RtHit h = rt.intersect(ray.embree(), true);
-                    Rgb L = scene.world.background;
-                    if (h.object >= 0)
-                        L = radiance_at(h, rt.surface(ray.o, ray.d, h), ray.d, rng, shadow);
-                    if (!is_finite(L)) ++nans;
-                    sum += L; // never clamped
-                }
-                res.image.set_rgb(x, y, Vec3f(sum / double(N)));
-            }
-        nan_count += nans;
-        camera_rays += rays;
-        display_shadow_rays += shadow;
-    });
+    tally.display = display(model, scene, rt, s, res.image);
     if (auto e = rt.check_errors(); !e) return e.error();
 
-    // ---- counters -------------------------------------------------------------------------
-    double row_min = std::numeric_limits<double>::infinity(), row_max = 0.0, recip = 0.0;
-    double max_area = 0.0;
-    for (double a : sys.area)
-        max_area = std::max(max_area, a);
-    for (size_t i = 0; i < n; ++i) {
-        double sum = 0.0;
-        for (size_t j = 0; j < n; ++j) {
-            sum += sys.F[i * n + j];
-            if (j <= i) continue;
-            const double tij = sys.area[i] * sys.F[i * n + j], tji = sys.area[j] * sys.F[j * n + i];
-            const double big = std::max(tij, tji);
-            if (big >= reciprocity_floor * max_area)
-                recip = std::max(recip, std::abs(tij - tji) / big);
-        }
-        row_min = std::min(row_min, sum);
-        row_max = std::max(row_max, sum);
-    }
-    int64_t shadow_rays = 0;
     for (int64_t r : elem_rays)
-        shadow_rays += r;
-    const double radius = radiosity::spectral_radius_power(sys, 30);
-    const EnergyBalance balance = energy_balance(model, sys, closure, radius, bounce_cap);
-    if (auto w = energy_warning(balance, *ff, radius)) res.warnings.push_back(*w);
-    res.counters["energy_deficit_mean"] = balance.mean;
-    res.counters["energy_deficit_max"] = balance.max_abs;
-    res.counters["energy_deficit_sigma"] = balance.sigma;
-    res.counters["escaped_fraction"] = balance.escaped;
-    res.counters["predicted_energy_error"] = balance.predicted;
-    res.counters["rays_closure"] = double(closure_rays);
-    res.counters["patches"] = double(n);
-    res.counters["elements"] = double(model.elements.size());
-    res.counters["elements_subdivided"] = double(split_count);
-    res.counters["form_factor_seconds"] = ff_seconds;
-    res.counters["solve_seconds"] = solve_seconds;
-    res.counters["rays_form_factor"] = double(ff_rays);
-    res.counters["rays_shadow"] = double(shadow_rays);
-    res.counters["rays_camera"] = double(camera_rays.load());
-    res.counters["rays_shadow_display"] = double(display_shadow_rays.load());
-    res.counters["solver_iterations"] = double(sol.iterations);
-    res.counters["final_residual"] = sol.residual;
-    if (bounce_cap == all_bounces) { // k bounces: truncated on purpose, no solver bound
-        res.counters["error_bound"] = sol.error_bound;      // solver.h: residual / (1 - q)
-        res.counters["stop_contraction"] = sol.contraction; // q of that bound
-    }
-    res.counters["converged"] = bounce_cap == all_bounces ? 1.0 : 0.0; // k: truncated on purpose
-    res.counters["bounces"] = double(bounce_cap);                      // -1: "all"
-    res.counters["spectral_radius_bound"] = radiosity::spectral_radius_bound(sys);
-    res.counters["spectral_radius_estimate"] = radius;
-    res.counters["convergence_rate"] = sol.rate;
-    res.counters["row_sum_min"] = n ? row_min : 0.0;
-    res.counters["row_sum_max"] = row_max;
-    res.counters["reciprocity_error"] = recip;
-    res.counters["matrix_bytes"] = double(n * n * sizeof(double));
-    res.counters["nan_samples"] = double(nan_count.load());
-    res.counters["triangles"] = double(rt.triangle_count());
-    int64_t back_patches = 0;
-    for (const Face& f : model.faces)
-        back_patches += f.back ? f.patch_count : 0;
-    res.counters["back_patches"] = double(back_patches);
-    res.counters["rays_back_side"] = double(back_test_rays);
-    // Every knob as declared and given, then the values resolved here.
-    echo_knobs(*knob, res.settings);
-    res.settings["patch_size"] = fmt::format("{}", *patch_size);
-    res.settings["hemicube_res"] = fmt::format("{}{}", *hemicube_res, hemicube ? "" : " (unused)");
-    res.settings["samples"] = fmt::format("{}", nsamples);
-    res.settings["light_samples"] =
-        fmt::format("{}{}", *light_samples, gather ? "" : " (unused: direct = patches)");
-    res.settings["threads"] = fmt::format("{}", thread_count());
+        tally.shadow_rays += r;
+    write_counters(res, model, sys, sol, ffr, tally, s, rt);
+    write_settings(res, *knob, s);
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();
     return res;
