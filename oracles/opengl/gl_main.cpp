@@ -255,18 +255,25 @@ std::string gl_string(GLenum name) {
     return s ? reinterpret_cast<const char*>(s) : "";
 }
 
+/// Fails with the info log of a shader or program whose `status` (compile, link) is false.
+template <class GetIv, class GetLog>
+void check_status(GLuint object, GLenum status, GetIv get_iv, GetLog get_log,
+                  const std::string& what) {
+    GLint ok = 0;
+    get_iv(object, status, &ok);
+    if (ok) return;
+    char log[8192] = {}; // the driver's log, truncated beyond 8 KiB (the first errors matter)
+    get_log(object, GLsizei(sizeof log), nullptr, log);
+    fail(gl::exit_gl_failure, fmt::format("{}:\n{}", what, log));
+}
+
 GLuint compile(GLenum stage, const std::string& source, const char* what) {
     const GLuint s = gl.CreateShader(stage);
     const char* text = source.c_str();
     gl.ShaderSource(s, 1, &text, nullptr);
     gl.CompileShader(s);
-    GLint ok = 0;
-    gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
-    if (!ok) {
-        char log[8192] = {};
-        gl.GetShaderInfoLog(s, sizeof log, nullptr, log);
-        fail(gl::exit_gl_failure, fmt::format("the {} shader does not compile:\n{}", what, log));
-    }
+    check_status(s, GL_COMPILE_STATUS, gl.GetShaderiv, gl.GetShaderInfoLog,
+                 fmt::format("the {} shader does not compile", what));
     return s;
 }
 
@@ -308,13 +315,8 @@ GLuint build_simple_program(const char* vertex, const char* fragment, const char
 
 GLuint link(GLuint p) {
     gl.LinkProgram(p);
-    GLint ok = 0;
-    gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
-    if (!ok) {
-        char log[8192] = {};
-        gl.GetProgramInfoLog(p, sizeof log, nullptr, log);
-        fail(gl::exit_gl_failure, fmt::format("the shader program does not link:\n{}", log));
-    }
+    check_status(p, GL_LINK_STATUS, gl.GetProgramiv, gl.GetProgramInfoLog,
+                 "the shader program does not link");
     check_gl("building the shader program");
     return p;
 }
@@ -568,14 +570,11 @@ void check_framebuffer(const char* what) {
         fail(gl::exit_gl_failure, fmt::format("the {} framebuffer is incomplete", what));
 }
 
-/// shadows = map: every face of every map slot, REVERSED float depth (GREATER, clear 0), no
-/// culling, map_size^2 texel centres (shadow_pass.h), into one layered depth texture: a cube-map
-/// array (6 layers per slot) when a point light needs a cube, else a 2D array (1 per slot).
-void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawItem>& items,
-                 const std::vector<TriangleMesh>& meshes, ShadowTargets& t) {
-    const int n = plan.settings.map_size;
+/// Every map slot's light view (over the bounds of all meshes), bias and filter; whether any
+/// slot is a map and whether any needs a cube.
+void set_up_map_slots(const Scene& scene, ShadowPlan& plan, const std::vector<TriangleMesh>& meshes,
+                      bool& any_map, bool& any_cube) {
     const shadows::Bounds3 bounds = shadows::bounds_of(meshes);
-    bool any_map = false, any_cube = false;
     for (ShadowSlot& slot : plan.slots) {
         if (slot.technique != shadows::Technique::map) continue;
         Expected<shadows::LightView> v =
@@ -591,6 +590,37 @@ void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawIte
         any_map = true;
         any_cube = any_cube || slot.view->cube;
     }
+}
+
+/// A view of the map storage: texelFetch (no compare, nearest) or a hardware compare sampler
+/// (GL_LINEAR: GL's 2x2 PCF).
+GLuint map_view(GLuint maps, int layers, GLenum view_target, bool compare) {
+    GLuint v = 0;
+    gl.GenTextures(1, &v);
+    gl.TextureView(v, view_target, maps, GL_DEPTH_COMPONENT32F, 0, 1, 0, GLuint(layers));
+    gl.BindTexture(view_target, v);
+    const GLint filter = compare ? GL_LINEAR : GL_NEAREST;
+    gl.TexParameteri(view_target, GL_TEXTURE_MIN_FILTER, filter);
+    gl.TexParameteri(view_target, GL_TEXTURE_MAG_FILTER, filter);
+    gl.TexParameteri(view_target, GL_TEXTURE_COMPARE_MODE,
+                     compare ? GL_COMPARE_REF_TO_TEXTURE : GL_NONE);
+    // Reversed depth: lit <=> ref >= stored; border 0 = an empty texel (SM-7: lit).
+    gl.TexParameteri(view_target, GL_TEXTURE_COMPARE_FUNC, GL_GEQUAL);
+    gl.TexParameteri(view_target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
+    gl.TexParameteri(view_target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
+    const float border[4] = {0, 0, 0, 0};
+    gl.TexParameterfv(view_target, GL_TEXTURE_BORDER_COLOR, border);
+    return v;
+}
+
+/// shadows = map: every face of every map slot, REVERSED float depth (GREATER, clear 0), no
+/// culling, map_size^2 texel centres (shadow_pass.h), into one layered depth texture: a cube-map
+/// array (6 layers per slot) when a point light needs a cube, else a 2D array (1 per slot).
+void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawItem>& items,
+                 const std::vector<TriangleMesh>& meshes, ShadowTargets& t) {
+    const int n = plan.settings.map_size;
+    bool any_map = false, any_cube = false;
+    set_up_map_slots(scene, plan, meshes, any_map, any_cube);
     t.base.assign(plan.slots.size(), 0);
     if (!any_map) return;
     const int per_slot = any_cube ? 6 : 1;
@@ -635,27 +665,9 @@ void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawIte
     check_gl("drawing the shadow maps");
 
     // Views: texelFetch (no compare) and the two hardware compare samplers.
-    auto view = [&](GLenum view_target, bool compare) {
-        GLuint v = 0;
-        gl.GenTextures(1, &v);
-        gl.TextureView(v, view_target, t.maps, GL_DEPTH_COMPONENT32F, 0, 1, 0, GLuint(layers));
-        gl.BindTexture(view_target, v);
-        const GLint filter = compare ? GL_LINEAR : GL_NEAREST;
-        gl.TexParameteri(view_target, GL_TEXTURE_MIN_FILTER, filter);
-        gl.TexParameteri(view_target, GL_TEXTURE_MAG_FILTER, filter);
-        gl.TexParameteri(view_target, GL_TEXTURE_COMPARE_MODE,
-                         compare ? GL_COMPARE_REF_TO_TEXTURE : GL_NONE);
-        // Reversed depth: lit <=> ref >= stored; border 0 = an empty texel (SM-7: lit).
-        gl.TexParameteri(view_target, GL_TEXTURE_COMPARE_FUNC, GL_GEQUAL);
-        gl.TexParameteri(view_target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_BORDER);
-        gl.TexParameteri(view_target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_BORDER);
-        const float border[4] = {0, 0, 0, 0};
-        gl.TexParameterfv(view_target, GL_TEXTURE_BORDER_COLOR, border);
-        return v;
-    };
-    t.maps_fetch = view(GL_TEXTURE_2D_ARRAY, false);
-    t.maps_hw2d = view(GL_TEXTURE_2D_ARRAY, true);
-    if (any_cube) t.maps_hwcube = view(GL_TEXTURE_CUBE_MAP_ARRAY, true);
+    t.maps_fetch = map_view(t.maps, layers, GL_TEXTURE_2D_ARRAY, false);
+    t.maps_hw2d = map_view(t.maps, layers, GL_TEXTURE_2D_ARRAY, true);
+    if (any_cube) t.maps_hwcube = map_view(t.maps, layers, GL_TEXTURE_CUBE_MAP_ARRAY, true);
     gl.DeleteFramebuffers(1, &fbo);
     check_gl("making the shadow-map views");
 }
@@ -981,16 +993,16 @@ int print_version() {
     return 0;
 }
 
-int render(const fs::path& scene_file, const fs::path& settings_file,
-           const fs::path& scene_json_file, const fs::path& out) {
-    Stopwatch total;
+/// The scene and the settings the parent gave, checked: the scene must be the one the cache key
+/// names (the parent's export of its scene), the settings well formed.
+std::pair<Scene, gl::Settings> load_inputs(const fs::path& scene_file,
+                                           const fs::path& settings_file,
+                                           const fs::path& scene_json_file) {
     Expected<Scene> loaded = load_scene(scene_file);
     if (!loaded) fail(gl::exit_bad_input, loaded.error().format());
-    const Scene& scene = *loaded;
-    // What is drawn must be what the cache key names (the parent's export of its scene).
     // "-" skips the check: for runs by hand (benchmarks), never used by the oracle.
     if (scene_json_file != "-" &&
-        scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) !=
+        scene_to_json(*loaded).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) !=
             nlohmann::json::parse(read_file(scene_json_file))
                 .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
         fail(gl::exit_bad_input,
@@ -1005,53 +1017,69 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
     if (st.grid_x < 1 || st.grid_y < 1 || st.grid_x * st.grid_y != st.samples || st.frames < 1)
         fail(gl::exit_bad_input,
              "bad settings: samples must be grid_x * grid_y, grids >= 1, frames >= 1");
+    return {std::move(*loaded), st};
+}
 
-    Context c;
-    create_context(c);
-    const int W = scene.image.width, H = scene.image.height;
-    const int nx = st.grid_x, ny = st.grid_y;
-    const int FW = W * nx, FH = H * ny;
+/// The main pass's framebuffer: radiance + coverage alpha, distance, 32-bit float depth, the
+/// shadow AOVs (V of slots 0-3 and 4-7, gl_shaders.h o_shadow0, o_shadow1) and the fragment
+/// counter, all at the supersampled size FW x FH.
+struct MainTarget {
+    int FW = 0, FH = 0;
+    GLuint color = 0, aux = 0, depth = 0, fbo = 0, counter = 0;
+    GLuint shadow[2] = {0, 0};
+    GLenum bufs[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                      GL_COLOR_ATTACHMENT3};
+    int draw_buffers = 2;
+
+    /// Binds it for drawing, every colour attachment in use.
+    void bind() const {
+        gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+        gl.DrawBuffers(draw_buffers, bufs);
+    }
+};
+
+/// Fails when the supersampled frame is larger than the GL allows a texture.
+void check_frame_size(int FW, int FH) {
     GLint max_size = 0;
     gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
     if (FW > max_size || FH > max_size)
         fail(gl::exit_bad_input,
              fmt::format("{} x {} supersampled frame exceeds GL_MAX_TEXTURE_SIZE {}", FW, FH,
                          max_size));
+}
 
-    // Framebuffer: radiance + coverage alpha, distance, 32-bit float depth, fragment counter.
-    ShadowPlan plan = plan_shadows(scene, st);
-    const int slots = int(plan.slots.size());
-    if (st.shadow_lookup != "twin" && st.shadow_lookup != "hardware")
-        fail(gl::exit_bad_input, "bad settings: shadow_lookup must be twin or hardware");
-    const GLuint color = make_target(GL_RGBA32F, FW, FH), aux = make_target(GL_RGBA32F, FW, FH);
-    const GLuint depth = make_target(GL_DEPTH_COMPONENT32F, FW, FH);
-    // Shadow AOVs: V of slots 0-3 and 4-7 (gl_shaders.h o_shadow0, o_shadow1).
-    GLuint shadow_targets[2] = {0, 0};
-    GLuint fbo = 0;
-    gl.GenFramebuffers(1, &fbo);
-    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, color, 0);
-    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, aux, 0);
-    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, depth, 0);
+MainTarget make_main_target(int FW, int FH, int slots, bool count_fragments) {
+    MainTarget t;
+    t.FW = FW;
+    t.FH = FH;
+    t.color = make_target(GL_RGBA32F, FW, FH);
+    t.aux = make_target(GL_RGBA32F, FW, FH);
+    t.depth = make_target(GL_DEPTH_COMPONENT32F, FW, FH);
+    gl.GenFramebuffers(1, &t.fbo);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, t.fbo);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t.color, 0);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, t.aux, 0);
+    gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, t.depth, 0);
     if (slots > 0)
         for (int k = 0; k < 2; ++k) {
-            shadow_targets[k] = make_target(GL_RGBA32F, FW, FH);
+            t.shadow[k] = make_target(GL_RGBA32F, FW, FH);
             gl.FramebufferTexture2D(GL_FRAMEBUFFER, GLenum(GL_COLOR_ATTACHMENT2 + k), GL_TEXTURE_2D,
-                                    shadow_targets[k], 0);
+                                    t.shadow[k], 0);
         }
-    const GLenum bufs[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
-                            GL_COLOR_ATTACHMENT3};
-    const int draw_buffers = slots > 0 ? 4 : 2;
-    gl.DrawBuffers(draw_buffers, bufs);
+    t.draw_buffers = slots > 0 ? 4 : 2;
+    gl.DrawBuffers(t.draw_buffers, t.bufs);
     if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
         fail(gl::exit_gl_failure, "the RGBA32F + DEPTH32F framebuffer is incomplete");
-    GLuint counter = 0;
-    if (st.count_fragments) {
-        counter = make_target(GL_R32UI, FW, FH);
-        gl.BindImageTexture(0, counter, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    if (count_fragments) {
+        t.counter = make_target(GL_R32UI, FW, FH);
+        gl.BindImageTexture(0, t.counter, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     }
     check_gl("creating the framebuffer");
+    return t;
+}
 
+/// The main program, and with shadow slots the shadow passes' programs.
+GLuint build_programs(const gl::Settings& st, int slots) {
     const GLuint program = build_program(st, slots);
     if (slots > 0) {
         program_depth =
@@ -1066,24 +1094,30 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
             build_simple_program(gl::glsl_polygon_vertex, gl::glsl_mask_fragment, "planar shadow");
         gl.GenVertexArrays(1, &empty_vao);
     }
-    gl.UseProgram(program);
-    const Uniforms u{program};
+    return program;
+}
 
-    // Camera: the same matrices as every method (core/math/transform.h), in float.
+/// The camera's matrices, the same as every method's (core/math/transform.h), in float.
+struct ViewSetup {
+    Mat4 view, proj;
+    bool reversed = false; ///< depth = reversed: proj carries reversal(), GL_ZERO_TO_ONE
+};
+
+/// The camera and the depth test set up, the uniforms of the camera and the lights set.
+ViewSetup set_camera(const Uniforms& u, const Scene& scene, const gl::Settings& st,
+                     const ShadowPlan& plan) {
     const Camera& cam = scene.camera;
-    const double aspect = double(W) / double(H);
-    const Mat4 view = look_at(cam.position, cam.look_at, cam.up);
-    Mat4 proj = cam.type == CameraType::orthographic
-                    ? orthographic(cam.height, aspect, cam.near, cam.far)
-                    : perspective(cam.fov, aspect, cam.near, cam.far);
-    const bool reversed = st.depth == "reversed";
-    if (reversed) {
-        // z' = (w - z) / 2: NDC depth -1 (near) -> 1, +1 (far) -> 0, for GL_ZERO_TO_ONE; the
-        // clip volume 0 <= z' <= w is the same as -w <= z <= w.
-        Mat4 r = Mat4::identity();
-        r(2, 2) = -0.5;
-        r(2, 3) = 0.5;
-        proj = r * proj;
+    const double aspect = double(scene.image.width) / double(scene.image.height);
+    ViewSetup v;
+    v.view = look_at(cam.position, cam.look_at, cam.up);
+    v.proj = cam.type == CameraType::orthographic
+                 ? orthographic(cam.height, aspect, cam.near, cam.far)
+                 : perspective(cam.fov, aspect, cam.near, cam.far);
+    v.reversed = st.depth == "reversed";
+    if (v.reversed) {
+        // NDC depth -1 (near) -> 1, +1 (far) -> 0, for GL_ZERO_TO_ONE; the clip volume
+        // 0 <= z' <= w is the same as -w <= z <= w.
+        v.proj = reversal() * v.proj;
         gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
         gl.DepthFunc(GL_GREATER);
     } else {
@@ -1092,54 +1126,66 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
     gl.Enable(GL_DEPTH_TEST);
     gl.FrontFace(GL_CCW);
     gl.CullFace(GL_BACK);
-    u.m4("u_view", view);
-    u.m4("u_proj", proj);
+    u.m4("u_view", v.view);
+    u.m4("u_proj", v.proj);
     u.v3("u_eye", cam.position);
     u.v3("u_forward", camera_frame(cam.position, cam.look_at, cam.up).forward);
     u.i("u_ortho", cam.type == CameraType::orthographic ? 1 : 0);
     u.i("u_texture", 0);
-    set_lights(u, scene, plan.slot_of_light, slots > 0);
+    set_lights(u, scene, plan.slot_of_light, !plan.slots.empty());
     check_gl("setting the uniforms");
+    return v;
+}
 
-    // Geometry, uploaded once (the upload is timed apart from the frames).
-    Stopwatch upload;
+/// One object's vertices (position, normal, uv: 8 floats) and indices into a vertex array.
+DrawItem upload_mesh(const TriangleMesh& mesh) {
+    const size_t nv = mesh.positions.size();
+    std::vector<float> v(nv * 8, 0.0f);
+    for (size_t k = 0; k < nv; ++k) {
+        const Vec3f p = mesh.positions[k];
+        const Vec3f nn = mesh.normals.empty() ? Vec3f(0, 0, 0) : mesh.normals[k];
+        const Vec2f t = mesh.uvs.empty() ? Vec2f(0, 0) : mesh.uvs[k];
+        const float vals[8] = {p.x, p.y, p.z, nn.x, nn.y, nn.z, t.x, t.y};
+        std::copy(vals, vals + 8, v.begin() + std::ptrdiff_t(8 * k));
+    }
+    DrawItem item;
+    gl.GenVertexArrays(1, &item.vao);
+    gl.BindVertexArray(item.vao);
+    GLuint vbo = 0, ebo = 0;
+    gl.GenBuffers(1, &vbo);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
+    gl.GenBuffers(1, &ebo);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+    gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)),
+                  mesh.indices.data(), GL_STATIC_DRAW);
+    const GLsizei stride = 8 * sizeof(float);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(0));
+    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<void*>(3 * sizeof(float)));
+    gl.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<void*>(6 * sizeof(float)));
+    for (GLuint a = 0; a < 3; ++a)
+        gl.EnableVertexAttribArray(a);
+    item.index_count = GLsizei(mesh.indices.size());
+    return item;
+}
+
+/// The geometry, uploaded once: one draw item per object (its material and texture), and the
+/// world-space meshes (the shadow passes' input).
+struct Geometry {
     std::vector<DrawItem> items;
-    std::vector<TriangleMesh> meshes; // world space, per object: the shadow passes' input
-    std::map<int, GLuint> textures;
+    std::vector<TriangleMesh> meshes;
     int64_t triangles = 0;
+};
+
+Geometry upload_geometry(const Scene& scene, const gl::Settings& st) {
+    Geometry g;
+    std::map<int, GLuint> textures;
     for (const Object& o : scene.objects) {
         Expected<TriangleMesh> mesh = tessellate(o);
         if (!mesh) fail(gl::exit_bad_input, mesh.error().format());
-        const size_t nv = mesh->positions.size();
-        std::vector<float> v(nv * 8, 0.0f);
-        for (size_t k = 0; k < nv; ++k) {
-            const Vec3f p = mesh->positions[k];
-            const Vec3f nn = mesh->normals.empty() ? Vec3f(0, 0, 0) : mesh->normals[k];
-            const Vec2f t = mesh->uvs.empty() ? Vec2f(0, 0) : mesh->uvs[k];
-            const float vals[8] = {p.x, p.y, p.z, nn.x, nn.y, nn.z, t.x, t.y};
-            std::copy(vals, vals + 8, v.begin() + std::ptrdiff_t(8 * k));
-        }
-        DrawItem item;
-        gl.GenVertexArrays(1, &item.vao);
-        gl.BindVertexArray(item.vao);
-        GLuint vbo = 0, ebo = 0;
-        gl.GenBuffers(1, &vbo);
-        gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
-        gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(),
-                      GL_STATIC_DRAW);
-        gl.GenBuffers(1, &ebo);
-        gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-        gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh->indices.size() * sizeof(uint32_t)),
-                      mesh->indices.data(), GL_STATIC_DRAW);
-        const GLsizei stride = 8 * sizeof(float);
-        gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void*>(0));
-        gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
-                               reinterpret_cast<void*>(3 * sizeof(float)));
-        gl.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
-                               reinterpret_cast<void*>(6 * sizeof(float)));
-        for (GLuint a = 0; a < 3; ++a)
-            gl.EnableVertexAttribArray(a);
-        item.index_count = GLsizei(mesh->indices.size());
+        DrawItem item = upload_mesh(*mesh);
         item.cull = raster::culls_back_faces(scene, o, *mesh);
         item.material = scene.material_index_of(o);
         if (item.material < 0) fail(gl::exit_bad_input, "unknown material '" + o.material + "'");
@@ -1154,66 +1200,77 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
             }
             item.texture = it->second;
         }
-        triangles += int64_t(mesh->triangle_count());
-        items.push_back(item);
-        meshes.push_back(std::move(*mesh));
+        g.triangles += int64_t(mesh->triangle_count());
+        g.items.push_back(item);
+        g.meshes.push_back(std::move(*mesh));
         check_gl("uploading geometry");
     }
     gl.Finish();
-    const double upload_seconds = upload.wall_seconds();
+    return g;
+}
 
-    // Shadow passes (shadow_pass.h), before the frames: maps, volume and planar masks.
-    Stopwatch shadow_clock;
+/// The shadow passes (shadow_pass.h), before the frames: maps, volume and planar masks; then
+/// the main pass's state back and the shadow textures bound for the main program.
+ShadowTargets shadow_passes(const Scene& scene, ShadowPlan& plan, const Geometry& g,
+                            const ViewSetup& v, const MainTarget& target, GLuint program,
+                            const Uniforms& u, const gl::Settings& st) {
     ShadowTargets shadow;
-    if (slots > 0) {
-        render_maps(scene, plan, items, meshes, shadow);
-        StencilTarget stencil;
-        bool masks = false;
-        for (const ShadowSlot& slot : plan.slots)
-            masks = masks || slot.technique != shadows::Technique::map;
-        if (masks) {
-            stencil.make(FW, FH, shadow, slots);
-            if (plan.settings.technique == shadows::Technique::volume)
-                render_volumes(scene, plan, items, meshes, view, FW, FH, shadow, stencil);
-            else
-                render_planar(scene, plan, items, meshes, view, proj, reversed, FW, FH, shadow,
-                              stencil);
-        }
-        gl.Finish();
-        check_gl("the shadow passes");
-        // Back to the main pass's state.
-        gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
-        gl.DrawBuffers(draw_buffers, bufs);
-        gl.ClipControl(GL_LOWER_LEFT, reversed ? GL_ZERO_TO_ONE : GL_NEGATIVE_ONE_TO_ONE);
-        gl.DepthFunc(reversed ? GL_GREATER : GL_LESS);
-        gl.DepthMask(GL_TRUE);
-        gl.Enable(GL_DEPTH_TEST);
-        gl.Disable(GL_STENCIL_TEST);
-        gl.Enable(GL_TEXTURE_CUBE_MAP_SEAMLESS);
-        gl.UseProgram(program);
-        set_shadow_uniforms(u, scene, plan, shadow, st.shadow_lookup == "hardware");
-        const std::pair<GLenum, GLuint> units[4] = {{GL_TEXTURE_2D_ARRAY, shadow.maps_fetch},
-                                                    {GL_TEXTURE_2D_ARRAY, shadow.maps_hw2d},
-                                                    {GL_TEXTURE_CUBE_MAP_ARRAY, shadow.maps_hwcube},
-                                                    {GL_TEXTURE_2D_ARRAY, shadow.mask}};
-        for (int k = 0; k < 4; ++k) {
-            gl.ActiveTexture(GLenum(GL_TEXTURE1 + k));
-            gl.BindTexture(units[k].first, units[k].second);
-        }
-        gl.ActiveTexture(GL_TEXTURE0);
-        check_gl("binding the shadow textures");
+    const int slots = int(plan.slots.size());
+    render_maps(scene, plan, g.items, g.meshes, shadow);
+    StencilTarget stencil;
+    bool masks = false;
+    for (const ShadowSlot& slot : plan.slots)
+        masks = masks || slot.technique != shadows::Technique::map;
+    if (masks) {
+        stencil.make(target.FW, target.FH, shadow, slots);
+        if (plan.settings.technique == shadows::Technique::volume)
+            render_volumes(scene, plan, g.items, g.meshes, v.view, target.FW, target.FH, shadow,
+                           stencil);
+        else
+            render_planar(scene, plan, g.items, g.meshes, v.view, v.proj, v.reversed, target.FW,
+                          target.FH, shadow, stencil);
     }
-    const double shadow_seconds = shadow_clock.wall_seconds();
+    gl.Finish();
+    check_gl("the shadow passes");
+    target.bind();
+    gl.ClipControl(GL_LOWER_LEFT, v.reversed ? GL_ZERO_TO_ONE : GL_NEGATIVE_ONE_TO_ONE);
+    gl.DepthFunc(v.reversed ? GL_GREATER : GL_LESS);
+    gl.DepthMask(GL_TRUE);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.Disable(GL_STENCIL_TEST);
+    gl.Enable(GL_TEXTURE_CUBE_MAP_SEAMLESS);
+    gl.UseProgram(program);
+    set_shadow_uniforms(u, scene, plan, shadow, st.shadow_lookup == "hardware");
+    const std::pair<GLenum, GLuint> units[4] = {{GL_TEXTURE_2D_ARRAY, shadow.maps_fetch},
+                                                {GL_TEXTURE_2D_ARRAY, shadow.maps_hw2d},
+                                                {GL_TEXTURE_CUBE_MAP_ARRAY, shadow.maps_hwcube},
+                                                {GL_TEXTURE_2D_ARRAY, shadow.mask}};
+    for (int k = 0; k < 4; ++k) {
+        gl.ActiveTexture(GLenum(GL_TEXTURE1 + k));
+        gl.BindTexture(units[k].first, units[k].second);
+    }
+    gl.ActiveTexture(GL_TEXTURE0);
+    check_gl("binding the shadow textures");
+    return shadow;
+}
 
-    // Frames: clear, draw every object, finish. Each one timed.
+/// Each frame's wall and process CPU time (all threads, llvmpipe's included: robust to a
+/// loaded machine).
+struct FrameTimes {
+    std::vector<double> wall, cpu;
+};
+
+/// The frames: clear, draw every object, finish; each one timed.
+FrameTimes draw_frames(const Scene& scene, const Geometry& g, const MainTarget& target,
+                       const Uniforms& u, const ViewSetup& v, int slots, int frames) {
     const float clear_color[4] = {float(scene.world.background.x), float(scene.world.background.y),
                                   float(scene.world.background.z), 0.0f};
     const float clear_aux[4] = {0, 0, 0, 0};
-    const float clear_depth = reversed ? 0.0f : 1.0f;
+    const float clear_depth = v.reversed ? 0.0f : 1.0f;
     const GLuint zero = 0;
-    std::vector<double> frame_seconds, frame_cpu_seconds;
-    gl.Viewport(0, 0, FW, FH);
-    for (int f = 0; f < st.frames; ++f) {
+    FrameTimes times;
+    gl.Viewport(0, 0, target.FW, target.FH);
+    for (int f = 0; f < frames; ++f) {
         Stopwatch frame;
         gl.ClearBufferfv(GL_COLOR, 0, clear_color);
         gl.ClearBufferfv(GL_COLOR, 1, clear_aux);
@@ -1222,9 +1279,10 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
             gl.ClearBufferfv(GL_COLOR, 3, clear_aux);
         }
         gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
-        if (counter) gl.ClearTexImage(counter, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        if (target.counter)
+            gl.ClearTexImage(target.counter, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
         int bound_material = -2;
-        for (const DrawItem& item : items) {
+        for (const DrawItem& item : g.items) {
             if (item.cull)
                 gl.Enable(GL_CULL_FACE);
             else
@@ -1240,106 +1298,146 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
             gl.DrawElements(GL_TRIANGLES, item.index_count, GL_UNSIGNED_INT, nullptr);
         }
         gl.Finish();
-        frame_seconds.push_back(frame.wall_seconds());
-        // Process CPU time, all threads (llvmpipe's included): robust to a loaded machine.
-        frame_cpu_seconds.push_back(frame.cpu_seconds());
+        times.wall.push_back(frame.wall_seconds());
+        times.cpu.push_back(frame.cpu_seconds());
         check_gl("drawing");
     }
+    return times;
+}
 
-    // Read back (GL rows bottom-up) and resolve the n x n blocks in double.
-    const size_t fcount = size_t(FW) * size_t(FH);
+/// The n x n sample block of output pixel (i, j) resolved in double: the mean of channel
+/// `ch` of a GL read-back with `stride` values per texel (GL rows bottom-up; our row j from
+/// the top is GL's row FH - 1 - (j ny + b), sub-row b from the top too).
+template <class T>
+float box_average(const std::vector<T>& v, size_t stride, size_t ch, int i, int j,
+                  const MainTarget& t, int nx, int ny) {
+    double acc = 0;
+    for (int b = 0; b < ny; ++b)
+        for (int a = 0; a < nx; ++a) {
+            const size_t gl_row = size_t(t.FH - 1 - (j * ny + b));
+            const size_t k = gl_row * size_t(t.FW) + size_t(i * nx + a);
+            acc += v[stride * k + ch];
+        }
+    return float(acc * (1.0 / (double(nx) * ny)));
+}
+
+/// One channel of a read-back, resolved to the W x H output.
+template <class T>
+Image resolve(const std::vector<T>& v, size_t stride, size_t ch, const MainTarget& t, int W, int H,
+              int nx, int ny) {
+    Image img(W, H, 1);
+    for (int j = 0; j < H; ++j)
+        for (int i = 0; i < W; ++i)
+            img.at(i, j, 0) = box_average(v, stride, ch, i, j, t, nx, ny);
+    return img;
+}
+
+/// Reads the main pass back and writes color.exr and its AOVs (coverage, distance, depth,
+/// fragments).
+void write_main_outputs(const MainTarget& t, int W, int H, int nx, int ny, const fs::path& out) {
+    const size_t fcount = size_t(t.FW) * size_t(t.FH);
     std::vector<float> rgba(fcount * 4), auxv(fcount * 4), zbuf(fcount);
     std::vector<uint32_t> frags(fcount, 0);
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
     gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-    gl.ReadPixels(0, 0, FW, FH, GL_RGBA, GL_FLOAT, rgba.data());
+    gl.ReadPixels(0, 0, t.FW, t.FH, GL_RGBA, GL_FLOAT, rgba.data());
     gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
-    gl.ReadPixels(0, 0, FW, FH, GL_RGBA, GL_FLOAT, auxv.data());
-    gl.ReadPixels(0, 0, FW, FH, GL_DEPTH_COMPONENT, GL_FLOAT, zbuf.data());
-    if (counter) {
+    gl.ReadPixels(0, 0, t.FW, t.FH, GL_RGBA, GL_FLOAT, auxv.data());
+    gl.ReadPixels(0, 0, t.FW, t.FH, GL_DEPTH_COMPONENT, GL_FLOAT, zbuf.data());
+    if (t.counter) {
         gl.MemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
-        gl.BindTexture(GL_TEXTURE_2D, counter);
+        gl.BindTexture(GL_TEXTURE_2D, t.counter);
         gl.GetTexImage(GL_TEXTURE_2D, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, frags.data());
     }
     check_gl("reading back");
-
-    Image img(W, H, 3), coverage(W, H, 1), dist(W, H, 1), wz(W, H, 1), fragments(W, H, 1);
-    const double inv = 1.0 / (double(nx) * ny);
+    Image img(W, H, 3);
     for (int j = 0; j < H; ++j)
-        for (int i = 0; i < W; ++i) {
-            double acc[7] = {0, 0, 0, 0, 0, 0, 0};
-            for (int b = 0; b < ny; ++b)
-                for (int a = 0; a < nx; ++a) {
-                    // Our row j (from the top) is GL's row H - 1 - j; sub-row b from the top too.
-                    const size_t gl_row = size_t(FH - 1 - (j * ny + b));
-                    const size_t k = gl_row * size_t(FW) + size_t(i * nx + a);
-                    for (int ch = 0; ch < 4; ++ch)
-                        acc[ch] += rgba[4 * k + size_t(ch)];
-                    acc[4] += auxv[4 * k];
-                    acc[5] += zbuf[k];
-                    acc[6] += frags[k];
-                }
-            img.set_rgb(i, j, Vec3f(float(acc[0] * inv), float(acc[1] * inv), float(acc[2] * inv)));
-            coverage.at(i, j, 0) = float(acc[3] * inv);
-            dist.at(i, j, 0) = float(acc[4] * inv);
-            wz.at(i, j, 0) = float(acc[5] * inv);
-            fragments.at(i, j, 0) = float(acc[6] * inv);
-        }
+        for (int i = 0; i < W; ++i)
+            img.set_rgb(i, j,
+                        Vec3f(box_average(rgba, 4, 0, i, j, t, nx, ny),
+                              box_average(rgba, 4, 1, i, j, t, nx, ny),
+                              box_average(rgba, 4, 2, i, j, t, nx, ny)));
     write(out / "color.exr", img);
-    write(out / "aov_coverage.exr", coverage);
-    write(out / "aov_distance.exr", dist);
-    write(out / "aov_depth.exr", wz);
-    if (counter) write(out / "aov_fragments.exr", fragments);
+    write(out / "aov_coverage.exr", resolve(rgba, 4, 3, t, W, H, nx, ny));
+    write(out / "aov_distance.exr", resolve(auxv, 4, 0, t, W, H, nx, ny));
+    write(out / "aov_depth.exr", resolve(zbuf, 1, 0, t, W, H, nx, ny));
+    if (t.counter) write(out / "aov_fragments.exr", resolve(frags, 1, 0, t, W, H, nx, ny));
+}
 
-    // Shadow AOVs: V per slot, box-averaged over the samples (0 where nothing is drawn).
+/// Shadow AOVs: V per slot, box-averaged over the samples (0 where nothing is drawn), written
+/// as aov_shadow_K.exr; returns what info.json lists of them.
+nlohmann::json write_shadow_outputs(const Scene& scene, const ShadowPlan& plan, const MainTarget& t,
+                                    int nx, int ny, const fs::path& out) {
     nlohmann::json shadow_info = nlohmann::json::array();
-    if (slots > 0) {
-        std::vector<float> vis[2] = {std::vector<float>(fcount * 4),
-                                     std::vector<float>(fcount * 4)};
-        for (int k = 0; k < 2; ++k) {
-            gl.ReadBuffer(GLenum(GL_COLOR_ATTACHMENT2 + k));
-            gl.ReadPixels(0, 0, FW, FH, GL_RGBA, GL_FLOAT, vis[k].data());
-        }
-        check_gl("reading back the shadow AOVs");
-        for (int s = 0; s < slots; ++s) {
-            const std::vector<float>& v = vis[s / 4];
-            Image aov(W, H, 1);
-            for (int j = 0; j < H; ++j)
-                for (int i = 0; i < W; ++i) {
-                    double acc = 0;
-                    for (int b = 0; b < ny; ++b)
-                        for (int a = 0; a < nx; ++a) {
-                            const size_t gl_row = size_t(FH - 1 - (j * ny + b));
-                            const size_t k = gl_row * size_t(FW) + size_t(i * nx + a);
-                            acc += v[4 * k + size_t(s % 4)];
-                        }
-                    aov.at(i, j, 0) = float(acc * inv);
-                }
-            const ShadowSlot& slot = plan.slots[size_t(s)];
-            const std::string file = fmt::format("aov_shadow_{}.exr", s);
-            write(out / file, aov);
-            const shadows::Technique tq = slot.technique;
-            shadow_info.push_back({{"aov", "shadow:" + light_label(scene, size_t(slot.light))},
-                                   {"file", file},
-                                   {"technique", tq == shadows::Technique::map      ? "map"
-                                                 : tq == shadows::Technique::volume ? "volume"
-                                                                                    : "planar"},
-                                   {"fallback", slot.fallback}});
-        }
+    const int slots = int(plan.slots.size());
+    if (slots == 0) return shadow_info;
+    const size_t fcount = size_t(t.FW) * size_t(t.FH);
+    std::vector<float> vis[2] = {std::vector<float>(fcount * 4), std::vector<float>(fcount * 4)};
+    for (int k = 0; k < 2; ++k) {
+        gl.ReadBuffer(GLenum(GL_COLOR_ATTACHMENT2 + k));
+        gl.ReadPixels(0, 0, t.FW, t.FH, GL_RGBA, GL_FLOAT, vis[k].data());
     }
+    check_gl("reading back the shadow AOVs");
+    for (int s = 0; s < slots; ++s) {
+        const Image aov =
+            resolve(vis[s / 4], 4, size_t(s % 4), t, scene.image.width, scene.image.height, nx, ny);
+        const ShadowSlot& slot = plan.slots[size_t(s)];
+        const std::string file = fmt::format("aov_shadow_{}.exr", s);
+        write(out / file, aov);
+        const shadows::Technique tq = slot.technique;
+        shadow_info.push_back({{"aov", "shadow:" + light_label(scene, size_t(slot.light))},
+                               {"file", file},
+                               {"technique", tq == shadows::Technique::map      ? "map"
+                                             : tq == shadows::Technique::volume ? "volume"
+                                                                                : "planar"},
+                               {"fallback", slot.fallback}});
+    }
+    return shadow_info;
+}
 
+int render(const fs::path& scene_file, const fs::path& settings_file,
+           const fs::path& scene_json_file, const fs::path& out) {
+    Stopwatch total;
+    const auto [scene, st] = load_inputs(scene_file, settings_file, scene_json_file);
+    Context c;
+    create_context(c);
+    const int W = scene.image.width, H = scene.image.height;
+    const int nx = st.grid_x, ny = st.grid_y;
+    check_frame_size(W * nx, H * ny);
+    ShadowPlan plan = plan_shadows(scene, st);
+    const int slots = int(plan.slots.size());
+    if (st.shadow_lookup != "twin" && st.shadow_lookup != "hardware")
+        fail(gl::exit_bad_input, "bad settings: shadow_lookup must be twin or hardware");
+    const MainTarget target = make_main_target(W * nx, H * ny, slots, st.count_fragments);
+    const GLuint program = build_programs(st, slots);
+    gl.UseProgram(program);
+    const Uniforms u{program};
+    const ViewSetup view = set_camera(u, scene, st, plan);
+
+    Stopwatch upload; // the upload is timed apart from the frames
+    const Geometry geometry = upload_geometry(scene, st);
+    const double upload_seconds = upload.wall_seconds();
+    Stopwatch shadow_clock;
+    const ShadowTargets shadow =
+        slots > 0 ? shadow_passes(scene, plan, geometry, view, target, program, u, st)
+                  : ShadowTargets{};
+    const double shadow_seconds = shadow_clock.wall_seconds();
+    const FrameTimes frames = draw_frames(scene, geometry, target, u, view, slots, st.frames);
+
+    write_main_outputs(target, W, H, nx, ny, out);
+    const nlohmann::json shadow_info = write_shadow_outputs(scene, plan, target, nx, ny, out);
     const char* threads = std::getenv("LP_NUM_THREADS");
     const nlohmann::json info{{"gl_version", gl_string(GL_VERSION)},
                               {"gl_renderer", gl_string(GL_RENDERER)},
                               {"glsl_version", gl_string(GL_SHADING_LANGUAGE_VERSION)},
                               {"profile", fmt::format("{}.{} core", c.major, c.minor)},
                               {"lp_num_threads", threads ? threads : "(unset: llvmpipe default)"},
-                              {"triangles", triangles},
-                              {"frame_width", FW},
-                              {"frame_height", FH},
+                              {"triangles", geometry.triangles},
+                              {"frame_width", target.FW},
+                              {"frame_height", target.FH},
                               {"upload_seconds", upload_seconds},
-                              {"frame_seconds", frame_seconds},
-                              {"frame_cpu_seconds", frame_cpu_seconds},
+                              {"frame_seconds", frames.wall},
+                              {"frame_cpu_seconds", frames.cpu},
                               {"shadow_seconds", shadow_seconds},
                               {"shadow_slots", shadow_info},
                               {"shadow_map_faces", shadow.map_faces},
