@@ -42,6 +42,278 @@ Status check_study_entry(const Method& m, const SettingValue& kv, bool sweep) {
     return Ok{};
 }
 
+const Method* find_method(const std::vector<const Method*>& methods, const std::string& n) {
+    const Method* found = nullptr;
+    for (const Method* c : methods)
+        if (c->name() == n) found = c;
+    return found;
+}
+
+const OracleCandidate* find_oracle(const std::vector<OracleCandidate>& oracles,
+                                   const std::string& n) {
+    const OracleCandidate* found = nullptr;
+    for (const auto& c : oracles)
+        if (c.name == n) found = &c;
+    return found;
+}
+
+std::vector<std::string> method_names(const std::vector<const Method*>& methods) {
+    std::vector<std::string> names;
+    for (const Method* m : methods)
+        names.push_back(m->name());
+    return names;
+}
+
+std::vector<std::string> oracle_names(const std::vector<OracleCandidate>& oracles) {
+    std::vector<std::string> names;
+    for (const auto& o : oracles)
+        names.push_back(o.name);
+    return names;
+}
+
+/// Names the scene's [check] lists ask for must exist: a typo would silently drop a check
+/// otherwise.
+Status check_listed_names(const Check& check, const std::vector<const Method*>& methods,
+                          const std::vector<OracleCandidate>& oracles) {
+    if (check.methods)
+        for (size_t i = 0; i < check.methods->size(); ++i) {
+            const std::string& n = (*check.methods)[i];
+            if (!find_method(methods, n))
+                return make_error(name_loc(check.method_locs, i, check.loc),
+                                  fmt::format("unknown method '{}' (methods: {})", n,
+                                              fmt::join(method_names(methods), ", ")));
+        }
+    if (check.oracles)
+        for (size_t i = 0; i < check.oracles->size(); ++i) {
+            const std::string& n = (*check.oracles)[i];
+            if (!find_oracle(oracles, n))
+                return make_error(name_loc(check.oracle_locs, i, check.loc),
+                                  fmt::format("unknown oracle '{}' (oracles: {})", n,
+                                              fmt::join(oracle_names(oracles), ", ")));
+        }
+    return Ok{};
+}
+
+/// [check.settings.NAME]: the method or the oracle NAME validates its own keys.
+Status check_settings_tables(const Scene& scene, const std::vector<const Method*>& methods,
+                             const std::vector<OracleCandidate>& oracles) {
+    const Check& check = scene.check;
+    for (const auto& [owner, knobs] : check.settings) {
+        const Method* m = find_method(methods, owner);
+        const OracleCandidate* oc = find_oracle(oracles, owner);
+        SourceLoc loc = knobs.empty() ? check.loc : knobs.begin()->second.loc;
+        if (m) {
+            Options o;
+            o.values = knobs;
+            // With the image: a per-pixel sample count over the work limit stops the plan.
+            if (Status s = check_knobs(*m, o, &scene.image); !s) return s;
+        } else if (oc) {
+            if (oc->check_settings) {
+                if (Status s = oc->check_settings(knobs); !s) return s;
+            } else if (!knobs.empty()) {
+                return make_error(loc,
+                                  fmt::format("[check.settings.{}]: unknown setting '{}' (oracle "
+                                              "'{}' takes no settings)",
+                                              owner, knobs.begin()->first, owner));
+            }
+        } else {
+            std::vector<std::string> names = method_names(methods);
+            for (const auto& c : oracles)
+                names.push_back(c.name);
+            return make_error(loc,
+                              fmt::format("[check.settings.{}]: neither a method nor an oracle "
+                                          "(known: {})",
+                                          owner, fmt::join(names, ", ")));
+        }
+    }
+    return Ok{};
+}
+
+/// An oracle study's settings, checked by the oracle value by value as if the scene had set
+/// them (an oracle without settings takes none to sweep or set).
+Status check_oracle_study(const StudySpec& st, const std::vector<OracleCandidate>& oracles) {
+    const OracleCandidate* oc = find_oracle(oracles, st.method);
+    if (!oc)
+        return make_error(st.method_loc,
+                          fmt::format("[[check.study]]: unknown oracle '{}' (oracles: {})",
+                                      st.method, fmt::join(oracle_names(oracles), ", ")));
+    if (!oc->check_settings) {
+        const auto& lists = {&st.sweeps, &st.sets, &st.truth_sets};
+        for (const auto* list : lists)
+            if (!list->empty())
+                return make_error(
+                    list->front().loc,
+                    fmt::format("[[check.study]]: unknown setting '{}' (oracle '{}' takes no "
+                                "settings, so none can be swept or set)",
+                                list->front().text.substr(0, list->front().text.find('=')),
+                                st.method));
+    }
+    // Every value the study will use, checked by the oracle as if the scene had set it.
+    for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
+        for (const SettingValue& kv : *list) {
+            const size_t eq = kv.text.find('=');
+            const std::string key = kv.text.substr(0, eq);
+            const std::string values = eq == std::string::npos ? "" : kv.text.substr(eq + 1);
+            for (size_t b = 0; b <= values.size();) {
+                const size_t e = std::min(values.find(',', b), values.size());
+                std::map<std::string, SettingValue> one;
+                one.emplace(key, SettingValue{values.substr(b, e - b), kv.loc});
+                if (Status s = oc->check_settings(one); !s) return s;
+                b = e + 1;
+            }
+        }
+    return Ok{};
+}
+
+/// [[check.study]]: the method must exist, every knob named must be one of its knobs and
+/// every value (each of a sweep's "knob=v1,v2,...") must parse under the knob's declaration.
+/// An oracle study's settings are checked by the oracle (check_oracle_study).
+Status check_studies(const Check& check, const std::vector<const Method*>& methods,
+                     const std::vector<OracleCandidate>& oracles) {
+    for (const StudySpec& st : check.studies) {
+        if (st.is_oracle) {
+            if (Status s = check_oracle_study(st, oracles); !s) return s;
+            continue;
+        }
+        const Method* m = find_method(methods, st.method);
+        if (!m)
+            return make_error(st.method_loc,
+                              fmt::format("[[check.study]]: unknown method '{}' (methods: {})",
+                                          st.method, fmt::join(method_names(methods), ", ")));
+        for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
+            for (const SettingValue& kv : *list)
+                if (Status s = check_study_entry(*m, kv, list == &st.sweeps); !s) return s;
+    }
+    return Ok{};
+}
+
+/// [[check.metamorphic]] names real methods and oracles.
+Status check_metamorphic(const Check& check, const std::vector<const Method*>& methods,
+                         const std::vector<OracleCandidate>& oracles) {
+    for (const MetamorphicSpec& mm : check.metamorphic) {
+        for (const std::string& name : mm.methods.value_or(std::vector<std::string>{}))
+            if (!find_method(methods, name) && !methods.empty())
+                return make_error(mm.loc,
+                                  fmt::format("[[check.metamorphic]] {}: unknown method '{}'",
+                                              mm.relation, name));
+        for (const std::string& name : mm.oracles)
+            if (!find_oracle(oracles, name))
+                return make_error(
+                    mm.loc,
+                    fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
+                                mm.relation, name, fmt::join(oracle_names(oracles), ", ")));
+    }
+    return Ok{};
+}
+
+/// Tolerance keys name real things: a typo would silently drop the bound otherwise.
+Status check_tolerance_keys(const Check& check, const std::vector<const Method*>& methods,
+                            const std::vector<OracleCandidate>& oracles) {
+    const auto known = [&](const std::string& n) {
+        return find_method(methods, n) || find_oracle(oracles, n);
+    };
+    for (const auto& [pair, tol] : check.tolerances) {
+        const size_t colon = pair.find(':');
+        const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
+        const SourceLoc at = tol.key_loc.known() ? tol.key_loc : tol.loc;
+        if (!known(a))
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method nor an oracle",
+                                pair, a));
+        if (b != "golden" && !known(b))
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method, an oracle nor "
+                                "\"golden\"",
+                                pair, b));
+        if (a == b)
+            return make_error(
+                at, fmt::format("[check.tolerance] \"{}\": a renderer against itself", pair));
+    }
+    return Ok{};
+}
+
+/// Which methods and oracles run, each left out with its reasons.
+void plan_renderers(Plan& plan, const Scene& scene, const std::vector<const Method*>& methods,
+                    const std::vector<OracleCandidate>& oracles) {
+    const Check& check = scene.check;
+    for (const Method* m : methods) {
+        PlannedMethod pm;
+        pm.name = m->name();
+        if (check.methods && !contains(*check.methods, pm.name)) {
+            pm.reasons.push_back("not listed in the scene's [check].methods");
+        } else {
+            pm.reasons = m->unsupported(scene);
+        }
+        pm.runs = pm.reasons.empty();
+        if (pm.runs) pm.passes = m->passes(scene);
+        plan.methods.push_back(std::move(pm));
+    }
+    for (const auto& o : oracles) {
+        PlannedOracle po;
+        po.name = o.name;
+        if (check.oracles && !contains(*check.oracles, po.name))
+            po.reasons.push_back("not listed in the scene's [check].oracles");
+        else
+            po.reasons = o.unsupported;
+        po.runs = po.reasons.empty();
+        plan.oracles.push_back(std::move(po));
+    }
+}
+
+/// Every running method against every running oracle that serves it, against the methods its
+/// tolerances name ("cross"), and against its golden image.
+void plan_comparisons(Plan& plan, const Check& check, const std::vector<const Method*>& methods,
+                      const std::vector<OracleCandidate>& oracles) {
+    const auto runs = [](const auto& list, const std::string& n) {
+        return std::any_of(list.begin(), list.end(),
+                           [&](const auto& x) { return x.name == n && x.runs; });
+    };
+    for (const auto& pm : plan.methods) {
+        if (!pm.runs) continue;
+        for (size_t i = 0; i < plan.oracles.size(); ++i) {
+            const PlannedOracle& po = plan.oracles[i];
+            const auto& only = oracles[i].reference_for;
+            if (po.runs && (only.empty() || contains(only, pm.name)))
+                plan.comparisons.push_back({pm.name, po.name, "oracle"});
+        }
+        for (const auto& [pair, tol] : check.tolerances) {
+            const size_t colon = pair.find(':');
+            const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
+            if (a == pm.name && find_method(methods, b) && runs(plan.methods, b))
+                plan.comparisons.push_back({pm.name, b, "cross"});
+        }
+        plan.comparisons.push_back({pm.name, "golden", "regression"});
+    }
+}
+
+/// Ground truth for error-vs-time: the scene's choice, else the first oracle that runs (the
+/// table lists the most exact first: analytic before Monte Carlo references).
+Status choose_truth(Plan& plan, const Check& check) {
+    if (!check.truth) {
+        for (const auto& po : plan.oracles)
+            if (po.runs) {
+                plan.truth = po.name;
+                break;
+            }
+        return Ok{};
+    }
+    const bool runs =
+        std::any_of(plan.oracles.begin(), plan.oracles.end(),
+                    [&](const PlannedOracle& o) { return o.name == *check.truth && o.runs; });
+    const bool is_method =
+        std::any_of(plan.methods.begin(), plan.methods.end(),
+                    [&](const PlannedMethod& m) { return m.name == *check.truth; });
+    const bool is_oracle =
+        std::any_of(plan.oracles.begin(), plan.oracles.end(),
+                    [&](const PlannedOracle& o) { return o.name == *check.truth; });
+    if (!is_method && !is_oracle)
+        return make_error(
+            check.truth_loc.known() ? check.truth_loc : check.loc,
+            fmt::format("[check].truth '{}' is neither a method nor an oracle", *check.truth));
+    plan.truth = runs || is_method ? *check.truth : "";
+    return Ok{};
+}
+
 } // namespace
 
 SceneFeatures scene_features(const Scene& scene) {
@@ -77,253 +349,15 @@ Expected<Plan> make_plan(const Scene& scene, const std::vector<const Method*>& m
     plan.scene = scene.name;
     plan.features = scene_features(scene);
     const Check& check = scene.check;
-
-    // Names the scene asks for must exist: a typo would silently drop a check otherwise.
-    if (check.methods) {
-        for (size_t i = 0; i < check.methods->size(); ++i) {
-            const std::string& n = (*check.methods)[i];
-            const bool known = std::any_of(methods.begin(), methods.end(),
-                                           [&](const Method* m) { return m->name() == n; });
-            if (!known) {
-                std::vector<std::string> names;
-                for (const Method* m : methods)
-                    names.push_back(m->name());
-                return make_error(
-                    name_loc(check.method_locs, i, check.loc),
-                    fmt::format("unknown method '{}' (methods: {})", n, fmt::join(names, ", ")));
-            }
-        }
-    }
-    if (check.oracles) {
-        for (size_t i = 0; i < check.oracles->size(); ++i) {
-            const std::string& n = (*check.oracles)[i];
-            const bool known = std::any_of(oracles.begin(), oracles.end(),
-                                           [&](const OracleCandidate& o) { return o.name == n; });
-            if (!known) {
-                std::vector<std::string> names;
-                for (const auto& o : oracles)
-                    names.push_back(o.name);
-                return make_error(
-                    name_loc(check.oracle_locs, i, check.loc),
-                    fmt::format("unknown oracle '{}' (oracles: {})", n, fmt::join(names, ", ")));
-            }
-        }
-    }
-    // [check.settings.NAME]: the method or the oracle NAME validates its own keys.
-    for (const auto& [owner, knobs] : check.settings) {
-        const Method* m = nullptr;
-        for (const Method* c : methods)
-            if (c->name() == owner) m = c;
-        const OracleCandidate* oc = nullptr;
-        for (const auto& c : oracles)
-            if (c.name == owner) oc = &c;
-        SourceLoc loc = knobs.empty() ? check.loc : knobs.begin()->second.loc;
-        if (m) {
-            Options o;
-            o.values = knobs;
-            // With the image: a per-pixel sample count over the work limit stops the plan.
-            if (Status s = check_knobs(*m, o, &scene.image); !s) return s.error();
-        } else if (oc) {
-            if (oc->check_settings) {
-                if (Status s = oc->check_settings(knobs); !s) return s.error();
-            } else if (!knobs.empty()) {
-                return make_error(loc,
-                                  fmt::format("[check.settings.{}]: unknown setting '{}' (oracle "
-                                              "'{}' takes no settings)",
-                                              owner, knobs.begin()->first, owner));
-            }
-        } else {
-            std::vector<std::string> names;
-            for (const Method* c : methods)
-                names.push_back(c->name());
-            for (const auto& c : oracles)
-                names.push_back(c.name);
-            return make_error(loc,
-                              fmt::format("[check.settings.{}]: neither a method nor an oracle "
-                                          "(known: {})",
-                                          owner, fmt::join(names, ", ")));
-        }
-    }
-
-    // [[check.study]]: the method must exist, every knob named must be one of its knobs and
-    // every value (each of a sweep's "knob=v1,v2,...") must parse under the knob's declaration.
-    // An oracle study's settings are checked by the oracle, value by value, as if the scene
-    // had set them.
-    for (const StudySpec& st : check.studies) {
-        if (st.is_oracle) {
-            const OracleCandidate* oc = nullptr;
-            for (const auto& c : oracles)
-                if (c.name == st.method) oc = &c;
-            if (!oc) {
-                std::vector<std::string> names;
-                for (const auto& c : oracles)
-                    names.push_back(c.name);
-                return make_error(st.method_loc,
-                                  fmt::format("[[check.study]]: unknown oracle '{}' (oracles: {})",
-                                              st.method, fmt::join(names, ", ")));
-            }
-            if (!oc->check_settings) {
-                const auto& lists = {&st.sweeps, &st.sets, &st.truth_sets};
-                for (const auto* list : lists)
-                    if (!list->empty())
-                        return make_error(
-                            list->front().loc,
-                            fmt::format(
-                                "[[check.study]]: unknown setting '{}' (oracle '{}' takes no "
-                                "settings, so none can be swept or set)",
-                                list->front().text.substr(0, list->front().text.find('=')),
-                                st.method));
-            }
-            // Every value the study will use, checked by the oracle as if the scene had set it.
-            for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
-                for (const SettingValue& kv : *list) {
-                    const size_t eq = kv.text.find('=');
-                    const std::string key = kv.text.substr(0, eq);
-                    const std::string values =
-                        eq == std::string::npos ? "" : kv.text.substr(eq + 1);
-                    for (size_t b = 0; b <= values.size();) {
-                        const size_t e = std::min(values.find(',', b), values.size());
-                        std::map<std::string, SettingValue> one;
-                        one.emplace(key, SettingValue{values.substr(b, e - b), kv.loc});
-                        if (Status s = oc->check_settings(one); !s) return s.error();
-                        b = e + 1;
-                    }
-                }
-            continue;
-        }
-        const Method* m = nullptr;
-        for (const Method* c : methods)
-            if (c->name() == st.method) m = c;
-        if (!m) {
-            std::vector<std::string> names;
-            for (const Method* c : methods)
-                names.push_back(c->name());
-            return make_error(st.method_loc,
-                              fmt::format("[[check.study]]: unknown method '{}' (methods: {})",
-                                          st.method, fmt::join(names, ", ")));
-        }
-        for (const auto* list : {&st.sweeps, &st.sets, &st.truth_sets})
-            for (const SettingValue& kv : *list)
-                if (Status s = check_study_entry(*m, kv, list == &st.sweeps); !s) return s.error();
-    }
-
-    // [[check.metamorphic]] names real methods and oracles.
-    for (const MetamorphicSpec& mm : check.metamorphic) {
-        for (const std::string& name : mm.methods.value_or(std::vector<std::string>{}))
-            if (std::none_of(methods.begin(), methods.end(),
-                             [&](const Method* m) { return m->name() == name; }) &&
-                !methods.empty())
-                return make_error(mm.loc,
-                                  fmt::format("[[check.metamorphic]] {}: unknown method '{}'",
-                                              mm.relation, name));
-        for (const std::string& name : mm.oracles)
-            if (std::none_of(oracles.begin(), oracles.end(),
-                             [&](const OracleCandidate& c) { return c.name == name; })) {
-                std::vector<std::string> names;
-                for (const auto& c : oracles)
-                    names.push_back(c.name);
-                return make_error(
-                    mm.loc,
-                    fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
-                                mm.relation, name, fmt::join(names, ", ")));
-            }
-    }
-
-    for (const Method* m : methods) {
-        PlannedMethod pm;
-        pm.name = m->name();
-        if (check.methods && !contains(*check.methods, pm.name)) {
-            pm.reasons.push_back("not listed in the scene's [check].methods");
-        } else {
-            pm.reasons = m->unsupported(scene);
-        }
-        pm.runs = pm.reasons.empty();
-        if (pm.runs) pm.passes = m->passes(scene);
-        plan.methods.push_back(std::move(pm));
-    }
-    for (const auto& o : oracles) {
-        PlannedOracle po;
-        po.name = o.name;
-        if (check.oracles && !contains(*check.oracles, po.name))
-            po.reasons.push_back("not listed in the scene's [check].oracles");
-        else
-            po.reasons = o.unsupported;
-        po.runs = po.reasons.empty();
-        plan.oracles.push_back(std::move(po));
-    }
-    // Tolerance keys name real things: a typo would silently drop the bound otherwise.
-    const auto is_method = [&](const std::string& n) {
-        return std::any_of(methods.begin(), methods.end(),
-                           [&](const Method* m) { return m->name() == n; });
-    };
-    const auto is_oracle = [&](const std::string& n) {
-        return std::any_of(oracles.begin(), oracles.end(),
-                           [&](const OracleCandidate& o) { return o.name == n; });
-    };
-    for (const auto& [pair, tol] : check.tolerances) {
-        const size_t colon = pair.find(':');
-        const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
-        const SourceLoc at = tol.key_loc.known() ? tol.key_loc : tol.loc;
-        if (!is_method(a) && !is_oracle(a))
-            return make_error(
-                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method nor an oracle",
-                                pair, a));
-        if (b != "golden" && !is_method(b) && !is_oracle(b))
-            return make_error(
-                at, fmt::format("[check.tolerance] \"{}\": '{}' is neither a method, an oracle nor "
-                                "\"golden\"",
-                                pair, b));
-        if (a == b)
-            return make_error(
-                at, fmt::format("[check.tolerance] \"{}\": a renderer against itself", pair));
-    }
-
-    const auto runs = [](const auto& list, const std::string& n) {
-        return std::any_of(list.begin(), list.end(),
-                           [&](const auto& x) { return x.name == n && x.runs; });
-    };
-    for (const auto& pm : plan.methods) {
-        if (!pm.runs) continue;
-        for (size_t i = 0; i < plan.oracles.size(); ++i) {
-            const PlannedOracle& po = plan.oracles[i];
-            const auto& only = oracles[i].reference_for;
-            if (po.runs && (only.empty() || contains(only, pm.name)))
-                plan.comparisons.push_back({pm.name, po.name, "oracle"});
-        }
-        for (const auto& [pair, tol] : check.tolerances) {
-            const size_t colon = pair.find(':');
-            const std::string a = pair.substr(0, colon), b = pair.substr(colon + 1);
-            if (a == pm.name && is_method(b) && runs(plan.methods, b))
-                plan.comparisons.push_back({pm.name, b, "cross"});
-        }
-        plan.comparisons.push_back({pm.name, "golden", "regression"});
-    }
+    if (Status s = check_listed_names(check, methods, oracles); !s) return s.error();
+    if (Status s = check_settings_tables(scene, methods, oracles); !s) return s.error();
+    if (Status s = check_studies(check, methods, oracles); !s) return s.error();
+    if (Status s = check_metamorphic(check, methods, oracles); !s) return s.error();
+    plan_renderers(plan, scene, methods, oracles);
+    if (Status s = check_tolerance_keys(check, methods, oracles); !s) return s.error();
+    plan_comparisons(plan, check, methods, oracles);
     plan.probes = !check.probes.empty();
-
-    // Ground truth for error-vs-time: the scene's choice, else the first oracle that runs
-    // (the table lists the most exact first: analytic before Monte Carlo references).
-    if (check.truth) {
-        const bool runs =
-            std::any_of(plan.oracles.begin(), plan.oracles.end(),
-                        [&](const PlannedOracle& o) { return o.name == *check.truth && o.runs; });
-        const bool is_method =
-            std::any_of(plan.methods.begin(), plan.methods.end(),
-                        [&](const PlannedMethod& m) { return m.name == *check.truth; });
-        const bool is_oracle =
-            std::any_of(plan.oracles.begin(), plan.oracles.end(),
-                        [&](const PlannedOracle& o) { return o.name == *check.truth; });
-        if (!is_method && !is_oracle)
-            return make_error(
-                check.truth_loc.known() ? check.truth_loc : check.loc,
-                fmt::format("[check].truth '{}' is neither a method nor an oracle", *check.truth));
-        plan.truth = runs || is_method ? *check.truth : "";
-    } else {
-        for (const auto& po : plan.oracles)
-            if (po.runs) {
-                plan.truth = po.name;
-                break;
-            }
-    }
+    if (Status s = choose_truth(plan, check); !s) return s.error();
     return plan;
 }
 
