@@ -128,6 +128,14 @@ const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene&
     return storage;
 }
 
+ShadedHit::ShadedHit(const Scene& scene, const SceneTextures& textures, const EmbreeScene& rt,
+                     const std::vector<int>& material, const Ray& ray, const RtHit& h,
+                     const SurfaceHit& s)
+    : front(dot(ray.d, s.ng) < 0.0), ng(front ? s.ng : -s.ng), ns(front ? s.ns : -s.ns), wo(-ray.d),
+      mi(material[size_t(h.object)]), mat(scene.materials[size_t(mi)]) {
+    model = &hit_model(textures, rt, ray, h, s, mi, mat, m_textured, looked_up);
+}
+
 Pass texture_pass(const Scene& scene) {
     const bool textured =
         uses_material(scene, [](const Material& m) { return m.texture.has_value(); });

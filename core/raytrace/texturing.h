@@ -79,4 +79,29 @@ const MaterialModel& hit_model(const SceneTextures& textures, const EmbreeScene&
                                const RtHit& h, const SurfaceHit& s, int mi, const Material& mat,
                                MaterialModel& storage, bool& looked_up);
 
+/// A hit as both ray tracers shade it: the side the ray sees, the normals turned toward the
+/// ray (two-sided surfaces, core/shading/brdf.h), the hit's material and the model to shade it
+/// with (hit_model). Not copyable: `model` may point at the textured model it holds.
+class ShadedHit {
+  public:
+    /// `material` is the material index of every scene object.
+    ShadedHit(const Scene& scene, const SceneTextures& textures, const EmbreeScene& rt,
+              const std::vector<int>& material, const Ray& ray, const RtHit& h,
+              const SurfaceHit& s);
+    ShadedHit(const ShadedHit&) = delete;
+    ShadedHit& operator=(const ShadedHit&) = delete;
+
+    bool front;          ///< the ray arrives on the side the geometric normal points to
+    Vec3 ng, ns, wo;     ///< normals toward the ray, and -d
+    int mi;              ///< material index
+    const Material& mat; ///< the hit's material
+    const MaterialModel* model = nullptr;
+    bool looked_up = false; ///< a texel was read (the texture_lookups counter)
+    /// The emitted radiance toward the ray (emission is front-only).
+    Rgb emission() const { return front ? mat.emission : Rgb(0.0); }
+
+  private:
+    MaterialModel m_textured;
+};
+
 } // namespace cl::rt

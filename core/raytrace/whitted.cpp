@@ -183,18 +183,13 @@ class Tracer {
         if (h.object < 0) return m_scene.world.background;
         const SurfaceHit s = pre ? pre->s : m_rt.surface(ray.o, ray.d, h);
         const uint8_t* pre_vis = pre ? pre->delta_visible.data() : nullptr;
-        const Vec3& d = ray.d;
-        const bool front = dot(d, s.ng) < 0.0;
-        const Vec3 ng = front ? s.ng : -s.ng, ns = front ? s.ns : -s.ns;
-        const int mi = m_material[size_t(h.object)];
-        const Material& mat = m_scene.materials[size_t(mi)];
-        Rgb L = front ? mat.emission : Rgb(0.0);
-        const Vec3 wo = -d;
-        MaterialModel textured;
-        bool looked_up = false;
-        const MaterialModel* model =
-            &rt::hit_model(m_textures, m_rt, ray, h, s, mi, mat, textured, looked_up);
-        if (looked_up) ++c.n[tex_lookups];
+        const rt::ShadedHit hit(m_scene, m_textures, m_rt, m_material, ray, h, s);
+        const Vec3 &d = ray.d, &ng = hit.ng, &ns = hit.ns, &wo = hit.wo;
+        const bool front = hit.front;
+        const Material& mat = hit.mat;
+        const MaterialModel* model = hit.model;
+        Rgb L = hit.emission();
+        if (hit.looked_up) ++c.n[tex_lookups];
         if (first) {
             first->hit = true;
             first->depth = length(s.p - ray.o);
