@@ -316,6 +316,55 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
     }
 }
 
+/// The intersection context of every query: coherent for camera rays, incoherent otherwise.
+RTCIntersectContext intersect_context(bool coherent) {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    ctx.flags =
+        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    return ctx;
+}
+
+/// An RtRay in Embree's single-ray layout: time 0, every mask bit, no flags.
+RTCRay embree_ray(const RtRay& ray) {
+    RTCRay r;
+    r.org_x = ray.o.x;
+    r.org_y = ray.o.y;
+    r.org_z = ray.o.z;
+    r.dir_x = ray.d.x;
+    r.dir_y = ray.d.y;
+    r.dir_z = ray.d.z;
+    r.tnear = ray.t_near;
+    r.tfar = ray.t_far;
+    r.time = 0.0f;
+    r.mask = 0xFFFFFFFFu;
+    r.id = 0;
+    r.flags = 0;
+    return r;
+}
+
+/// A packet of `count` rays (lanes beyond it repeat ray 0 and are switched off in `valid`),
+/// each lane as embree_ray() writes a single ray, its id the lane.
+void fill_packet(RTCRay16& p, int* valid, const RtRay* rays, int count, int lanes) {
+    for (int i = 0; i < lanes; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const RtRay& r = rays[on ? i : 0];
+        p.org_x[i] = r.o.x;
+        p.org_y[i] = r.o.y;
+        p.org_z[i] = r.o.z;
+        p.dir_x[i] = r.d.x;
+        p.dir_y[i] = r.d.y;
+        p.dir_z[i] = r.d.z;
+        p.tnear[i] = r.t_near;
+        p.tfar[i] = r.t_far;
+        p.time[i] = 0.0f;
+        p.mask[i] = 0xFFFFFFFFu;
+        p.id[i] = unsigned(i);
+        p.flags[i] = 0;
+    }
+}
+
 } // namespace
 
 RtRay shadow_ray_to(const Vec3& p, const Vec3& ng, const LightSample& ls) {
@@ -368,6 +417,69 @@ Status EmbreeScene::check_errors() const {
     return d;
 }
 
+namespace {
+
+/// A mesh object's triangles in world space: positions, normals (smooth meshes), uvs; a
+/// mirroring transform flips the windings so the front face stays the front.
+std::unique_ptr<MeshData> world_mesh(const Mesh& mesh, const Xform& xf) {
+    const TriangleMesh& tm = *mesh.data;
+    auto md = std::make_unique<MeshData>();
+    md->positions.reserve(tm.positions.size());
+    for (const auto& p : tm.positions)
+        md->positions.push_back(Vec3f(xf.to_world_point(Vec3(p))));
+    if (mesh.smooth && tm.normals.size() == tm.positions.size())
+        for (const auto& n : tm.normals)
+            md->normals.push_back(Vec3f(xf.to_world_normal(Vec3(n))));
+    md->indices = tm.indices;
+    if (tm.uvs.size() == tm.positions.size()) md->uvs = tm.uvs;
+    if (!xf.identity && det3(xf.m) < 0.0) // a mirroring transform flips windings
+        for (size_t t = 0; t + 2 < md->indices.size(); t += 3)
+            std::swap(md->indices[t + 1], md->indices[t + 2]);
+    return md;
+}
+
+/// The exact shape of a sphere, quad, box or CSG object (the message of a failure is the
+/// object's error).
+Expected<std::unique_ptr<Analytic>> analytic_shape(const Object& obj, const Xform& xf) {
+    if (const auto* s = std::get_if<Sphere>(&obj.shape)) {
+        auto sp = std::make_unique<SphereShape>();
+        sp->c = s->center;
+        sp->r = s->radius;
+        sp->x = xf;
+        return std::unique_ptr<Analytic>(std::move(sp));
+    } else if (const auto* q = std::get_if<Quad>(&obj.shape)) {
+        auto qs = std::make_unique<QuadShape>();
+        Vec3 u = q->u, v = q->v, c = q->position;
+        if (!xf.identity) {
+            c = xf.m.point(c);
+            u = xf.m.vector(u);
+            v = xf.m.vector(v);
+            if (det3(xf.m) < 0.0) { // keep the front face (see header), and the uv
+                std::swap(u, v);
+                qs->swapped = true;
+            }
+        }
+        qs->q = QuadGeometry::from_centre(c, u, v);
+        const double len = length(qs->q.n);
+        if (!(len > 0.0) || !std::isfinite(len))
+            return make_error(obj.loc, "degenerate quad (u x v = 0)");
+        qs->n_unit = qs->q.n / len;
+        return std::unique_ptr<Analytic>(std::move(qs));
+    } else if (const auto* b = std::get_if<Box>(&obj.shape)) {
+        auto bs = std::make_unique<BoxShape>();
+        bs->bmin = vmin(b->min, b->max);
+        bs->bmax = vmax(b->min, b->max);
+        bs->x = xf;
+        return std::unique_ptr<Analytic>(std::move(bs));
+    } else {
+        auto tree = CsgTree::build(std::get<Csg>(obj.shape), obj.transform);
+        if (!tree) return tree.error();
+        return std::unique_ptr<Analytic>(std::make_unique<CsgShape>(std::move(*tree)));
+    }
+}
+
+} // namespace
+
 Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
     std::unique_ptr<EmbreeScene> self(new EmbreeScene());
     Impl& im = *self->m_impl;
@@ -397,19 +509,7 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
         RTCGeometry g = nullptr;
         if (const auto* mesh = std::get_if<Mesh>(&obj.shape)) {
             if (!mesh->data) return where("mesh '" + mesh->file + "' has no loaded data");
-            const TriangleMesh& tm = *mesh->data;
-            auto md = std::make_unique<MeshData>();
-            md->positions.reserve(tm.positions.size());
-            for (const auto& p : tm.positions)
-                md->positions.push_back(Vec3f(xf->to_world_point(Vec3(p))));
-            if (mesh->smooth && tm.normals.size() == tm.positions.size())
-                for (const auto& n : tm.normals)
-                    md->normals.push_back(Vec3f(xf->to_world_normal(Vec3(n))));
-            md->indices = tm.indices;
-            if (tm.uvs.size() == tm.positions.size()) md->uvs = tm.uvs;
-            if (!xf->identity && det3(xf->m) < 0.0) // a mirroring transform flips windings
-                for (size_t t = 0; t + 2 < md->indices.size(); t += 3)
-                    std::swap(md->indices[t + 1], md->indices[t + 2]);
+            std::unique_ptr<MeshData> md = world_mesh(*mesh, *xf);
             for (uint32_t idx : md->indices)
                 if (idx >= md->positions.size()) return where("mesh index out of range");
             g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -433,42 +533,9 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
             self->m_triangles += int64_t(md->indices.size() / 3);
             im.meshes[oi] = std::move(md);
         } else {
-            std::unique_ptr<Analytic> a;
-            if (const auto* s = std::get_if<Sphere>(&obj.shape)) {
-                auto sp = std::make_unique<SphereShape>();
-                sp->c = s->center;
-                sp->r = s->radius;
-                sp->x = *xf;
-                a = std::move(sp);
-            } else if (const auto* q = std::get_if<Quad>(&obj.shape)) {
-                auto qs = std::make_unique<QuadShape>();
-                Vec3 u = q->u, v = q->v, c = q->position;
-                if (!xf->identity) {
-                    c = xf->m.point(c);
-                    u = xf->m.vector(u);
-                    v = xf->m.vector(v);
-                    if (det3(xf->m) < 0.0) { // keep the front face (see header), and the uv
-                        std::swap(u, v);
-                        qs->swapped = true;
-                    }
-                }
-                qs->q = QuadGeometry::from_centre(c, u, v);
-                const double len = length(qs->q.n);
-                if (!(len > 0.0) || !std::isfinite(len))
-                    return where("degenerate quad (u x v = 0)");
-                qs->n_unit = qs->q.n / len;
-                a = std::move(qs);
-            } else if (const auto* b = std::get_if<Box>(&obj.shape)) {
-                auto bs = std::make_unique<BoxShape>();
-                bs->bmin = vmin(b->min, b->max);
-                bs->bmax = vmax(b->min, b->max);
-                bs->x = *xf;
-                a = std::move(bs);
-            } else {
-                auto tree = CsgTree::build(std::get<Csg>(obj.shape), obj.transform);
-                if (!tree) return where(tree.error().message);
-                a = std::make_unique<CsgShape>(std::move(*tree));
-            }
+            Expected<std::unique_ptr<Analytic>> made = analytic_shape(obj, *xf);
+            if (!made) return where(made.error().message);
+            std::unique_ptr<Analytic> a = std::move(*made);
             g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_USER);
             rtcSetGeometryUserPrimitiveCount(g, 1);
             rtcSetGeometryUserData(g, a.get());
@@ -490,23 +557,9 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
 }
 
 RtHit EmbreeScene::intersect(const RtRay& ray, bool coherent) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags =
-        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    RTCIntersectContext ctx = intersect_context(coherent);
     RTCRayHit rh;
-    rh.ray.org_x = ray.o.x;
-    rh.ray.org_y = ray.o.y;
-    rh.ray.org_z = ray.o.z;
-    rh.ray.dir_x = ray.d.x;
-    rh.ray.dir_y = ray.d.y;
-    rh.ray.dir_z = ray.d.z;
-    rh.ray.tnear = ray.t_near;
-    rh.ray.tfar = ray.t_far;
-    rh.ray.time = 0.0f;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
+    rh.ray = embree_ray(ray);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
@@ -523,51 +576,19 @@ RtHit EmbreeScene::intersect(const RtRay& ray, bool coherent) const {
 }
 
 bool EmbreeScene::occluded(const RtRay& ray, bool coherent) const {
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags =
-        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-    RTCRay r;
-    r.org_x = ray.o.x;
-    r.org_y = ray.o.y;
-    r.org_z = ray.o.z;
-    r.dir_x = ray.d.x;
-    r.dir_y = ray.d.y;
-    r.dir_z = ray.d.z;
-    r.tnear = ray.t_near;
-    r.tfar = ray.t_far;
-    r.time = 0.0f;
-    r.mask = 0xFFFFFFFFu;
-    r.id = 0;
-    r.flags = 0;
+    RTCIntersectContext ctx = intersect_context(coherent);
+    RTCRay r = embree_ray(ray);
     rtcOccluded1(m_impl->scene, &ctx, &r);
     return r.tfar == -std::numeric_limits<float>::infinity();
 }
 
 void EmbreeScene::intersect16(const RtRay* rays, int count, RtHit* hits, bool coherent) const {
     CL_CHECK(count >= 0 && count <= packet_size);
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags =
-        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    RTCIntersectContext ctx = intersect_context(coherent);
     alignas(64) int valid[packet_size];
     alignas(64) RTCRayHit16 rh;
+    fill_packet(rh.ray, valid, rays, count, packet_size);
     for (int i = 0; i < packet_size; ++i) {
-        const bool on = i < count;
-        valid[i] = on ? -1 : 0;
-        const RtRay& r = rays[on ? i : 0];
-        rh.ray.org_x[i] = r.o.x;
-        rh.ray.org_y[i] = r.o.y;
-        rh.ray.org_z[i] = r.o.z;
-        rh.ray.dir_x[i] = r.d.x;
-        rh.ray.dir_y[i] = r.d.y;
-        rh.ray.dir_z[i] = r.d.z;
-        rh.ray.tnear[i] = r.t_near;
-        rh.ray.tfar[i] = r.t_far;
-        rh.ray.time[i] = 0.0f;
-        rh.ray.mask[i] = 0xFFFFFFFFu;
-        rh.ray.id[i] = unsigned(i);
-        rh.ray.flags[i] = 0;
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
@@ -588,29 +609,10 @@ void EmbreeScene::intersect16(const RtRay* rays, int count, RtHit* hits, bool co
 
 void EmbreeScene::occluded16(const RtRay* rays, int count, bool* blocked, bool coherent) const {
     CL_CHECK(count >= 0 && count <= packet_size);
-    RTCIntersectContext ctx;
-    rtcInitIntersectContext(&ctx);
-    ctx.flags =
-        coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+    RTCIntersectContext ctx = intersect_context(coherent);
     alignas(64) int valid[packet_size];
     alignas(64) RTCRay16 r16;
-    for (int i = 0; i < packet_size; ++i) {
-        const bool on = i < count;
-        valid[i] = on ? -1 : 0;
-        const RtRay& r = rays[on ? i : 0];
-        r16.org_x[i] = r.o.x;
-        r16.org_y[i] = r.o.y;
-        r16.org_z[i] = r.o.z;
-        r16.dir_x[i] = r.d.x;
-        r16.dir_y[i] = r.d.y;
-        r16.dir_z[i] = r.d.z;
-        r16.tnear[i] = r.t_near;
-        r16.tfar[i] = r.t_far;
-        r16.time[i] = 0.0f;
-        r16.mask[i] = 0xFFFFFFFFu;
-        r16.id[i] = unsigned(i);
-        r16.flags[i] = 0;
-    }
+    fill_packet(r16, valid, rays, count, packet_size);
     rtcOccluded16(valid, m_impl->scene, &ctx, &r16);
     for (int i = 0; i < count; ++i)
         blocked[i] = r16.tfar[i] == -std::numeric_limits<float>::infinity();
