@@ -65,34 +65,31 @@ Mat4 scale(const Vec3& s) {
     return r;
 }
 
-Mat4 rotate_x(double degrees) {
+namespace {
+
+/// A rotation by `degrees` in the plane of axes (a, b), turning a toward b.
+Mat4 rotate_in_plane(int a, int b, double degrees) {
     const double c = std::cos(radians(degrees)), s = std::sin(radians(degrees));
     Mat4 r = Mat4::identity();
-    r(1, 1) = c;
-    r(1, 2) = -s;
-    r(2, 1) = s;
-    r(2, 2) = c;
+    r(a, a) = c;
+    r(a, b) = -s;
+    r(b, a) = s;
+    r(b, b) = c;
     return r;
+}
+
+} // namespace
+
+Mat4 rotate_x(double degrees) {
+    return rotate_in_plane(1, 2, degrees);
 }
 
 Mat4 rotate_y(double degrees) {
-    const double c = std::cos(radians(degrees)), s = std::sin(radians(degrees));
-    Mat4 r = Mat4::identity();
-    r(0, 0) = c;
-    r(0, 2) = s;
-    r(2, 0) = -s;
-    r(2, 2) = c;
-    return r;
+    return rotate_in_plane(2, 0, degrees);
 }
 
 Mat4 rotate_z(double degrees) {
-    const double c = std::cos(radians(degrees)), s = std::sin(radians(degrees));
-    Mat4 r = Mat4::identity();
-    r(0, 0) = c;
-    r(0, 1) = -s;
-    r(1, 0) = s;
-    r(1, 1) = c;
-    return r;
+    return rotate_in_plane(0, 1, degrees);
 }
 
 Mat4 model_matrix(const Vec3& translation, const Vec3& rotation_degrees, const Vec3& scaling) {
