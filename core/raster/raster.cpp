@@ -491,26 +491,15 @@ std::vector<std::string> RasterMethod::unsupported(const Scene& scene) const {
                                       "[check.settings.raster] soft = \"pcss\")",
                                       light_label(scene, i)));
     }
-    std::vector<bool> reported(scene.materials.size(), false);
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
-        const Object& o = scene.objects[i];
-        const int mi = scene.material_index_of(o);
-        if (mi < 0) {
-            why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
-            continue;
-        }
+    object_reasons(scene, why, [&](size_t i, const Object& o, int mi, bool first_use) {
         const Material& m = scene.materials[size_t(mi)];
-        if (!reported[size_t(mi)] && is_specular(m.model)) {
-            reported[size_t(mi)] = true;
+        if (first_use && is_specular(m.model))
             why.push_back(
                 fmt::format("material '{}' is {}: a rasterizer has no recursion", m.name,
                             std::holds_alternative<Mirror>(m.model) ? "a mirror" : "glass"));
-        }
         if (std::holds_alternative<Csg>(o.shape))
             why.push_back(fmt::format("object {} is CSG: it has no tessellation", i));
-        if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
-            why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
-    }
+    });
     return why;
 }
 

@@ -6,6 +6,7 @@
 
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
+#include "core/scene/method.h"
 #include "core/scene/scene.h"
 
 #include <fmt/format.h>
@@ -121,17 +122,9 @@ inline std::vector<std::string> unsupported_common(
     const Scene& scene, const std::string& method,
     const std::function<void(const Material&, std::vector<std::string>&)>& per_material = {}) {
     std::vector<std::string> why;
-    std::vector<bool> reported(scene.materials.size(), false);
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
-        const Object& o = scene.objects[i];
-        const int mi = scene.material_index_of(o);
-        if (mi < 0) {
-            why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
-            continue;
-        }
+    object_reasons(scene, why, [&](size_t i, const Object& o, int mi, bool first_use) {
         const Material& m = scene.materials[size_t(mi)];
-        if (!reported[size_t(mi)]) {
-            reported[size_t(mi)] = true;
+        if (first_use) {
             if (m.texture &&
                 (std::holds_alternative<Mirror>(m.model) || std::holds_alternative<Glass>(m.model)))
                 why.push_back(fmt::format(
@@ -149,9 +142,7 @@ inline std::vector<std::string> unsupported_common(
                 std::holds_alternative<Csg>(o.shape) ? "a CSG object"
                                                      : "its mesh (no vt in the OBJ)",
                 method));
-        if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
-            why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
-    }
+    });
     return why;
 }
 

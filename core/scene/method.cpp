@@ -96,4 +96,22 @@ Status check_renderable(const Method& method, const Scene& scene, const Options&
     return d;
 }
 
+void object_reasons(const Scene& scene, std::vector<std::string>& why,
+                    const std::function<void(size_t, const Object&, int, bool)>& check) {
+    std::vector<bool> seen(scene.materials.size(), false);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const Object& o = scene.objects[i];
+        const int mi = scene.material_index_of(o);
+        if (mi < 0) {
+            why.push_back(fmt::format("object {} uses unknown material '{}'", i, o.material));
+            continue;
+        }
+        const bool first_use = !seen[size_t(mi)];
+        seen[size_t(mi)] = true;
+        check(i, o, mi, first_use);
+        if (const auto* mesh = std::get_if<Mesh>(&o.shape); mesh && !mesh->data)
+            why.push_back(fmt::format("object {}: mesh '{}' was not loaded", i, mesh->file));
+    }
+}
+
 } // namespace cl

@@ -9,6 +9,7 @@
 #include "core/scene/scene.h"
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -73,6 +74,13 @@ class Method {
 /// (bad_input at the value; "scene" and non-integers are left to the method, which parses the
 /// value).
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image = nullptr);
+
+/// Walks the objects as every method's unsupported() does: an object whose material does not
+/// resolve adds that reason and is not checked further; otherwise `check(i, object, material
+/// index, first_use)` adds the method's own reasons (`first_use`: the first object with that
+/// material, for reasons given once per material), then an unloaded mesh adds its reason.
+void object_reasons(const Scene& scene, std::vector<std::string>& why,
+                    const std::function<void(size_t, const Object&, int, bool)>& check);
 
 /// The guard every render() starts with: the knobs are the method's and within the work limit
 /// of the scene's image, and the scene is one it supports (else bad_input "M cannot render
