@@ -232,6 +232,74 @@ void world_barycentrics(const Vec3 q[3], const Vec3& p, double out[3]) {
     out[0] = 1.0 - out[1] - out[2];
 }
 
+/// The filtered texel at the visible sample (x, y) of triangle t, interpolated uv `uv`: coarse
+/// derivatives of the 2x2 quad (shading.h), from the triangle's plane.
+Rgb texel_at(const Frame& f, const SetupTri& t, const Material& mat, const Texture& texture,
+             Vec2 uv, int x, int y, Counts& c) {
+    const int x0 = x & ~1, y0 = y & ~1; // the 2x2 quad (shading.h)
+    Vec2 q00, q10, q01;
+    const bool ok = uv_at(f, t, x0 + 0.5, y0 + 0.5, q00) && uv_at(f, t, x0 + 1.5, y0 + 0.5, q10) &&
+                    uv_at(f, t, x0 + 0.5, y0 + 1.5, q01);
+    Vec2 dx = q10 - q00, dy = q01 - q00;
+    const double inf = std::numeric_limits<double>::infinity();
+    if (!ok || !std::isfinite(dx.x) || !std::isfinite(dx.y) || !std::isfinite(dy.x) ||
+        !std::isfinite(dy.y)) {
+        ++c.n[c_lod];
+        dx = Vec2(inf, inf);
+        dy = Vec2(inf, inf);
+    }
+    const TextureFilter filter = f.filter_override ? *f.filter_override : mat.filter;
+    return Rgb(texture.sample(uv, dx, dy, filter, mat.wrap));
+}
+
+/// Gouraud with shadow slots: each lit slot's per-vertex direct terms (diffuse into D,
+/// specular into S) at p's world barycentrics in the source triangle q, times its visibility.
+void add_gouraud_slots(const Frame& f, const SetupTri& t, const TriangleMesh& mesh, const Vec3 q[3],
+                       const Vec3& p, const double* vis, Rgb& D, Rgb& S) {
+    double lambda[3];
+    world_barycentrics(q, p, lambda);
+    const size_t side = t.front ? 0 : 6;
+    for (size_t s = 0; s < f.slots.size(); ++s) {
+        if (!(vis[s] > 0)) continue;
+        Rgb Dl(0.0), Sl(0.0);
+        for (int i = 0; i < 3; ++i) {
+            const size_t vi = f.vertex_base[t.object] + mesh.indices[3 * t.source + size_t(i)];
+            const double* lv = &f.slots[s].vertex[vi * 12 + side];
+            Dl += lambda[i] * Rgb(lv[0], lv[1], lv[2]);
+            Sl += lambda[i] * Rgb(lv[3], lv[4], lv[5]);
+        }
+        D += vis[s] * Dl;
+        S += vis[s] * Sl;
+    }
+}
+
+/// Flat shading: the lighting at the source triangle's centroid with its normal ng (each
+/// shadow slot's light times its visibility), the texel multiplying the diffuse part only.
+Rgb flat_radiance(const Frame& f, const Material& mat, const Vec3 q[3], const Vec3& ng,
+                  const Texture* texture, const Rgb& tex, const double* vis) {
+    const Scene& scene = *f.scene;
+    const std::vector<uint8_t>& skip = f.shadow_light;
+    const Vec3 centroid = (q[0] + q[1] + q[2]) / 3.0;
+    const Vec3 wo = view_direction(f, centroid);
+    if (texture) {
+        SplitRadiance sr = split_radiance_without(mat.model, scene, centroid, ng, wo, skip);
+        for (size_t s = 0; s < f.slots.size(); ++s)
+            if (vis[s] > 0) {
+                const SplitRadiance l = split_light_radiance(
+                    mat.model, scene.lights[size_t(f.slots[s].light)], centroid, ng, wo);
+                sr.diffuse += vis[s] * l.diffuse;
+                sr.rest += vis[s] * l.rest;
+            }
+        return tex * sr.diffuse + sr.rest;
+    }
+    Rgb L = local_radiance_without(mat.model, scene, centroid, ng, wo, skip);
+    for (size_t s = 0; s < f.slots.size(); ++s)
+        if (vis[s] > 0)
+            L += vis[s] * light_radiance(mat.model, scene.lights[size_t(f.slots[s].light)],
+                                         centroid, ng, wo);
+    return L;
+}
+
 /// Shades the visible sample (x, y) of triangle t; vis[s] receives each slot's visibility.
 Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, double* vis) {
     const Scene& scene = *f.scene;
@@ -250,24 +318,7 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, dou
 
     Rgb tex(1.0);
     const Texture* texture = f.texture[size_t(f.material[t.object])];
-    if (texture) {
-        // Coarse derivatives of the 2x2 quad (shading.h), from the triangle's plane.
-        const int x0 = x & ~1, y0 = y & ~1;
-        Vec2 uv(attr(a_uv), attr(a_uv + 1)), q00, q10, q01;
-        const bool ok = uv_at(f, t, x0 + 0.5, y0 + 0.5, q00) &&
-                        uv_at(f, t, x0 + 1.5, y0 + 0.5, q10) &&
-                        uv_at(f, t, x0 + 0.5, y0 + 1.5, q01);
-        Vec2 dx = q10 - q00, dy = q01 - q00;
-        const double inf = std::numeric_limits<double>::infinity();
-        if (!ok || !std::isfinite(dx.x) || !std::isfinite(dx.y) || !std::isfinite(dy.x) ||
-            !std::isfinite(dy.y)) {
-            ++c.n[c_lod];
-            dx = Vec2(inf, inf);
-            dy = Vec2(inf, inf);
-        }
-        const TextureFilter filter = f.filter_override ? *f.filter_override : mat.filter;
-        tex = Rgb(texture->sample(uv, dx, dy, filter, mat.wrap));
-    }
+    if (texture) tex = texel_at(f, t, mat, *texture, Vec2(attr(a_uv), attr(a_uv + 1)), x, y, c);
 
     // The source triangle (flat shading, the shadow lookups' receiver normal, Gouraud's
     // per-light weights).
@@ -294,48 +345,72 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, dou
     } else if (f.shading == ShadingMode::gouraud) {
         const int o = a_gouraud + (t.front ? 0 : 6);
         Rgb D(attr(o), attr(o + 1), attr(o + 2)), S(attr(o + 3), attr(o + 4), attr(o + 5));
-        if (!f.slots.empty()) {
-            double lambda[3];
-            world_barycentrics(q, p, lambda);
-            const size_t side = t.front ? 0 : 6;
-            for (size_t s = 0; s < f.slots.size(); ++s) {
-                if (!(vis[s] > 0)) continue;
-                Rgb Dl(0.0), Sl(0.0);
-                for (int i = 0; i < 3; ++i) {
-                    const size_t vi =
-                        f.vertex_base[t.object] + mesh.indices[3 * t.source + size_t(i)];
-                    const double* lv = &f.slots[s].vertex[vi * 12 + side];
-                    Dl += lambda[i] * Rgb(lv[0], lv[1], lv[2]);
-                    Sl += lambda[i] * Rgb(lv[3], lv[4], lv[5]);
-                }
-                D += vis[s] * Dl;
-                S += vis[s] * Sl;
-            }
-        }
+        if (!f.slots.empty()) add_gouraud_slots(f, t, mesh, q, p, vis, D, S);
         L = tex * D + S;
     } else {
-        const Vec3 centroid = (q[0] + q[1] + q[2]) / 3.0;
-        const Vec3 wo = view_direction(f, centroid);
-        if (texture) {
-            SplitRadiance sr = split_radiance_without(mat.model, scene, centroid, ng, wo, skip);
-            for (size_t s = 0; s < f.slots.size(); ++s)
-                if (vis[s] > 0) {
-                    const SplitRadiance l = split_light_radiance(
-                        mat.model, scene.lights[size_t(f.slots[s].light)], centroid, ng, wo);
-                    sr.diffuse += vis[s] * l.diffuse;
-                    sr.rest += vis[s] * l.rest;
-                }
-            L = tex * sr.diffuse + sr.rest;
-        } else {
-            L = local_radiance_without(mat.model, scene, centroid, ng, wo, skip);
-            for (size_t s = 0; s < f.slots.size(); ++s)
-                if (vis[s] > 0)
-                    L += vis[s] * light_radiance(mat.model, scene.lights[size_t(f.slots[s].light)],
-                                                 centroid, ng, wo);
-        }
+        L = flat_radiance(f, mat, q, ng, texture, tex, vis);
     }
     if (t.front) L += mat.emission;
     return L;
+}
+
+/// Clips a source triangle that straddles the clip volume (vertices idx) and appends the
+/// polygon's vertices to out's extra vertices, their references (extra_bit set) to the fan;
+/// false when a clipped vertex is not finite or not in front of the eye.
+bool clip_to_fan(const Frame& f, const uint32_t idx[3], int n_attr, const Mat4& vp,
+                 std::vector<ClipVertex>& poly, std::vector<ClipVertex>& scratch, ChunkOut& out,
+                 uint32_t* fan, int& fan_n) {
+    poly.resize(3);
+    for (int k = 0; k < 3; ++k) {
+        poly[size_t(k)].clip = f.clip[idx[k]];
+        for (int a = 0; a < n_attr; ++a)
+            poly[size_t(k)].attr[size_t(a)] = f.at(idx[k], a);
+    }
+    clip_polygon(poly, n_attr, scratch);
+    bool ok = true;
+    for (const ClipVertex& v : poly)
+        ok = ok && v.clip.w > 0.0 && std::isfinite(v.clip.w);
+    if (!ok) return false;
+    for (const ClipVertex& v : poly) {
+        fan[fan_n++] = uint32_t(out.clip.size()) | extra_bit;
+        out.clip.push_back(v.clip);
+        out.attr.insert(out.attr.end(), v.attr.begin(), v.attr.begin() + n_attr);
+        out.wins.push_back(to_window(v.clip, vp, f.depth));
+    }
+    return true;
+}
+
+/// The fan's triangles that are neither degenerate (zero fixed-point area) nor culled back
+/// faces, set up (counter-clockwise, edge bounds) into out.tris.
+void set_up_fan(const Frame& f, const uint32_t* fan, int fan_n, uint32_t object, uint32_t tri,
+                double key, ChunkOut& out) {
+    auto win = [&](uint32_t i) -> const WindowVertex& {
+        return (i & extra_bit) ? out.wins[i & ~extra_bit] : f.wins[i];
+    };
+    for (int k = 1; k + 1 < fan_n; ++k) {
+        uint32_t v[3] = {fan[0], fan[k], fan[k + 1]};
+        const int64_t area2 = fixed_area2(win(v[0]), win(v[1]), win(v[2]));
+        if (area2 == 0) {
+            ++out.counts.n[c_degenerate];
+            continue;
+        }
+        const bool front = area2 < 0; // counter-clockwise in NDC (y up)
+        if (!front && f.cull[object]) {
+            ++out.counts.n[c_backface];
+            continue;
+        }
+        if (area2 < 0) std::swap(v[1], v[2]);
+        SetupTri t;
+        std::copy(v, v + 3, t.v);
+        t.object = object;
+        t.source = tri;
+        t.front = front;
+        t.key = key;
+        const EdgeSetup e = setup_edges(win(v[0]), win(v[1]), win(v[2]), f.sw, f.sh);
+        t.x0 = e.x0, t.y0 = e.y0, t.x1 = e.x1, t.y1 = e.y1;
+        out.tris.push_back(t);
+        ++out.counts.n[c_setup];
+    }
 }
 
 /// Triangle stage for source triangles [begin, end) of the global list.
@@ -381,54 +456,12 @@ void setup_chunk(const Frame& f, const std::vector<std::pair<uint32_t, uint32_t>
             fan_n = 3;
         } else {
             ++out.counts.n[c_clipped];
-            poly.resize(3);
-            for (int k = 0; k < 3; ++k) {
-                poly[size_t(k)].clip = f.clip[idx[k]];
-                for (int a = 0; a < n_attr; ++a)
-                    poly[size_t(k)].attr[size_t(a)] = f.at(idx[k], a);
-            }
-            clip_polygon(poly, n_attr, scratch);
-            bool ok = true;
-            for (const ClipVertex& v : poly)
-                ok = ok && v.clip.w > 0.0 && std::isfinite(v.clip.w);
-            if (!ok) {
+            if (!clip_to_fan(f, idx, n_attr, vp, poly, scratch, out, fan, fan_n)) {
                 ++out.counts.n[c_nonfinite];
                 continue;
             }
-            for (const ClipVertex& v : poly) {
-                fan[fan_n++] = uint32_t(out.clip.size()) | extra_bit;
-                out.clip.push_back(v.clip);
-                out.attr.insert(out.attr.end(), v.attr.begin(), v.attr.begin() + n_attr);
-                out.wins.push_back(to_window(v.clip, vp, f.depth));
-            }
         }
-        auto win = [&](uint32_t i) -> const WindowVertex& {
-            return (i & extra_bit) ? out.wins[i & ~extra_bit] : f.wins[i];
-        };
-        for (int k = 1; k + 1 < fan_n; ++k) {
-            uint32_t v[3] = {fan[0], fan[k], fan[k + 1]};
-            const int64_t area2 = fixed_area2(win(v[0]), win(v[1]), win(v[2]));
-            if (area2 == 0) {
-                ++out.counts.n[c_degenerate];
-                continue;
-            }
-            const bool front = area2 < 0; // counter-clockwise in NDC (y up)
-            if (!front && f.cull[object]) {
-                ++out.counts.n[c_backface];
-                continue;
-            }
-            if (area2 < 0) std::swap(v[1], v[2]);
-            SetupTri t;
-            std::copy(v, v + 3, t.v);
-            t.object = object;
-            t.source = tri;
-            t.front = front;
-            t.key = key;
-            const EdgeSetup e = setup_edges(win(v[0]), win(v[1]), win(v[2]), f.sw, f.sh);
-            t.x0 = e.x0, t.y0 = e.y0, t.x1 = e.x1, t.y1 = e.y1;
-            out.tris.push_back(t);
-            ++out.counts.n[c_setup];
-        }
+        set_up_fan(f, fan, fan_n, object, tri, key, out);
     }
 }
 
@@ -912,105 +945,133 @@ struct Target {
     std::vector<Image> shadow; ///< per slot
 };
 
+/// One tile's sample buffers (tile_sx x tile_sy samples; light_vis holds n_slots per sample).
+struct TileBuffers {
+    std::vector<float> zbuf;
+    std::vector<uint32_t> ids;
+    std::vector<Rgb> colour;
+    std::vector<double> light_vis;
+};
+
+/// A tile: its index (tx, ty) and its samples [sx0, sx1] x [sy0, sy1] (inclusive).
+struct TileRect {
+    int tx = 0, ty = 0, sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
+};
+
+/// "rasterization" of one tile: every binned triangle's covered samples through the depth
+/// test (or painter's order) into zbuf and ids.
+void rasterize_tile(const Frame& f, const std::vector<uint32_t>& bin, const TileRect& r,
+                    int tile_sx, TileBuffers& buf, Counts& c) {
+    std::fill(buf.zbuf.begin(), buf.zbuf.end(), depth_clear(f.depth));
+    std::fill(buf.ids.begin(), buf.ids.end(), no_triangle);
+    for (uint32_t ti : bin) {
+        const SetupTri& t = f.tris[ti];
+        const WindowVertex &va = f.wins[t.v[0]], &vb = f.wins[t.v[1]], &vc = f.wins[t.v[2]];
+        // Depth plane d = d_a + gx (x - x_a) + gy (y - y_a), from the unsnapped positions.
+        const double area = (vb.x - va.x) * (vc.y - va.y) - (vb.y - va.y) * (vc.x - va.x);
+        double gx = 0, gy = 0;
+        if (area != 0.0) {
+            gx = ((vb.depth - va.depth) * (vc.y - va.y) - (vc.depth - va.depth) * (vb.y - va.y)) /
+                 area;
+            gy = ((vc.depth - va.depth) * (vb.x - va.x) - (vb.depth - va.depth) * (vc.x - va.x)) /
+                 area;
+        }
+        const EdgeSetup edges = setup_edges(va, vb, vc, f.sw, f.sh);
+        c.n[c_frag_raster] +=
+            for_each_covered(edges, r.sx0, r.sy0, r.sx1, r.sy1, [&](int x, int y) {
+                const size_t k = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x - r.sx0);
+                const float d = float(va.depth + gx * (x + 0.5 - va.x) + gy * (y + 0.5 - va.y));
+                if (f.painter || depth_passes(d, buf.zbuf[k], f.depth)) {
+                    buf.zbuf[k] = d;
+                    buf.ids[k] = ti;
+                }
+            });
+    }
+}
+
+/// Deferred shading of the tile's visible samples (background where nothing is drawn).
+void shade_tile(const Frame& f, const Scene& scene, const TileRect& r, int tile_sx,
+                TileBuffers& buf, Counts& c) {
+    const size_t n_slots = f.slots.size();
+    for (int y = r.sy0; y <= r.sy1; ++y)
+        for (int x = r.sx0; x <= r.sx1; ++x) {
+            const size_t k = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x - r.sx0);
+            double* vis = buf.light_vis.data() + k * n_slots;
+            if (buf.ids[k] == no_triangle) {
+                buf.colour[k] = scene.world.background;
+                std::fill(vis, vis + n_slots, 0.0); // as the ray tracer's AOV
+                continue;
+            }
+            const Rgb L = shade_sample(f, f.tris[buf.ids[k]], x, y, c, vis);
+            ++c.n[c_frag_shaded];
+            if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
+                ++c.n[c_nan];
+            else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
+                ++c.n[c_inf];
+            buf.colour[k] = L; // never clamped: a NaN sample makes a NaN pixel
+        }
+}
+
+/// "anti-aliasing": the box resolve of the tile's nx x ny samples per pixel into the outputs.
+void resolve_tile(const Frame& f, const TileRect& r, int tile_sx, const TileBuffers& buf,
+                  Target& out) {
+    const size_t n_slots = f.slots.size();
+    const int N = f.nx * f.ny;
+    const int px0 = r.tx * tile_pixels, py0 = r.ty * tile_pixels;
+    const int px1 = std::min(f.width, px0 + tile_pixels),
+              py1 = std::min(f.height, py0 + tile_pixels);
+    const double inv = 1.0 / N;
+    for (int py = py0; py < py1; ++py)
+        for (int px = px0; px < px1; ++px) {
+            Rgb sum(0.0);
+            double cov = 0, dsum = 0;
+            double vsum[16] = {};
+            for (int j = 0; j < f.ny; ++j)
+                for (int i = 0; i < f.nx; ++i) {
+                    const size_t k = size_t(py * f.ny + j - r.sy0) * size_t(tile_sx) +
+                                     size_t(px * f.nx + i - r.sx0);
+                    sum += buf.colour[k];
+                    cov += buf.ids[k] != no_triangle ? 1.0 : 0.0;
+                    dsum += buf.zbuf[k];
+                    for (size_t s = 0; s < n_slots && s < 16; ++s)
+                        vsum[s] += buf.light_vis[k * n_slots + s];
+                }
+            for (size_t s = 0; s < n_slots && s < 16; ++s)
+                out.shadow[s].at(px, py, 0) = float(vsum[s] * inv);
+            out.image.set_rgb(px, py, Vec3f(sum * inv));
+            out.coverage.at(px, py, 0) = float(cov * inv);
+            out.depth.at(px, py, 0) = float(dsum * inv);
+        }
+}
+
 /// "rasterization", "texture sampling" and "anti-aliasing", per tile: visibility into the tile's
 /// sample buffer, deferred shading of the visible samples, then the box resolve to pixels.
 /// Returns the stage's counts.
 Counts rasterize_and_shade(const Frame& f, const Scene& scene, const Bins& binned, Target& out) {
-    const int W = f.width, H = f.height, N = f.nx * f.ny;
     const int tiles_x = binned.tiles_x, tile_sx = binned.tile_sx, tile_sy = binned.tile_sy;
     const auto& bins = binned.bins;
     const size_t n_slots = f.slots.size();
-    Image& coverage = out.coverage;
-    Image& depth_aov = out.depth;
-    std::vector<Image>& shadow_aov = out.shadow;
     std::vector<Counts> tile_counts(bins.size());
     parallel_for(int64_t(bins.size()), 1, [&](int64_t b, int64_t e) {
         // Per-thread tile buffers, reused across tiles and frames (contents never carry over:
         // every tile clears them), so no allocation per tile.
-        thread_local std::vector<float> zbuf;
-        thread_local std::vector<uint32_t> ids;
-        thread_local std::vector<Rgb> colour;
-        thread_local std::vector<double> light_vis; // n_slots per sample
-        zbuf.resize(size_t(tile_sx) * size_t(tile_sy));
-        ids.resize(zbuf.size());
-        colour.resize(zbuf.size());
-        light_vis.resize(zbuf.size() * n_slots);
+        thread_local TileBuffers buf;
+        buf.zbuf.resize(size_t(tile_sx) * size_t(tile_sy));
+        buf.ids.resize(buf.zbuf.size());
+        buf.colour.resize(buf.zbuf.size());
+        buf.light_vis.resize(buf.zbuf.size() * n_slots);
         for (int64_t tile = b; tile < e; ++tile) {
             Counts& c = tile_counts[size_t(tile)];
-            const int tx = int(tile % tiles_x), ty = int(tile / tiles_x);
-            const int sx0 = tx * tile_sx, sy0 = ty * tile_sy;
-            const int sx1 = std::min(f.sw, sx0 + tile_sx) - 1,
-                      sy1 = std::min(f.sh, sy0 + tile_sy) - 1;
-            std::fill(zbuf.begin(), zbuf.end(), depth_clear(f.depth));
-            std::fill(ids.begin(), ids.end(), no_triangle);
-            for (uint32_t ti : bins[size_t(tile)]) {
-                const SetupTri& t = f.tris[ti];
-                const WindowVertex &va = f.wins[t.v[0]], &vb = f.wins[t.v[1]], &vc = f.wins[t.v[2]];
-                // Depth plane d = d_a + gx (x - x_a) + gy (y - y_a), from the unsnapped positions.
-                const double area = (vb.x - va.x) * (vc.y - va.y) - (vb.y - va.y) * (vc.x - va.x);
-                double gx = 0, gy = 0;
-                if (area != 0.0) {
-                    gx = ((vb.depth - va.depth) * (vc.y - va.y) -
-                          (vc.depth - va.depth) * (vb.y - va.y)) /
-                         area;
-                    gy = ((vc.depth - va.depth) * (vb.x - va.x) -
-                          (vb.depth - va.depth) * (vc.x - va.x)) /
-                         area;
-                }
-                const EdgeSetup edges = setup_edges(va, vb, vc, f.sw, f.sh);
-                c.n[c_frag_raster] +=
-                    for_each_covered(edges, sx0, sy0, sx1, sy1, [&](int x, int y) {
-                        const size_t k = size_t(y - sy0) * size_t(tile_sx) + size_t(x - sx0);
-                        const float d =
-                            float(va.depth + gx * (x + 0.5 - va.x) + gy * (y + 0.5 - va.y));
-                        if (f.painter || depth_passes(d, zbuf[k], f.depth)) {
-                            zbuf[k] = d;
-                            ids[k] = ti;
-                        }
-                    });
-            }
-            // Deferred shading of the visible samples, then the box resolve.
-            for (int y = sy0; y <= sy1; ++y)
-                for (int x = sx0; x <= sx1; ++x) {
-                    const size_t k = size_t(y - sy0) * size_t(tile_sx) + size_t(x - sx0);
-                    double* vis = light_vis.data() + k * n_slots;
-                    if (ids[k] == no_triangle) {
-                        colour[k] = scene.world.background;
-                        std::fill(vis, vis + n_slots, 0.0); // as the ray tracer's AOV
-                        continue;
-                    }
-                    const Rgb L = shade_sample(f, f.tris[ids[k]], x, y, c, vis);
-                    ++c.n[c_frag_shaded];
-                    if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
-                        ++c.n[c_nan];
-                    else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
-                        ++c.n[c_inf];
-                    colour[k] = L; // never clamped: a NaN sample makes a NaN pixel
-                }
-            const int px0 = tx * tile_pixels, py0 = ty * tile_pixels;
-            const int px1 = std::min(W, px0 + tile_pixels), py1 = std::min(H, py0 + tile_pixels);
-            const double inv = 1.0 / N;
-            for (int py = py0; py < py1; ++py)
-                for (int px = px0; px < px1; ++px) {
-                    Rgb sum(0.0);
-                    double cov = 0, dsum = 0;
-                    double vsum[16] = {};
-                    for (int j = 0; j < f.ny; ++j)
-                        for (int i = 0; i < f.nx; ++i) {
-                            const size_t k = size_t(py * f.ny + j - sy0) * size_t(tile_sx) +
-                                             size_t(px * f.nx + i - sx0);
-                            sum += colour[k];
-                            cov += ids[k] != no_triangle ? 1.0 : 0.0;
-                            dsum += zbuf[k];
-                            for (size_t s = 0; s < n_slots && s < 16; ++s)
-                                vsum[s] += light_vis[k * n_slots + s];
-                        }
-                    for (size_t s = 0; s < n_slots && s < 16; ++s)
-                        shadow_aov[s].at(px, py, 0) = float(vsum[s] * inv);
-                    out.image.set_rgb(px, py, Vec3f(sum * inv));
-                    coverage.at(px, py, 0) = float(cov * inv);
-                    depth_aov.at(px, py, 0) = float(dsum * inv);
-                }
+            TileRect r;
+            r.tx = int(tile % tiles_x);
+            r.ty = int(tile / tiles_x);
+            r.sx0 = r.tx * tile_sx;
+            r.sy0 = r.ty * tile_sy;
+            r.sx1 = std::min(f.sw, r.sx0 + tile_sx) - 1;
+            r.sy1 = std::min(f.sh, r.sy0 + tile_sy) - 1;
+            rasterize_tile(f, bins[size_t(tile)], r, tile_sx, buf, c);
+            shade_tile(f, scene, r, tile_sx, buf, c);
+            resolve_tile(f, r, tile_sx, buf, out);
         }
     });
     Counts totals;
