@@ -313,6 +313,54 @@ int floor_int(double v) {
 
 } // namespace
 
+namespace {
+
+/// filter = pcss: s's visibility, filter width and blocker depth at coordinate c of face f0.
+void pcss_visibility(const Comparer& cmp, const LightFace& f0, const ShadowCoord& c,
+                     const FilterSettings& filter, int size, ShadowSample& s) {
+    const Vec2 t = c.texel;
+    // Fernando, "Percentage-Closer Soft Shadows" (NVIDIA 2005):
+    // 1. blocker search over the map region through which the receiver sees the light:
+    //    the cone receiver -> light cut at the near plane, width w_l (d - n) / d (world),
+    //    i.e. that over one near-plane texel, in texels;
+    // 2. penumbra w_p = (d - d_b) w_l / d_b (similar triangles, SM-5);
+    // 3. PCF of width w_p / (texel size at the receiver's depth).
+    const double d = c.depth;
+    const bool ortho = f0.projection == LightProjection::orthographic;
+    const double search =
+        ortho ? filter.light_width * (d - f0.near) / texel_world_size(f0, d, size)
+              : filter.light_width * (d - f0.near) / d / texel_world_size(f0, f0.near, size);
+    const double ws = std::clamp(search, 1.0, filter.max_search_width);
+    int fx, fy;
+    std::vector<double> wx, wy;
+    box_weights(t.x, ws, fx, wx);
+    box_weights(t.y, ws, fy, wy);
+    double sum = 0;
+    int count = 0;
+    for (size_t j = 0; j < wy.size(); ++j)
+        for (size_t i = 0; i < wx.size(); ++i) {
+            double zb = 0;
+            if (cmp.blocker(c.face, fx + int(i), fy + int(j), zb)) {
+                sum += zb;
+                ++count;
+            }
+        }
+    if (count == 0) { // no blocker: fully lit, no filtering needed
+        s.filter_width = 0;
+        s.visibility = 1.0;
+        return;
+    }
+    const double db = sum / count;
+    s.blocker_depth = db;
+    const double penumbra =
+        ortho ? (d - db) * filter.light_width : pcss_penumbra_width(d, db, filter.light_width);
+    const double w = std::clamp(penumbra / texel_world_size(f0, d, size), 1.0, filter.max_width);
+    s.filter_width = w;
+    s.visibility = pcf_box(cmp, c.face, t, w);
+}
+
+} // namespace
+
 ShadowSample shadow_visibility(const ShadowMap& map, const Vec3& p_in, const Vec3& n,
                                const BiasSettings& bias, const FilterSettings& filter) {
     ShadowSample s;
@@ -367,48 +415,9 @@ ShadowSample shadow_visibility(const ShadowMap& map, const Vec3& p_in, const Vec
         s.visibility = v / double(disk.size());
         break;
     }
-    case FilterKind::pcss: {
-        // Fernando, "Percentage-Closer Soft Shadows" (NVIDIA 2005):
-        // 1. blocker search over the map region through which the receiver sees the light:
-        //    the cone receiver -> light cut at the near plane, width w_l (d - n) / d (world),
-        //    i.e. that over one near-plane texel, in texels;
-        // 2. penumbra w_p = (d - d_b) w_l / d_b (similar triangles, SM-5);
-        // 3. PCF of width w_p / (texel size at the receiver's depth).
-        const double d = c.depth;
-        const bool ortho = f0.projection == LightProjection::orthographic;
-        const double search =
-            ortho ? filter.light_width * (d - f0.near) / texel_world_size(f0, d, size)
-                  : filter.light_width * (d - f0.near) / d / texel_world_size(f0, f0.near, size);
-        const double ws = std::clamp(search, 1.0, filter.max_search_width);
-        int fx, fy;
-        std::vector<double> wx, wy;
-        box_weights(t.x, ws, fx, wx);
-        box_weights(t.y, ws, fy, wy);
-        double sum = 0;
-        int count = 0;
-        for (size_t j = 0; j < wy.size(); ++j)
-            for (size_t i = 0; i < wx.size(); ++i) {
-                double zb = 0;
-                if (cmp.blocker(c.face, fx + int(i), fy + int(j), zb)) {
-                    sum += zb;
-                    ++count;
-                }
-            }
-        if (count == 0) { // no blocker: fully lit, no filtering needed
-            s.filter_width = 0;
-            s.visibility = 1.0;
-            break;
-        }
-        const double db = sum / count;
-        s.blocker_depth = db;
-        const double penumbra =
-            ortho ? (d - db) * filter.light_width : pcss_penumbra_width(d, db, filter.light_width);
-        const double w =
-            std::clamp(penumbra / texel_world_size(f0, d, size), 1.0, filter.max_width);
-        s.filter_width = w;
-        s.visibility = pcf_box(cmp, c.face, t, w);
+    case FilterKind::pcss:
+        pcss_visibility(cmp, f0, c, filter, size, s);
         break;
-    }
     }
     return s;
 }
