@@ -434,12 +434,8 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
         {"eevee", d["eevee"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)},
         {"seeds", d["seeds"].dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)}};
     const std::string key = reference_key(input + blender_loader_script(), version, settings);
-    const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty()
-            ? std::nullopt
-            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
-    if (cache && !m_config.refresh)
-        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
     const fs::path abs_work = fs::absolute(work_dir);
     d["output_dir"] = abs_work.string();
@@ -496,9 +492,7 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
     p.input_hash = sha256_hex(input);
     p.wall_seconds = run->wall_seconds;
     p.log = run->log;
-    if (cache)
-        if (Status s = cache->store(name(), key, ref); !s)
-            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    store_reference(cache, name(), key, ref);
     return ref;
 }
 

@@ -515,17 +515,11 @@ Status ReferenceCache::store(const std::string& oracle, const std::string& key,
     Expected<json> files = file_records(tmp, *names);
     if (!files) return fail(files.error());
     const Provenance& p = ref.provenance;
-    json j{{"tool", p.tool},
-           {"version", p.version},
-           {"settings", p.settings},
-           {"seed", p.seed},
-           {"samples", p.samples},
-           {"input_hash", p.input_hash},
-           {"wall_seconds", p.wall_seconds},
-           {"render_seconds", p.render_seconds},
-           {"log", p.log},
-           {"key", key},
-           {"files", *files}};
+    json j = provenance_json(p);
+    j["render_seconds"] = p.render_seconds;
+    j["log"] = p.log;
+    j["key"] = key;
+    j["files"] = *files;
     {
         std::ofstream f(tmp / k_provenance);
         f << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
@@ -608,6 +602,35 @@ Expected<uint64_t> remove_cache_item(const CacheItem& item) {
     fs::remove(item.path, ec);
     if (ec) return io_error(item.path.string(), "cannot remove: " + ec.message());
     return freed;
+}
+
+std::optional<ReferenceCache> oracle_cache(const OracleConfig& config) {
+    if (config.cache_root.empty()) return std::nullopt;
+    return ReferenceCache(config.cache_root);
+}
+
+std::optional<Reference> cached_reference(const std::optional<ReferenceCache>& cache,
+                                          const OracleConfig& config, const std::string& oracle,
+                                          const std::string& key) {
+    if (!cache || config.refresh) return std::nullopt;
+    return cache->load(oracle, key);
+}
+
+void store_reference(const std::optional<ReferenceCache>& cache, const std::string& oracle,
+                     const std::string& key, Reference& ref) {
+    if (!cache) return;
+    if (Status s = cache->store(oracle, key, ref); !s)
+        ref.provenance.log += "\n[crosslight] cache store failed: " + s.error().message;
+}
+
+nlohmann::json provenance_json(const Provenance& p) {
+    return {{"tool", p.tool},
+            {"version", p.version},
+            {"settings", p.settings},
+            {"seed", p.seed},
+            {"samples", p.samples},
+            {"input_hash", p.input_hash},
+            {"wall_seconds", p.wall_seconds}};
 }
 
 } // namespace cl

@@ -13,6 +13,8 @@
 #include "core/base/diagnostics.h"
 #include "oracles/common/oracle.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -95,5 +97,23 @@ class ReferenceCache {
 /// Removes a scanned entry or temporary folder, file by file, only when it holds nothing but
 /// files crosslight writes (refused otherwise). Returns the bytes freed.
 Expected<uint64_t> remove_cache_item(const CacheItem& item);
+
+/// The reference cache of an external oracle run under `config`: none without a cache root.
+std::optional<ReferenceCache> oracle_cache(const OracleConfig& config);
+
+/// The reference cached under `key`, unless there is no cache or `config` asks for a fresh
+/// render (--refresh).
+std::optional<Reference> cached_reference(const std::optional<ReferenceCache>& cache,
+                                          const OracleConfig& config, const std::string& oracle,
+                                          const std::string& key);
+
+/// Stores a fresh reference under `key`; a failure is noted in the reference's log, not fatal
+/// (the render itself is good).
+void store_reference(const std::optional<ReferenceCache>& cache, const std::string& oracle,
+                     const std::string& key, Reference& ref);
+
+/// The provenance fields every record of a reference carries (a cache entry's provenance file,
+/// `render-oracle --json`): tool, version, settings, seed, samples, input hash, wall time.
+nlohmann::json provenance_json(const Provenance& p);
 
 } // namespace cl

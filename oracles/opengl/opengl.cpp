@@ -271,12 +271,8 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
             settings["texture:" + m.texture->file] = sha256_hex(bytes);
         }
     const std::string key = reference_key(exported, *version, settings);
-    const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty()
-            ? std::nullopt
-            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
-    if (cache && !m_config.refresh)
-        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
     fs::create_directories(work_dir, ec);
     {
@@ -359,9 +355,7 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
                                info.value("frame_seconds", nlohmann::json::array())
                                    .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
                                info.value("total_seconds", 0.0), run->wall_seconds);
-    if (cache)
-        if (Status s = cache->store(name(), key, ref); !s)
-            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    store_reference(cache, name(), key, ref);
     return ref;
 }
 

@@ -147,12 +147,8 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
                         r.low_error_factor, r.adc_bailout);
     }
     const std::string key = reference_key(sdl.text, version, settings);
-    const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty()
-            ? std::nullopt
-            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
-    if (cache && !m_config.refresh)
-        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
     std::error_code ec;
     fs::create_directories(work_dir / ".povray" / "3.7", ec);
@@ -213,9 +209,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
     if (std::regex_search(run->log, m, std::regex(R"(Trace Time:\s+(.*))")))
         p.settings["trace_time"] = m[1];
     p.render_seconds = povray_render_seconds(run->log);
-    if (cache)
-        if (Status s = cache->store(name(), key, ref); !s)
-            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    store_reference(cache, name(), key, ref);
     return ref;
 }
 

@@ -5,6 +5,7 @@
 #include "core/scene/loader.h"
 #include "core/scene/planner.h"
 #include "oracles/blender/blender.h"
+#include "oracles/common/cache.h"
 #include "oracles/common/scene_json.h"
 #include "oracles/povray/povray.h"
 #include "oracles/povray/sdl.h"
@@ -228,18 +229,12 @@ int cmd_reference(const Registry& registry, const CommandArgs& a) {
     print_error(fmt::format("{}: {} ({} {}) in {:.3f} s -> {}\n", scene->name, a.oracle, p.tool,
                             p.version, p.wall_seconds, a.output));
     if (a.json) {
-        json j{{"scene", scene->name},
-               {"oracle", a.oracle},
-               {"output", a.output},
-               {"tool", p.tool},
-               {"version", p.version},
-               {"settings", p.settings},
-               {"seed", p.seed},
-               {"samples", p.samples},
-               {"input_hash", p.input_hash},
-               {"wall_seconds", p.wall_seconds},
-               {"cache_hit", p.cache_hit},
-               {"quality", a.quality}};
+        json j = provenance_json(p);
+        j["scene"] = scene->name;
+        j["oracle"] = a.oracle;
+        j["output"] = a.output;
+        j["cache_hit"] = p.cache_hit;
+        j["quality"] = a.quality;
         print_json(j);
     }
     return 0;
