@@ -224,6 +224,131 @@ std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     return why;
 }
 
+namespace {
+
+/// Everything that decides the pixels besides the exported scene: the cache key's settings
+/// and the provenance's. Texture files are referenced by path in the export: their content
+/// goes in here.
+std::map<std::string, std::string> key_settings(const Scene& scene, const gl::Settings& st) {
+    std::map<std::string, std::string> settings{
+        {"shading", st.shading},
+        {"depth", st.depth},
+        {"filter", st.filter},
+        {"samples", fmt::format("{} ({} x {} ordered grid, box resolve; not MSAA)", st.samples,
+                                st.grid_x, st.grid_y)},
+        {"width", std::to_string(scene.image.width)},
+        {"height", std::to_string(scene.image.height)},
+        {"LP_NUM_THREADS", std::to_string(lp_num_threads)},
+        {"framebuffer", "RGBA32F + DEPTH_COMPONENT32F"},
+        {"count_fragments", st.count_fragments ? "true" : "false"},
+        {"shadow_lookup", st.shadow_lookup}};
+    for (const auto& [k, v] : st.shadow_knobs)
+        settings["raster." + k] = v;
+    for (const Material& m : scene.materials)
+        if (m.texture) {
+            std::ifstream f(m.texture->path, std::ios::binary);
+            const std::string bytes((std::istreambuf_iterator<char>(f)), {});
+            settings["texture:" + m.texture->file] = sha256_hex(bytes);
+        }
+    return settings;
+}
+
+/// Runs crosslight-gl on the scene's file in `work_dir` (gl_protocol.h): its settings and the
+/// exported scene written there first. A refused scene is bad input, any other failure the
+/// tool's.
+Expected<ProcessResult> run_helper(const fs::path& helper, const Scene& scene,
+                                   const gl::Settings& st, const std::string& exported,
+                                   const fs::path& work_dir, double timeout) {
+    std::error_code ec;
+    fs::create_directories(work_dir, ec);
+    {
+        std::ofstream f(work_dir / "settings.json");
+        f << gl::to_json(st).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+        std::ofstream g(work_dir / "scene.json");
+        g << exported << "\n";
+        if (!f || !g) return io_error(work_dir.string(), "cannot write the oracle's inputs");
+    }
+    ProcessSpec spec;
+    spec.argv = {helper.string(), "render",     fs::absolute(scene.file).string(),
+                 "settings.json", "scene.json", "."};
+    spec.work_dir = work_dir;
+    spec.timeout_seconds = timeout;
+    spec.env = {fmt::format("LP_NUM_THREADS={}", lp_num_threads), "GALLIUM_DRIVER=llvmpipe"};
+    Expected<ProcessResult> run = run_process(spec);
+    if (!run) return run.error();
+    if (run->exit_code == gl::exit_bad_input && run->signal == 0) {
+        Diagnostic d =
+            make_error(SourceLoc{scene.file.string(), 0, 0}, "crosslight-gl refused the scene");
+        d.notes.push_back("its log:\n" + log_tail(run->log));
+        return d;
+    }
+    if (run->exit_code != 0 || run->signal != 0 || !fs::exists(work_dir / "color.exr"))
+        return process_failure(helper_name, *run);
+    return run;
+}
+
+/// The helper's outputs: color.exr and its AOVs into `ref`, and info.json, whose shadow slots
+/// name the shadow:<light> AOVs (V per light, 1 lit, 0 shadowed); `shadow_techniques` lists
+/// them for the provenance.
+Expected<nlohmann::json> read_outputs(const fs::path& work_dir, const ProcessResult& run,
+                                      Reference& ref, std::string& shadow_techniques) {
+    Expected<Image> img = read_image((work_dir / "color.exr").string());
+    if (!img) return img.error();
+    ref.image = std::move(*img);
+    for (const char* aov : {"coverage", "depth", "distance", "fragments"}) {
+        const fs::path p = work_dir / fmt::format("aov_{}.exr", aov);
+        if (!fs::exists(p)) continue;
+        Expected<Image> a = read_image(p.string());
+        if (!a) return a.error();
+        ref.aovs[aov] = std::move(*a);
+    }
+    nlohmann::json info;
+    try {
+        std::ifstream f(work_dir / "info.json");
+        f >> info;
+    } catch (const nlohmann::json::exception& e) {
+        Diagnostic d = make_error(
+            SourceLoc{}, std::string("crosslight-gl wrote no readable info.json: ") + e.what(),
+            ErrorKind::tool);
+        d.notes.push_back("its log:\n" + log_tail(run.log));
+        return d;
+    }
+    for (const nlohmann::json& slot : info.value("shadow_slots", nlohmann::json::array())) {
+        const std::string aov = slot.value("aov", ""), file = slot.value("file", "");
+        Expected<Image> a = read_image((work_dir / file).string());
+        if (!a) return a.error();
+        ref.aovs[aov] = std::move(*a);
+        shadow_techniques += fmt::format(
+            "{}{} = {}{}", shadow_techniques.empty() ? "" : ", ", aov, slot.value("technique", ""),
+            slot.value("fallback", "").empty() ? "" : " (" + slot.value("fallback", "") + ")");
+    }
+    return info;
+}
+
+/// The GL context the helper reported (info.json) and its timings, into the provenance.
+void describe_run(Provenance& p, const nlohmann::json& info, const ProcessResult& run,
+                  const std::string& shadow_techniques) {
+    p.settings["GL_VERSION"] = info.value("gl_version", "");
+    p.settings["GL_RENDERER"] = info.value("gl_renderer", "");
+    p.settings["GLSL"] = info.value("glsl_version", "");
+    p.settings["profile"] = info.value("profile", "");
+    p.settings["triangles"] = std::to_string(info.value("triangles", int64_t(0)));
+    p.settings["LP_NUM_THREADS (child)"] = info.value("lp_num_threads", "");
+    if (!shadow_techniques.empty()) p.settings["shadow techniques"] = shadow_techniques;
+    p.wall_seconds = run.wall_seconds;
+    // Timings do not change the pixels: they go to the log, not into the settings.
+    p.log =
+        run.log + fmt::format("\n[crosslight-gl] upload {:.4f} s, shadow passes {:.4f} s, frames "
+                              "{} s, total {:.4f} s "
+                              "(process {:.4f} s)\n",
+                              info.value("upload_seconds", 0.0), info.value("shadow_seconds", 0.0),
+                              info.value("frame_seconds", nlohmann::json::array())
+                                  .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
+                              info.value("total_seconds", 0.0), run.wall_seconds);
+}
+
+} // namespace
+
 Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
                                          const fs::path& work_dir) const {
     if (const auto why = unsupported(scene); !why.empty())
@@ -249,112 +374,24 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
 
     const std::string exported =
         scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    std::map<std::string, std::string> settings{
-        {"shading", st->shading},
-        {"depth", st->depth},
-        {"filter", st->filter},
-        {"samples", fmt::format("{} ({} x {} ordered grid, box resolve; not MSAA)", st->samples,
-                                st->grid_x, st->grid_y)},
-        {"width", std::to_string(scene.image.width)},
-        {"height", std::to_string(scene.image.height)},
-        {"LP_NUM_THREADS", std::to_string(lp_num_threads)},
-        {"framebuffer", "RGBA32F + DEPTH_COMPONENT32F"},
-        {"count_fragments", st->count_fragments ? "true" : "false"},
-        {"shadow_lookup", st->shadow_lookup}};
-    for (const auto& [k, v] : st->shadow_knobs)
-        settings["raster." + k] = v;
-    // Texture files are referenced by path in the export: their content goes into the key.
-    for (const Material& m : scene.materials)
-        if (m.texture) {
-            std::ifstream f(m.texture->path, std::ios::binary);
-            const std::string bytes((std::istreambuf_iterator<char>(f)), {});
-            settings["texture:" + m.texture->file] = sha256_hex(bytes);
-        }
+    const std::map<std::string, std::string> settings = key_settings(scene, *st);
     const std::string key = reference_key(exported, *version, settings);
     const std::optional<ReferenceCache> cache = oracle_cache(m_config);
     if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
-    fs::create_directories(work_dir, ec);
-    {
-        std::ofstream f(work_dir / "settings.json");
-        f << gl::to_json(*st).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
-        std::ofstream g(work_dir / "scene.json");
-        g << exported << "\n";
-        if (!f || !g) return io_error(work_dir.string(), "cannot write the oracle's inputs");
-    }
-    ProcessSpec spec;
-    spec.argv = {helper->string(), "render",     fs::absolute(scene.file).string(),
-                 "settings.json",  "scene.json", "."};
-    spec.work_dir = work_dir;
-    spec.timeout_seconds = timeout;
-    spec.env = {fmt::format("LP_NUM_THREADS={}", lp_num_threads), "GALLIUM_DRIVER=llvmpipe"};
-    Expected<ProcessResult> run = run_process(spec);
+    Expected<ProcessResult> run = run_helper(*helper, scene, *st, exported, work_dir, timeout);
     if (!run) return run.error();
-    if (run->exit_code == gl::exit_bad_input && run->signal == 0) {
-        Diagnostic d =
-            make_error(SourceLoc{scene.file.string(), 0, 0}, "crosslight-gl refused the scene");
-        d.notes.push_back("its log:\n" + log_tail(run->log));
-        return d;
-    }
-    if (run->exit_code != 0 || run->signal != 0 || !fs::exists(work_dir / "color.exr"))
-        return process_failure(helper_name, *run);
-
     Reference ref;
-    Expected<Image> img = read_image((work_dir / "color.exr").string());
-    if (!img) return img.error();
-    ref.image = std::move(*img);
-    for (const char* aov : {"coverage", "depth", "distance", "fragments"}) {
-        const fs::path p = work_dir / fmt::format("aov_{}.exr", aov);
-        if (!fs::exists(p)) continue;
-        Expected<Image> a = read_image(p.string());
-        if (!a) return a.error();
-        ref.aovs[aov] = std::move(*a);
-    }
-    nlohmann::json info;
-    try {
-        std::ifstream f(work_dir / "info.json");
-        f >> info;
-    } catch (const nlohmann::json::exception& e) {
-        Diagnostic d = make_error(
-            SourceLoc{}, std::string("crosslight-gl wrote no readable info.json: ") + e.what(),
-            ErrorKind::tool);
-        d.notes.push_back("its log:\n" + log_tail(run->log));
-        return d;
-    }
-    // shadow:<light>: V per light (1 lit, 0 shadowed), the files named in info.json.
     std::string shadow_techniques;
-    for (const nlohmann::json& slot : info.value("shadow_slots", nlohmann::json::array())) {
-        const std::string aov = slot.value("aov", ""), file = slot.value("file", "");
-        Expected<Image> a = read_image((work_dir / file).string());
-        if (!a) return a.error();
-        ref.aovs[aov] = std::move(*a);
-        shadow_techniques += fmt::format(
-            "{}{} = {}{}", shadow_techniques.empty() ? "" : ", ", aov, slot.value("technique", ""),
-            slot.value("fallback", "").empty() ? "" : " (" + slot.value("fallback", "") + ")");
-    }
+    Expected<nlohmann::json> info = read_outputs(work_dir, *run, ref, shadow_techniques);
+    if (!info) return info.error();
     Provenance& p = ref.provenance;
     p.tool = "opengl";
     p.version = *version;
     p.settings = settings;
-    p.settings["GL_VERSION"] = info.value("gl_version", "");
-    p.settings["GL_RENDERER"] = info.value("gl_renderer", "");
-    p.settings["GLSL"] = info.value("glsl_version", "");
-    p.settings["profile"] = info.value("profile", "");
-    p.settings["triangles"] = std::to_string(info.value("triangles", int64_t(0)));
-    p.settings["LP_NUM_THREADS (child)"] = info.value("lp_num_threads", "");
-    if (!shadow_techniques.empty()) p.settings["shadow techniques"] = shadow_techniques;
     p.samples = st->samples;
     p.input_hash = sha256_hex(exported);
-    p.wall_seconds = run->wall_seconds;
-    // Timings do not change the pixels: they go to the log, not into the settings.
-    p.log =
-        run->log + fmt::format("\n[crosslight-gl] upload {:.4f} s, shadow passes {:.4f} s, frames "
-                               "{} s, total {:.4f} s "
-                               "(process {:.4f} s)\n",
-                               info.value("upload_seconds", 0.0), info.value("shadow_seconds", 0.0),
-                               info.value("frame_seconds", nlohmann::json::array())
-                                   .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace),
-                               info.value("total_seconds", 0.0), run->wall_seconds);
+    describe_run(p, *info, *run, shadow_techniques);
     store_reference(cache, name(), key, ref);
     return ref;
 }

@@ -110,22 +110,11 @@ Diagnostic parse_failure(const Scene& scene, const Sdl& sdl, const std::string& 
     return d;
 }
 
-} // namespace
-
-Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
-                                         const fs::path& work_dir) const {
-    const std::string version = povray_version();
-    if (version.empty())
-        return make_error(SourceLoc{}, "povray is not installed (Debian package povray)",
-                          ErrorKind::tool);
-    auto sdl_options = povray_sdl_options(scene, quality);
-    if (!sdl_options) return sdl_options.error();
-    const SdlOptions so = *sdl_options;
+/// Everything that decides the pixels besides the SDL: the cache key's settings and the
+/// provenance's.
+std::map<std::string, std::string> key_settings(const Scene& scene, Quality quality,
+                                                const SdlOptions& so, const std::string& threads) {
     const bool radiosity = so.radiosity.recursion_limit > 0;
-    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and
-    // determinism"); +WT1 is.
-    const std::string threads = radiosity ? "+WT1" : "+WT2";
-    const Sdl sdl = write_sdl(scene, so);
     const int w = scene.image.width, h = scene.image.height;
     std::map<std::string, std::string> settings{
         {"quality", quality_name(quality)},
@@ -146,23 +135,48 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
                         r.recursion_limit, r.count, r.nearest_count, r.error_bound, r.pretrace_end,
                         r.low_error_factor, r.adc_bailout);
     }
-    const std::string key = reference_key(sdl.text, version, settings);
-    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
-    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
+    return settings;
+}
 
+/// The work folder's povray.conf (file I/O restricted to the folder, no shell-outs: POV's own
+/// security model) and scene.pov.
+Status write_inputs(const fs::path& work_dir, const Sdl& sdl) {
     std::error_code ec;
     fs::create_directories(work_dir / ".povray" / "3.7", ec);
     {
-        // File I/O restricted to the work folder; no shell-outs (POV's own security model).
         std::ofstream conf(work_dir / ".povray" / "3.7" / "povray.conf");
         conf << "[File I/O Security]\nrestricted\n[Shellout Security]\nforbidden\n[Permitted "
                 "Paths]\nread+write = .\n";
     }
-    {
-        std::ofstream f(work_dir / "scene.pov");
-        f << sdl.text;
-        if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
-    }
+    std::ofstream f(work_dir / "scene.pov");
+    f << sdl.text;
+    if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
+    return Ok{};
+}
+
+} // namespace
+
+Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
+                                         const fs::path& work_dir) const {
+    const std::string version = povray_version();
+    if (version.empty())
+        return make_error(SourceLoc{}, "povray is not installed (Debian package povray)",
+                          ErrorKind::tool);
+    auto sdl_options = povray_sdl_options(scene, quality);
+    if (!sdl_options) return sdl_options.error();
+    const SdlOptions so = *sdl_options;
+    const bool radiosity = so.radiosity.recursion_limit > 0;
+    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and
+    // determinism"); +WT1 is.
+    const std::string threads = radiosity ? "+WT1" : "+WT2";
+    const Sdl sdl = write_sdl(scene, so);
+    const int w = scene.image.width, h = scene.image.height;
+    const std::map<std::string, std::string> settings = key_settings(scene, quality, so, threads);
+    const std::string key = reference_key(sdl.text, version, settings);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
+
+    if (Status s = write_inputs(work_dir, sdl); !s) return s.error();
     const double timeout = m_config.timeout_seconds > 0 ? m_config.timeout_seconds
                                                         : (quality == Quality::ci ? 120.0 : 1800.0);
     ProcessSpec spec;
