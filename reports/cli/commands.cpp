@@ -113,6 +113,80 @@ Status stage_maps(const StagedFolder& staging, const Comparison& c) {
     return Ok{};
 }
 
+/// render's lines on stderr: what was rendered, non-finite values, warnings, each probe.
+void print_render_summary(const Scene& scene, const CommandArgs& a, const RenderResult& r,
+                          const std::vector<ProbeRecord>& probes) {
+    const int64_t nans = r.image.nan_count(), infs = r.image.inf_count();
+    print_error(fmt::format("{}: {} {}x{} in {:.3f} s (cpu {:.3f} s) -> {}\n", scene.name, a.method,
+                            r.image.width(), r.image.height(), r.wall_seconds, r.cpu_seconds,
+                            a.output));
+    if (nans || infs)
+        std::fprintf(stderr, "  non-finite values: %lld NaN, %lld Inf (kept, not hidden)\n",
+                     (long long)nans, (long long)infs);
+    for (const auto& w : r.warnings)
+        std::fprintf(stderr, "  warning: %s\n", w.c_str());
+    for (const auto& p : probes)
+        std::fprintf(stderr,
+                     "  probe (%d, %d): %s got %.7g %.7g %.7g expected %.7g %.7g %.7g (worst rel "
+                     "%.3g, tol %.3g)\n",
+                     p.x, p.y, p.pass ? "pass" : "FAIL", p.got[0], p.got[1], p.got[2],
+                     p.expected[0], p.expected[1], p.expected[2], p.worst_rel, p.rel_tol);
+}
+
+/// render --json: the render, its counters, AOV files and probes.
+json render_json(const Scene& scene, const CommandArgs& a, const RenderResult& r,
+                 const std::vector<ProbeRecord>& probes, const std::vector<std::string>& aov_files,
+                 int failed) {
+    const int64_t nans = r.image.nan_count(), infs = r.image.inf_count();
+    json j;
+    j["scene"] = scene.name;
+    j["method"] = a.method;
+    j["output"] = a.output;
+    j["wall_seconds"] = r.wall_seconds;
+    j["cpu_seconds"] = r.cpu_seconds;
+    j["width"] = r.image.width();
+    j["height"] = r.image.height();
+    j["nan_values"] = nans;
+    j["inf_values"] = infs;
+    j["settings"] = r.settings;
+    json counters = json::object();
+    for (const auto& [k, v] : r.counters)
+        counters[k] = number(v);
+    j["counters"] = counters;
+    j["warnings"] = r.warnings;
+    j["aovs"] = aov_files;
+    json jp = json::array();
+    for (const auto& p : probes)
+        jp.push_back({{"pixel", {p.x, p.y}},
+                      {"expected", {p.expected[0], p.expected[1], p.expected[2]}},
+                      {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
+                      {"worst_rel", number(p.worst_rel)},
+                      {"rel_tol", p.rel_tol},
+                      {"abs_tol", p.abs_tol},
+                      {"pass", p.pass},
+                      {"why", p.why}});
+    j["probes"] = jp;
+    j["probes_failed"] = failed;
+    return j;
+}
+
+/// compare's --metric with exactly one of --max / --min, naming a metric that exists.
+Status check_metric_args(const CommandArgs& a) {
+    if (!a.metric.empty()) {
+        const auto names = metric_names();
+        if (std::find(names.begin(), names.end(), a.metric) == names.end())
+            return make_error(
+                SourceLoc{"<command line>", 0, 0},
+                fmt::format("unknown metric '{}' (metrics: {})", a.metric, fmt::join(names, ", ")));
+        if (a.max_value.has_value() == a.min_value.has_value())
+            return make_error(SourceLoc{"<command line>", 0, 0},
+                              "--metric needs exactly one of --max or --min");
+    } else if (a.max_value || a.min_value) {
+        return make_error(SourceLoc{"<command line>", 0, 0}, "--max/--min need --metric");
+    }
+    return Ok{};
+}
+
 } // namespace
 
 int cmd_render(const Registry& registry, const CommandArgs& a) {
@@ -153,53 +227,8 @@ int cmd_render(const Registry& registry, const CommandArgs& a) {
     int failed = 0;
     for (const auto& p : probes)
         failed += !p.pass;
-    const int64_t nans = r->image.nan_count(), infs = r->image.inf_count();
-    print_error(fmt::format("{}: {} {}x{} in {:.3f} s (cpu {:.3f} s) -> {}\n", scene->name,
-                            a.method, r->image.width(), r->image.height(), r->wall_seconds,
-                            r->cpu_seconds, a.output));
-    if (nans || infs)
-        std::fprintf(stderr, "  non-finite values: %lld NaN, %lld Inf (kept, not hidden)\n",
-                     (long long)nans, (long long)infs);
-    for (const auto& w : r->warnings)
-        std::fprintf(stderr, "  warning: %s\n", w.c_str());
-    for (const auto& p : probes)
-        std::fprintf(stderr,
-                     "  probe (%d, %d): %s got %.7g %.7g %.7g expected %.7g %.7g %.7g (worst rel "
-                     "%.3g, tol %.3g)\n",
-                     p.x, p.y, p.pass ? "pass" : "FAIL", p.got[0], p.got[1], p.got[2],
-                     p.expected[0], p.expected[1], p.expected[2], p.worst_rel, p.rel_tol);
-    if (a.json) {
-        json j;
-        j["scene"] = scene->name;
-        j["method"] = a.method;
-        j["output"] = a.output;
-        j["wall_seconds"] = r->wall_seconds;
-        j["cpu_seconds"] = r->cpu_seconds;
-        j["width"] = r->image.width();
-        j["height"] = r->image.height();
-        j["nan_values"] = nans;
-        j["inf_values"] = infs;
-        j["settings"] = r->settings;
-        json counters = json::object();
-        for (const auto& [k, v] : r->counters)
-            counters[k] = number(v);
-        j["counters"] = counters;
-        j["warnings"] = r->warnings;
-        j["aovs"] = aov_files;
-        json jp = json::array();
-        for (const auto& p : probes)
-            jp.push_back({{"pixel", {p.x, p.y}},
-                          {"expected", {p.expected[0], p.expected[1], p.expected[2]}},
-                          {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
-                          {"worst_rel", number(p.worst_rel)},
-                          {"rel_tol", p.rel_tol},
-                          {"abs_tol", p.abs_tol},
-                          {"pass", p.pass},
-                          {"why", p.why}});
-        j["probes"] = jp;
-        j["probes_failed"] = failed;
-        print_json(j);
-    }
+    print_render_summary(*scene, a, *r, probes);
+    if (a.json) print_json(render_json(*scene, a, *r, probes, aov_files, failed));
     return failed > 0 ? 1 : 0;
 }
 
@@ -257,19 +286,7 @@ int cmd_compare(const CommandArgs& a) {
         if (!m) return fail_with(m.error());
         opts.mask = std::move(*m);
     }
-    if (!a.metric.empty()) {
-        const auto names = metric_names();
-        if (std::find(names.begin(), names.end(), a.metric) == names.end())
-            return fail_with(make_error(SourceLoc{"<command line>", 0, 0},
-                                        fmt::format("unknown metric '{}' (metrics: {})", a.metric,
-                                                    fmt::join(names, ", "))));
-        if (a.max_value.has_value() == a.min_value.has_value())
-            return fail_with(make_error(SourceLoc{"<command line>", 0, 0},
-                                        "--metric needs exactly one of --max or --min"));
-    } else if (a.max_value || a.min_value) {
-        return fail_with(
-            make_error(SourceLoc{"<command line>", 0, 0}, "--max/--min need --metric"));
-    }
+    if (Status s = check_metric_args(a); !s) return fail_with(s.error());
     Expected<Comparison> c = compare_images(*ia, *ib, opts);
     if (!c) return fail_with(c.error());
     if (!a.maps_dir.empty()) {

@@ -30,41 +30,27 @@ const CLI::Validator k_finite(
     },
     "FINITE");
 
-} // namespace
-
-int main(int argc, char** argv) {
-    using namespace cl;
-    install_interrupt_handling(); // before any thread: they all inherit the blocked signals
-    // Paths and names travel into JSON, HTML and the history, which carry UTF-8 only.
-    for (int i = 1; i < argc; ++i)
-        if (!is_valid_utf8(argv[i])) {
-            std::fprintf(stderr, "crosslight: error: argument %d is not valid UTF-8: '%s'\n", i,
-                         terminal_safe(argv[i]).c_str());
-            return 2;
-        }
-    CLI::App app{"crosslight: a test-oracle suite that cross-checks renderers"};
-    app.require_subcommand(1);
-    app.set_version_flag("--version", CROSSLIGHT_VERSION);
+/// The options before the verb.
+struct GlobalArgs {
     int threads = 0;
-    app.add_option("--threads", threads, "worker threads (0 = all cores; 1 = single-thread path)")
-        ->check(CLI::NonNegativeNumber);
-
     std::string cache_dir;
     bool no_cache = false;
     double timeout = 0.0;
-    app.add_option("--cache", cache_dir,
+};
+
+void add_global_options(CLI::App& app, GlobalArgs& o) {
+    app.add_option("--threads", o.threads, "worker threads (0 = all cores; 1 = single-thread path)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--cache", o.cache_dir,
                    "reference cache folder (default: $CROSSLIGHT_CACHE, else ~/.cache/crosslight)");
-    app.add_flag("--no-cache", no_cache, "render every reference anew and store nothing");
-    app.add_option("--timeout", timeout,
+    app.add_flag("--no-cache", o.no_cache, "render every reference anew and store nothing");
+    app.add_option("--timeout", o.timeout,
                    "seconds before an external tool is killed (default: per quality)")
         ->check(CLI::PositiveNumber & k_finite);
+}
 
-    CommandArgs a;
-    std::string command_line;
-    for (int i = 0; i < argc; ++i)
-        command_line += (i ? " " : "") + std::string(argv[i]);
-    a.command_line = command_line;
-
+/// `render`: one of our methods on a scene.
+CLI::App* add_render_command(CLI::App& app, cl::CommandArgs& a) {
     auto* render = app.add_subcommand("render", "render a scene with one of our methods");
     render->add_option("scene", a.scene, "scene file")->required();
     render->add_option("--method,-m", a.method, "method (raytrace, pathtrace, raster, radiosity)")
@@ -73,7 +59,11 @@ int main(int argc, char** argv) {
     render->add_option("-o,--output", a.output, "output EXR")->required();
     render->add_option("--aov-dir", a.aov_dir, "also write each AOV as DIR/NAME.exr");
     render->add_flag("--json", a.json, "print one JSON object on stdout");
+    return render;
+}
 
+/// `reference`: an oracle on a scene.
+CLI::App* add_reference_command(CLI::App& app, cl::CommandArgs& a) {
     auto* reference = app.add_subcommand("reference", "render a scene with an oracle");
     reference->add_option("scene", a.scene, "scene file")->required();
     reference->add_option("--oracle", a.oracle, "oracle name")->required();
@@ -82,7 +72,11 @@ int main(int argc, char** argv) {
     reference->add_flag("--refresh", a.refresh, "re-render even if a cached reference exists");
     reference->add_option("-o,--output", a.output, "output EXR")->required();
     reference->add_flag("--json", a.json, "print one JSON object on stdout");
+    return reference;
+}
 
+/// `compare`: two images, optionally judged.
+CLI::App* add_compare_command(CLI::App& app, cl::CommandArgs& a) {
     auto* compare = app.add_subcommand("compare", "compare two images (test, reference)");
     compare->add_option("a", a.image_a, "test image")->required();
     compare->add_option("b", a.image_b, "reference image")->required();
@@ -95,12 +89,20 @@ int main(int argc, char** argv) {
     compare->add_option("--maps", a.maps_dir,
                         "write per-pixel metric maps (EXR) and heatmaps (PNG) here");
     compare->add_flag("--json", a.json, "print one JSON object on stdout");
+    return compare;
+}
 
+/// `plan`: what a scene needs.
+CLI::App* add_plan_command(CLI::App& app, cl::CommandArgs& a) {
     auto* plan =
         app.add_subcommand("plan", "print what a scene needs: methods, oracles, passes, reasons");
     plan->add_option("scene", a.scene, "scene file")->required();
     plan->add_flag("--json", a.json, "print one JSON object on stdout");
+    return plan;
+}
 
+/// `export`: the scene as an oracle receives it.
+CLI::App* add_export_command(CLI::App& app, cl::CommandArgs& a) {
     auto* exp = app.add_subcommand("export", "write the scene as an oracle would receive it");
     exp->add_option("scene", a.scene, "scene file")->required();
     exp->add_option("--to", a.export_to, "json | povray | blender")
@@ -110,7 +112,11 @@ int main(int argc, char** argv) {
     exp->add_option("--quality", a.quality,
                     "ci | full (sampling settings in the Blender description)")
         ->check(CLI::IsMember({"ci", "full"}));
+    return exp;
+}
 
+/// `validate`: the suite.
+CLI::App* add_validate_command(CLI::App& app, cl::CommandArgs& a) {
     auto* validate = app.add_subcommand("validate", "run the suite: scenes x methods x oracles");
     validate->add_option("inputs", a.inputs, "scene files or folders (default: scenes)");
     validate->add_option("--quality", a.quality, "ci | full")->check(CLI::IsMember({"ci", "full"}));
@@ -122,7 +128,11 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     validate->add_flag("--no-progress", a.no_progress, "no progress bar");
     validate->add_flag("--refresh", a.refresh, "re-render references even when cached");
+    return validate;
+}
 
+/// `study`: a knob swept, error against run time.
+CLI::App* add_study_command(CLI::App& app, cl::CommandArgs& a) {
     auto* study = app.add_subcommand("study", "sweep a knob: error against run time");
     study->add_option("scene", a.scene, "scene file")->required();
     auto* study_method =
@@ -149,18 +159,61 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 100));
     study->add_option("--out", a.out_dir, "output folder (default: study)");
     study->add_flag("--json", a.json, "print one JSON object on stdout");
+    return study;
+}
 
+/// `methods`: our methods and their knobs.
+CLI::App* add_methods_command(CLI::App& app, cl::CommandArgs& a) {
     auto* methods = app.add_subcommand(
         "methods", "list our methods and their knobs (type, range, default, help)");
     methods->add_option("method", a.method, "only this method");
     methods->add_flag("--json", a.json, "print one JSON object on stdout");
+    return methods;
+}
 
+/// `accept`: outputs promoted to goldens.
+CLI::App* add_accept_command(CLI::App& app, cl::CommandArgs& a) {
     auto* accept = app.add_subcommand("accept", "promote current outputs to regression goldens");
     accept->add_option("scenes", a.inputs, "scene files (default: every scene in the last report)");
     accept->add_flag("--all", a.all,
                      "accept passing ones too, not only failing or missing goldens");
     accept->add_option("--report", a.out_dir,
                        "report folder to take outputs from (default: report)");
+    return accept;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    using namespace cl;
+    install_interrupt_handling(); // before any thread: they all inherit the blocked signals
+    // Paths and names travel into JSON, HTML and the history, which carry UTF-8 only.
+    for (int i = 1; i < argc; ++i)
+        if (!is_valid_utf8(argv[i])) {
+            std::fprintf(stderr, "crosslight: error: argument %d is not valid UTF-8: '%s'\n", i,
+                         terminal_safe(argv[i]).c_str());
+            return 2;
+        }
+    CLI::App app{"crosslight: a test-oracle suite that cross-checks renderers"};
+    app.require_subcommand(1);
+    app.set_version_flag("--version", CROSSLIGHT_VERSION);
+    GlobalArgs g;
+    add_global_options(app, g);
+    CommandArgs a;
+    std::string command_line;
+    for (int i = 0; i < argc; ++i)
+        command_line += (i ? " " : "") + std::string(argv[i]);
+    a.command_line = command_line;
+
+    CLI::App* render = add_render_command(app, a);
+    CLI::App* reference = add_reference_command(app, a);
+    CLI::App* compare = add_compare_command(app, a);
+    CLI::App* plan = add_plan_command(app, a);
+    CLI::App* exp = add_export_command(app, a);
+    CLI::App* validate = add_validate_command(app, a);
+    CLI::App* study = add_study_command(app, a);
+    CLI::App* methods = add_methods_command(app, a);
+    CLI::App* accept = add_accept_command(app, a);
 
     CacheCommandArgs cache_args;
     add_cache_command(app, cache_args);
@@ -177,13 +230,13 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "crosslight: error: %s\n", terminal_safe(e.what()).c_str());
         return 2; // bad input, whatever CLI11's own code would be
     }
-    set_thread_count(threads);
+    set_thread_count(g.threads);
     OracleConfig config;
-    config.cache_root = no_cache ? std::filesystem::path()
-                                 : (cache_dir.empty() ? ReferenceCache::default_root()
-                                                      : std::filesystem::path(cache_dir));
+    config.cache_root = g.no_cache ? std::filesystem::path()
+                                   : (g.cache_dir.empty() ? ReferenceCache::default_root()
+                                                          : std::filesystem::path(g.cache_dir));
     config.refresh = a.refresh;
-    config.timeout_seconds = timeout;
+    config.timeout_seconds = g.timeout;
     if (std::optional<int> rc = run_cache_command(cache_args, config.cache_root)) return *rc;
     const Registry registry = make_registry(config);
     if (*render) return cmd_render(registry, a);
