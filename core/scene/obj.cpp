@@ -374,6 +374,36 @@ std::optional<Diagnostic> over_size(uint64_t size, const std::string& display,
         fmt::format("mesh is {} bytes: over the limit of {} bytes", size, limits.max_bytes));
 }
 
+/// The scanner and tinyobjloader must agree on what the file holds, or our line numbers and
+/// range checks would describe a different mesh than the one returned; and tinyobjloader's own
+/// number parser, less exact than from_chars, must not have rounded a value the scanner
+/// accepted (just below FLT_MAX) to infinity.
+Status check_agreement(const tinyobj::ObjReader& reader, const ScanResult& scan,
+                       const std::string& display) {
+    const tinyobj::attrib_t& attrib = reader.GetAttrib();
+    const size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3,
+                 nt = attrib.texcoords.size() / 2;
+    size_t faces = 0;
+    for (const auto& s : reader.GetShapes())
+        faces += s.mesh.num_face_vertices.size();
+    if (nv != scan.positions || nn != scan.normals || nt != scan.texcoords ||
+        faces != scan.faces.size())
+        return make_error(
+            SourceLoc{display, 0, 0},
+            fmt::format("tinyobjloader read {} positions, {} normals, {} uvs, {} faces "
+                        "but the validator counted {}, {}, {}, {}",
+                        nv, nn, nt, faces, scan.positions, scan.normals, scan.texcoords,
+                        scan.faces.size()));
+
+    for (const auto* values : {&attrib.vertices, &attrib.normals, &attrib.texcoords})
+        for (const float x : *values)
+            if (!std::isfinite(x))
+                return make_error(SourceLoc{display, 0, 0}, "non-finite value after parsing");
+    return Ok{};
+}
+
+// Long on purpose: the face loop and its corner lambda share the corner remap table, the
+// scan's face lines and tinyobjloader's arrays; apart they would pass all of them around.
 /// parse_obj on text already held in a std::string (tinyobjloader takes one; no extra copy).
 Expected<ObjMesh> parse_obj_text(const std::string& text, const std::string& display,
                                  const ObjLimits& limits) {
@@ -396,26 +426,7 @@ Expected<ObjMesh> parse_obj_text(const std::string& text, const std::string& dis
     const tinyobj::attrib_t& attrib = reader.GetAttrib();
     const size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3,
                  nt = attrib.texcoords.size() / 2;
-    // The scanner and tinyobjloader must agree on what the file holds, or our line numbers and
-    // range checks would describe a different mesh than the one returned.
-    size_t faces = 0;
-    for (const auto& s : reader.GetShapes())
-        faces += s.mesh.num_face_vertices.size();
-    if (nv != scan.positions || nn != scan.normals || nt != scan.texcoords ||
-        faces != scan.faces.size())
-        return make_error(
-            SourceLoc{display, 0, 0},
-            fmt::format("tinyobjloader read {} positions, {} normals, {} uvs, {} faces "
-                        "but the validator counted {}, {}, {}, {}",
-                        nv, nn, nt, faces, scan.positions, scan.normals, scan.texcoords,
-                        scan.faces.size()));
-
-    // tinyobjloader's own number parser is less exact than from_chars; a value the scanner
-    // accepted just below FLT_MAX could still round to infinity there.
-    for (const auto* values : {&attrib.vertices, &attrib.normals, &attrib.texcoords})
-        for (const float x : *values)
-            if (!std::isfinite(x))
-                return make_error(SourceLoc{display, 0, 0}, "non-finite value after parsing");
+    if (Status s = check_agreement(reader, scan, display); !s) return s.error();
 
     ObjMesh out;
     out.warnings = std::move(scan.warnings);

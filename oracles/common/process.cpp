@@ -187,6 +187,51 @@ Diagnostic process_failure(const std::string& tool, const ProcessResult& r) {
     return d;
 }
 
+namespace {
+
+/// The child's environment: ours, the spec's additions, and TMPDIR in its work folder unless
+/// the spec sets one: a tool's own temporary files go with the folder (a killed Blender leaves
+/// its session folder behind).
+std::vector<std::string> child_environment(const ProcessSpec& spec) {
+    std::vector<std::string> env_storage;
+    for (char** e = environ; *e; ++e)
+        env_storage.emplace_back(*e);
+    env_storage.insert(env_storage.end(), spec.env.begin(), spec.env.end());
+    if (std::none_of(spec.env.begin(), spec.env.end(),
+                     [](const std::string& e) { return e.rfind("TMPDIR=", 0) == 0; }))
+        env_storage.push_back("TMPDIR=" + fs::absolute(spec.work_dir).string());
+    return env_storage;
+}
+
+/// Waits for the child, killing its whole group once `timeout` seconds have passed on `sw`;
+/// true when it was killed for that. Polls with a short sleep: simple, and the timeout is
+/// seconds, not microseconds.
+bool wait_for(pid_t pid, const Stopwatch& sw, double timeout, int& status) {
+    for (;;) {
+        const pid_t w = ::waitpid(pid, &status, WNOHANG);
+        if (w == pid) return false;
+        if (w < 0 && errno != EINTR) return false;
+        if (sw.wall_seconds() > timeout) {
+            ::kill(-pid, SIGKILL);
+            ::waitpid(pid, &status, 0);
+            return true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+}
+
+std::string read_log(const fs::path& log_path) {
+    std::ifstream f(log_path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+} // namespace
+
+// Long on purpose: the registry lock is held from before fork() until the child's group is
+// registered, and the child's code between fork() and execve() must stay in view (only
+// async-signal-safe calls there); the steps around it are functions of their own.
 Expected<ProcessResult> run_process(const ProcessSpec& spec) {
     if (spec.argv.empty()) return make_error(SourceLoc{}, "no command to run", ErrorKind::tool);
     const std::string exe = find_executable(spec.argv[0]);
@@ -201,15 +246,7 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
                           fmt::format("cannot create the log: {}", std::strerror(errno)),
                           ErrorKind::tool);
 
-    std::vector<std::string> env_storage;
-    for (char** e = environ; *e; ++e)
-        env_storage.emplace_back(*e);
-    env_storage.insert(env_storage.end(), spec.env.begin(), spec.env.end());
-    // A tool's own temporary files go in its work folder, so they go with it (a killed Blender
-    // leaves its session folder behind).
-    if (std::none_of(spec.env.begin(), spec.env.end(),
-                     [](const std::string& e) { return e.rfind("TMPDIR=", 0) == 0; }))
-        env_storage.push_back("TMPDIR=" + fs::absolute(spec.work_dir).string());
+    std::vector<std::string> env_storage = child_environment(spec);
     std::vector<char*> envp, argv;
     for (auto& e : env_storage)
         envp.push_back(e.data());
@@ -250,31 +287,14 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
 
     ProcessResult r;
     int status = 0;
-    // Poll with a short sleep: simple, and the timeout is seconds, not microseconds.
-    for (;;) {
-        const pid_t w = ::waitpid(pid, &status, WNOHANG);
-        if (w == pid) break;
-        if (w < 0 && errno != EINTR) break;
-        if (sw.wall_seconds() > spec.timeout_seconds) {
-            ::kill(-pid, SIGKILL);
-            ::waitpid(pid, &status, 0);
-            r.timed_out = true;
-            break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    r.timed_out = wait_for(pid, sw, spec.timeout_seconds, status);
     r.wall_seconds = sw.wall_seconds();
     // Whatever the child left running in its group goes too.
     ::kill(-pid, SIGKILL);
     registry.lock();
     cleanup().groups.erase(pid);
     registry.unlock();
-    {
-        std::ifstream f(log_path, std::ios::binary);
-        std::stringstream ss;
-        ss << f.rdbuf();
-        r.log = ss.str();
-    }
+    r.log = read_log(log_path);
     if (r.timed_out) {
         Diagnostic d = make_error(SourceLoc{},
                                   fmt::format("{} timed out after {:.1f} s and was killed",

@@ -272,8 +272,11 @@ bool higher_is_better(const std::string& metric) {
     return metric == "psnr" || metric == "ssim";
 }
 
-Expected<Comparison> compare_images(const Image& test, const Image& reference,
-                                    const CompareOptions& o) {
+namespace {
+
+/// The inputs compare_images refuses: empty images, different shapes, a mask of another
+/// size, non-finite or out-of-range options.
+Status check_inputs(const Image& test, const Image& reference, const CompareOptions& o) {
     const auto bad = [](std::string msg) { return make_error(SourceLoc{}, std::move(msg)); };
     if (test.empty() || reference.empty())
         return bad(fmt::format("cannot compare an empty image: test {}, reference {}", shape(test),
@@ -295,14 +298,19 @@ Expected<Comparison> compare_images(const Image& test, const Image& reference,
         return bad(fmt::format("flip_ppd must be a positive number, got {}", o.flip_ppd));
     if (!std::isfinite(o.peak)) return bad(fmt::format("peak must be finite, got {}", o.peak));
 
+    return Ok{};
+}
+
+/// Each pixel's kind (masked out, compared, or non-finite on either side), the NaN and Inf
+/// counts of both images into r, and the largest compared reference value.
+std::vector<PixelKind> classify_pixels(const Image& test, const Image& reference, const Image& mask,
+                                       Comparison& r, int64_t& selected, int64_t& nonfinite,
+                                       double& ref_max) {
     const int w = test.width(), h = test.height();
-    Comparison r;
     std::vector<PixelKind> kind(size_t(w) * size_t(h), PixelKind::masked_out);
-    int64_t selected = 0, nonfinite = 0;
-    double ref_max = -inf_value;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
-            if (!o.mask.empty() && !(o.mask.at(x, y, 0) > 0.5f)) continue;
+            if (!mask.empty() && !(mask.at(x, y, 0) > 0.5f)) continue;
             ++selected;
             const Vec3f a = test.rgb(x, y), b = reference.rgb(x, y);
             r.nan_test += has_nan(a) ? 1 : 0;
@@ -319,7 +327,22 @@ Expected<Comparison> compare_images(const Image& test, const Image& reference,
                 ++nonfinite;
             }
         }
-    if (selected == 0) return bad("mask selects no pixel (compare where mask > 0.5)");
+    return kind;
+}
+
+} // namespace
+
+Expected<Comparison> compare_images(const Image& test, const Image& reference,
+                                    const CompareOptions& o) {
+    if (Status s = check_inputs(test, reference, o); !s) return s.error();
+    const int w = test.width(), h = test.height();
+    Comparison r;
+    int64_t selected = 0, nonfinite = 0;
+    double ref_max = -inf_value;
+    const std::vector<PixelKind> kind =
+        classify_pixels(test, reference, o.mask, r, selected, nonfinite, ref_max);
+    if (selected == 0)
+        return make_error(SourceLoc{}, "mask selects no pixel (compare where mask > 0.5)");
     const int64_t n = r.compared_pixels;
     r.psnr_peak = o.peak > 0.0 ? o.peak : (n > 0 ? ref_max : nan_value);
 
