@@ -224,6 +224,9 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     return why;
 }
 
+// Long on purpose: it is the description's format, the one place that says what the fixed
+// loader (loader.py) receives, block by block (image and world, camera, lights, materials,
+// meshes, sampling); the lights' and materials' visitors are its tables.
 json blender_description(const Scene& original, BlenderEngine engine, Quality quality) {
     // EEVEE's light sizes have fixed minimums in scene units (scene_scale.h): a scene far from
     // metre size goes to Blender scaled by a power of two, its image unchanged. The loader

@@ -155,6 +155,8 @@ std::vector<StabilityRow> stability_rows(const RunRecord& run) {
     return rows;
 }
 
+// Long on purpose: results.json's whole schema in one place, one line per field, in the
+// record's own nesting (run, scenes, renders, references, comparisons, probes, studies).
 json to_json(const RunRecord& run) {
     json j;
     j["started"] = run.started;
