@@ -268,6 +268,15 @@ void analytic_bounds(const RTCBoundsFunctionArguments* args) {
     b->upper_z = next_float_up(float(hi.z));
 }
 
+/// Lane i of Embree's N-wide ray, in double.
+Vec3 lane_origin(RTCRayN* rays, unsigned N, unsigned i) {
+    return Vec3(RTCRayN_org_x(rays, N, i), RTCRayN_org_y(rays, N, i), RTCRayN_org_z(rays, N, i));
+}
+
+Vec3 lane_direction(RTCRayN* rays, unsigned N, unsigned i) {
+    return Vec3(RTCRayN_dir_x(rays, N, i), RTCRayN_dir_y(rays, N, i), RTCRayN_dir_z(rays, N, i));
+}
+
 void analytic_intersect(const RTCIntersectFunctionNArguments* args) {
     const auto* s = static_cast<const Analytic*>(args->geometryUserPtr);
     const unsigned N = args->N;
@@ -275,10 +284,7 @@ void analytic_intersect(const RTCIntersectFunctionNArguments* args) {
     RTCHitN* hits = RTCRayHitN_HitN(args->rayhit, N);
     for (unsigned i = 0; i < N; ++i) {
         if (args->valid[i] != -1) continue;
-        const Vec3 o(RTCRayN_org_x(rays, N, i), RTCRayN_org_y(rays, N, i),
-                     RTCRayN_org_z(rays, N, i));
-        const Vec3 d(RTCRayN_dir_x(rays, N, i), RTCRayN_dir_y(rays, N, i),
-                     RTCRayN_dir_z(rays, N, i));
+        const Vec3 o = lane_origin(rays, N, i), d = lane_direction(rays, N, i);
         float& t_far = RTCRayN_tfar(rays, N, i);
         double t = 0;
         Vec3 n;
@@ -303,10 +309,7 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
     RTCRayN* rays = args->ray;
     for (unsigned i = 0; i < N; ++i) {
         if (args->valid[i] != -1) continue;
-        const Vec3 o(RTCRayN_org_x(rays, N, i), RTCRayN_org_y(rays, N, i),
-                     RTCRayN_org_z(rays, N, i));
-        const Vec3 d(RTCRayN_dir_x(rays, N, i), RTCRayN_dir_y(rays, N, i),
-                     RTCRayN_dir_z(rays, N, i));
+        const Vec3 o = lane_origin(rays, N, i), d = lane_direction(rays, N, i);
         float& t_far = RTCRayN_tfar(rays, N, i);
         double t = 0;
         Vec3 n;
