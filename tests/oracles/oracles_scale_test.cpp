@@ -126,13 +126,18 @@ TEST(SceneScale, ScaledSceneKeepsTheClosedForm) {
 }
 
 TEST(SceneScale, OrdinaryScenesAreLeftAloneAndOthersBroughtToTwoToFourMetres) {
+    int ordinary = 0;
     for (const auto& e : fs::recursive_directory_iterator(k_scenes)) {
         if (e.path().extension() != ".toml" || e.path().parent_path().filename() == "stress")
             continue;
+        // scenes/ holds only valid scenes: one that stops loading must fail here, not be
+        // skipped (it would leave its scale unchecked).
         auto s = load_scene(e.path());
-        if (!s) continue; // scenes/ holds only valid scenes; the loader tests cover the rest
+        ASSERT_TRUE(s.has_value()) << s.error().format();
         EXPECT_EQ(normalizing_scale(*s), 1.0) << e.path() << " extent " << scene_extent(*s);
+        ++ordinary;
     }
+    EXPECT_GE(ordinary, 20) << "the loop must see the suite's scenes"; // 35 today
     for (const auto& f : stress_files()) {
         const Scene s = load(f);
         const double k = normalizing_scale(s), extent = scene_extent(s) * k;

@@ -173,7 +173,9 @@ TEST(Furnace, GaussSeidelRateMatchesItsIterationMatrix) {
         const Eigen::MatrixXd M2 =
             (Eigen::MatrixXd::Identity(6, 6) - 1.01 * L).inverse() * (1.01 * U);
         const double radius2 = M2.eigenvalues().cwiseAbs().maxCoeff();
-        if (rho * 1.01 < 1.0) EXPECT_GT(std::fabs(gs.rate / radius2 - 1.0), 1e-2); // can fail
+        if (rho * 1.01 < 1.0) { // can fail: a 1% larger rho moves the rate off the radius
+            EXPECT_GT(std::fabs(gs.rate / radius2 - 1.0), 1e-2);
+        }
     }
 }
 
