@@ -322,86 +322,80 @@ void finish(benchmark::State& state, double rays_per_iter, double cpu0, double s
     if (cpu > 0) state.counters["rays/cpu_s"] = rays_per_iter * double(state.iterations()) / cpu;
 }
 
+/// The timed loop of a tile benchmark: `count(x0, y0, x1, y1)` over every tile of the image
+/// (parallel), its counts summed into the sink so the work cannot be optimised away, and
+/// `rays` per iteration reported.
+template <class Count>
+void count_per_tile(benchmark::State& state, double rays, const Count& count) {
+    double sink = 0;
+    const double cpu0 = process_cpu_seconds();
+    for (auto _ : state) {
+        std::atomic<int64_t> total{0};
+        parallel_tiles(W, H, tile,
+                       [&](int x0, int y0, int x1, int y1) { total += count(x0, y0, x1, y1); });
+        sink += double(total.load());
+    }
+    finish(state, rays, cpu0, sink);
+}
+
 // ---- primary rays ---------------------------------------------------------------------------
 
 void BM_EmbreeBare_Intersect1(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> hits{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            RTCIntersectContext ctx = coherent_context();
-            int64_t n = 0;
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x) {
-                    const RtRay& r = f.frays[size_t(y) * W + x];
-                    RTCRayHit rh;
-                    rh.ray = rtc_ray(r);
-                    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-                    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-                    rtcIntersect1(f.bare->scene, &ctx, &rh);
-                    n += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-                }
-            hits += n;
-        });
-        sink += double(hits.load());
-    }
-    finish(state, double(W) * H, cpu0, sink);
+    count_per_tile(state, double(W) * H, [&](int x0, int y0, int x1, int y1) {
+        RTCIntersectContext ctx = coherent_context();
+        int64_t n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const RtRay& r = f.frays[size_t(y) * W + x];
+                RTCRayHit rh;
+                rh.ray = rtc_ray(r);
+                rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+                rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+                rtcIntersect1(f.bare->scene, &ctx, &rh);
+                n += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+            }
+        return n;
+    });
 }
 
 void BM_EmbreeBare_Intersect16(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> hits{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            RTCIntersectContext ctx = coherent_context();
-            alignas(64) RTCRayHit16 p;
-            alignas(64) int valid[16];
-            int64_t n = 0;
-            for (int by = y0; by < y1; by += 4)
-                for (int bx = x0; bx < x1; bx += 4) {
-                    for (int k = 0; k < 16; ++k) {
-                        const int x = bx + (k & 3), y = by + (k >> 2);
-                        valid[k] = (x < x1 && y < y1) ? -1 : 0;
-                        const RtRay& r =
-                            f.frays[size_t(std::min(y, H - 1)) * W + std::min(x, W - 1)];
-                        set_lane(p.ray, k, r);
-                        p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-                        p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
-                    }
-                    rtcIntersect16(valid, f.bare->scene, &ctx, &p);
-                    for (int k = 0; k < 16; ++k)
-                        n += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    count_per_tile(state, double(W) * H, [&](int x0, int y0, int x1, int y1) {
+        RTCIntersectContext ctx = coherent_context();
+        alignas(64) RTCRayHit16 p;
+        alignas(64) int valid[16];
+        int64_t n = 0;
+        for (int by = y0; by < y1; by += 4)
+            for (int bx = x0; bx < x1; bx += 4) {
+                for (int k = 0; k < 16; ++k) {
+                    const int x = bx + (k & 3), y = by + (k >> 2);
+                    valid[k] = (x < x1 && y < y1) ? -1 : 0;
+                    const RtRay& r = f.frays[size_t(std::min(y, H - 1)) * W + std::min(x, W - 1)];
+                    set_lane(p.ray, k, r);
+                    p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                    p.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
                 }
-            hits += n;
-        });
-        sink += double(hits.load());
-    }
-    finish(state, double(W) * H, cpu0, sink);
+                rtcIntersect16(valid, f.bare->scene, &ctx, &p);
+                for (int k = 0; k < 16; ++k)
+                    n += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+            }
+        return n;
+    });
 }
 
 void BM_Ours_Intersect(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> hits{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            int64_t n = 0;
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x)
-                    n += f.ours->intersect(f.rays[size_t(y) * W + x].embree(), true).object >= 0;
-            hits += n;
-        });
-        sink += double(hits.load());
-    }
-    finish(state, double(W) * H, cpu0, sink);
+    count_per_tile(state, double(W) * H, [&](int x0, int y0, int x1, int y1) {
+        int64_t n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x)
+                n += f.ours->intersect(f.rays[size_t(y) * W + x].embree(), true).object >= 0;
+        return n;
+    });
 }
 
 /// The rays of the 4 x 4 block at (bx, by) inside the tile (x1, y1): count, in packet order.
@@ -420,26 +414,19 @@ int block_rays(const MeshFixture& f, int bx, int by, int x1, int y1, RtRay* out,
 void BM_Ours_Intersect16(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> hits{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            int64_t n = 0;
-            RtRay rays[16];
-            RtHit h[16];
-            for (int by = y0; by < y1; by += 4)
-                for (int bx = x0; bx < x1; bx += 4) {
-                    const int m = block_rays(f, bx, by, x1, y1, rays);
-                    f.ours->intersect16(rays, m, h, true);
-                    for (int k = 0; k < m; ++k)
-                        n += h[k].object >= 0;
-                }
-            hits += n;
-        });
-        sink += double(hits.load());
-    }
-    finish(state, double(W) * H, cpu0, sink);
+    count_per_tile(state, double(W) * H, [&](int x0, int y0, int x1, int y1) {
+        int64_t n = 0;
+        RtRay rays[16];
+        RtHit h[16];
+        for (int by = y0; by < y1; by += 4)
+            for (int bx = x0; bx < x1; bx += 4) {
+                const int m = block_rays(f, bx, by, x1, y1, rays);
+                f.ours->intersect16(rays, m, h, true);
+                for (int k = 0; k < m; ++k)
+                    n += h[k].object >= 0;
+            }
+        return n;
+    });
 }
 
 void BM_Ours_PrimaryRays16(benchmark::State& state) {
@@ -519,117 +506,89 @@ void BM_Ours_RenderNoLights(benchmark::State& state) {
 void BM_EmbreeBare_Occluded1(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> blocked{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            RTCIntersectContext ctx = coherent_context();
-            int64_t n = 0;
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x) {
-                    const size_t i = size_t(y) * W + x;
-                    if (!f.has_shadow[i]) continue;
-                    const RtRay& r = f.shadow[i];
-                    RTCRay ray = rtc_ray(r);
-                    rtcOccluded1(f.bare->scene, &ctx, &ray);
-                    n += ray.tfar == -std::numeric_limits<float>::infinity();
-                }
-            blocked += n;
-        });
-        sink += double(blocked.load());
-    }
-    finish(state, double(f.shadow_count), cpu0, sink);
+    count_per_tile(state, double(f.shadow_count), [&](int x0, int y0, int x1, int y1) {
+        RTCIntersectContext ctx = coherent_context();
+        int64_t n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const size_t i = size_t(y) * W + x;
+                if (!f.has_shadow[i]) continue;
+                const RtRay& r = f.shadow[i];
+                RTCRay ray = rtc_ray(r);
+                rtcOccluded1(f.bare->scene, &ctx, &ray);
+                n += ray.tfar == -std::numeric_limits<float>::infinity();
+            }
+        return n;
+    });
 }
 
 void BM_EmbreeBare_Occluded16(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> blocked{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            RTCIntersectContext ctx = coherent_context();
-            alignas(64) RTCRay16 p;
-            alignas(64) int valid[16];
-            int64_t n = 0;
-            for (int by = y0; by < y1; by += 4)
-                for (int bx = x0; bx < x1; bx += 4) {
-                    int any = 0;
-                    for (int k = 0; k < 16; ++k) {
-                        const int x = bx + (k & 3), y = by + (k >> 2);
-                        const size_t i = size_t(std::min(y, H - 1)) * W + std::min(x, W - 1);
-                        valid[k] = (x < x1 && y < y1 && f.has_shadow[i]) ? -1 : 0;
-                        any |= valid[k];
-                        const RtRay& r = f.shadow[i];
-                        set_lane(p, k, r);
-                    }
-                    if (!any) continue;
-                    rtcOccluded16(valid, f.bare->scene, &ctx, &p);
-                    for (int k = 0; k < 16; ++k)
-                        n += valid[k] && p.tfar[k] == -std::numeric_limits<float>::infinity();
+    count_per_tile(state, double(f.shadow_count), [&](int x0, int y0, int x1, int y1) {
+        RTCIntersectContext ctx = coherent_context();
+        alignas(64) RTCRay16 p;
+        alignas(64) int valid[16];
+        int64_t n = 0;
+        for (int by = y0; by < y1; by += 4)
+            for (int bx = x0; bx < x1; bx += 4) {
+                int any = 0;
+                for (int k = 0; k < 16; ++k) {
+                    const int x = bx + (k & 3), y = by + (k >> 2);
+                    const size_t i = size_t(std::min(y, H - 1)) * W + std::min(x, W - 1);
+                    valid[k] = (x < x1 && y < y1 && f.has_shadow[i]) ? -1 : 0;
+                    any |= valid[k];
+                    const RtRay& r = f.shadow[i];
+                    set_lane(p, k, r);
                 }
-            blocked += n;
-        });
-        sink += double(blocked.load());
-    }
-    finish(state, double(f.shadow_count), cpu0, sink);
+                if (!any) continue;
+                rtcOccluded16(valid, f.bare->scene, &ctx, &p);
+                for (int k = 0; k < 16; ++k)
+                    n += valid[k] && p.tfar[k] == -std::numeric_limits<float>::infinity();
+            }
+        return n;
+    });
 }
 
 void BM_Ours_ShadowRays(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> blocked{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            int64_t n = 0;
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x) {
-                    const size_t i = size_t(y) * W + x;
-                    if (f.has_shadow[i]) n += f.ours->occluded(f.shadow[i], true);
-                }
-            blocked += n;
-        });
-        sink += double(blocked.load());
-    }
-    finish(state, double(f.shadow_count), cpu0, sink);
+    count_per_tile(state, double(f.shadow_count), [&](int x0, int y0, int x1, int y1) {
+        int64_t n = 0;
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                const size_t i = size_t(y) * W + x;
+                if (f.has_shadow[i]) n += f.ours->occluded(f.shadow[i], true);
+            }
+        return n;
+    });
 }
 
 void BM_Ours_ShadowRays16(benchmark::State& state) {
     if (!ready(state)) return;
     const MeshFixture& f = fixture();
-    double sink = 0;
-    const double cpu0 = process_cpu_seconds();
-    for (auto _ : state) {
-        std::atomic<int64_t> blocked{0};
-        parallel_tiles(W, H, tile, [&](int x0, int y0, int x1, int y1) {
-            int64_t n = 0;
-            RtRay rays[16];
-            bool occ[16];
-            int m = 0;
-            auto flush = [&] {
-                f.ours->occluded16(rays, m, occ, true);
-                for (int k = 0; k < m; ++k)
-                    n += occ[k];
-                m = 0;
-            };
-            for (int by = y0; by < y1; by += 4)
-                for (int bx = x0; bx < x1; bx += 4) {
-                    for (int y = by; y < std::min(by + 4, y1); ++y)
-                        for (int x = bx; x < std::min(bx + 4, x1); ++x) {
-                            const size_t i = size_t(y) * W + x;
-                            if (f.has_shadow[i]) rays[m++] = f.shadow[i];
-                        }
-                    if (m > 0) flush(); // one packet per block, as render() does
-                }
-            blocked += n;
-        });
-        sink += double(blocked.load());
-    }
-    finish(state, double(f.shadow_count), cpu0, sink);
+    count_per_tile(state, double(f.shadow_count), [&](int x0, int y0, int x1, int y1) {
+        int64_t n = 0;
+        RtRay rays[16];
+        bool occ[16];
+        int m = 0;
+        auto flush = [&] {
+            f.ours->occluded16(rays, m, occ, true);
+            for (int k = 0; k < m; ++k)
+                n += occ[k];
+            m = 0;
+        };
+        for (int by = y0; by < y1; by += 4)
+            for (int bx = x0; bx < x1; bx += 4) {
+                for (int y = by; y < std::min(by + 4, y1); ++y)
+                    for (int x = bx; x < std::min(bx + 4, x1); ++x) {
+                        const size_t i = size_t(y) * W + x;
+                        if (f.has_shadow[i]) rays[m++] = f.shadow[i];
+                    }
+                if (m > 0) flush(); // one packet per block, as render() does
+            }
+        return n;
+    });
 }
 
 // ---- POV-Ray peer ---------------------------------------------------------------------------
