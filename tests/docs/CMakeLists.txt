@@ -2,8 +2,8 @@
 # stiff-case IDs, no references outside the repository. Reads the source tree; renders nothing.
 cl_test(cl_docs_tests SOURCES docs_citations_test.cpp)
 
-# Formatting is checked, not hoped for (CONTRIBUTING.md "Layout"): every C++ file as clang-format 14
-# lays it out. Reads the source tree; ~5 s.
+# Formatting is checked, not hoped for (CONTRIBUTING.md "Formatting and naming"): every C++ file
+# as clang-format 14 lays it out. Reads the source tree; ~5 s.
 find_program(CL_CLANG_FORMAT NAMES clang-format-14 REQUIRED)
 add_test(NAME cl_format_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR} ${CL_CLANG_FORMAT})
 set_tests_properties(cl_format_check PROPERTIES LABELS unit)
