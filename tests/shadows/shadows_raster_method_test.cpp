@@ -194,6 +194,31 @@ TEST(RasterShadowVolumes, ZFailMatchesTheRayTracerWithTheEyeInsideAndZPassFails)
 
 // ---- every technique on every scene --------------------------------------------------------
 
+/// A scene file, the raster knobs on top of its own, and the fraction of its shadow outline
+/// that the technique's known error can flip.
+struct OutlineCase {
+    const char* file;
+    std::map<std::string, std::string> knobs;
+    double ratio;
+};
+
+/// Raster against the ray-traced mask for one case: the mismatches, and the bound (the outline
+/// of the exact mask, pixels with a 4-neighbour of the other state, times the case's ratio).
+struct OutlineCheck {
+    Mismatch m;
+    int outline = 0, bound = 0;
+};
+
+OutlineCheck check_outline(const OutlineCase& c) {
+    const Scene s = load(c.file);
+    const RenderResult& rt = raytraced(c.file);
+    const RenderResult r = rastered(s, scene_knobs(s, c.knobs));
+    const std::string light = light_name(s);
+    OutlineCheck k{compare(r, rt, light), outline_pixels(rt, light), 0};
+    k.bound = int(std::ceil(k.outline * c.ratio));
+    return k;
+}
+
 // Mismatch counts per technique and scene, printed for the report. Bound per scene: the shadow
 // outline in pixels (the pixels whose visible 4-neighbours differ in the exact mask) times the
 // fraction of them that the technique's known error can flip (below).
@@ -208,13 +233,8 @@ TEST(RasterShadowScenes, MismatchCountsPerTechniqueStayOnTheOutline) {
     //     0.13.
     // Volumes and planar shadows are exact geometry: a centre must lie within rounding of an
     // edge; 0.05 leaves room for the ray tracer's own shadow-ray offset at contact lines.
-    struct Case {
-        const char* file;
-        std::map<std::string, std::string> knobs;
-        double ratio;
-    };
     constexpr double k_exact = 0.05;
-    const std::vector<Case> cases = {
+    const std::vector<OutlineCase> cases = {
         {"box-on-plane-point.toml", {{"shadows", "map"}, {"map_size", "1024"}}, 0.13},
         {"box-on-plane-point.toml", {{"shadows", "volume"}}, k_exact},
         {"box-on-plane-point.toml", {{"shadows", "planar"}}, k_exact},
@@ -229,22 +249,16 @@ TEST(RasterShadowScenes, MismatchCountsPerTechniqueStayOnTheOutline) {
         {"camera-in-volume.toml", {}, k_exact},
         {"grazing-thin-pole.toml", {}, 0.13},
     };
-    for (const Case& c : cases) {
-        const Scene s = load(c.file);
-        const RenderResult& rt = raytraced(c.file);
-        const RenderResult r = rastered(s, scene_knobs(s, c.knobs));
-        const std::string light = light_name(s);
-        const Mismatch m = compare(r, rt, light);
-        // Outline length of the exact mask: pixels with a 4-neighbour of the other state.
-        const int outline = outline_pixels(rt, light);
+    for (const OutlineCase& c : cases) {
+        const OutlineCheck k = check_outline(c);
         std::string label;
-        for (const auto& [k, v] : scene_knobs(s, c.knobs).values)
-            label += k + "=" + v.text + " ";
-        const int bound = int(std::ceil(outline * c.ratio));
+        for (const auto& [key, v] : scene_knobs(load(c.file), c.knobs).values)
+            label += key + "=" + v.text + " ";
         std::printf("[mismatch] %-30s %-45s pixels %5d shadowed %5d outline %4d bound %3d "
                     "mismatches %4d\n",
-                    c.file, label.c_str(), m.pixels, m.shadowed, outline, bound, m.mismatches);
-        EXPECT_LE(m.mismatches, bound) << c.file << " " << label;
+                    c.file, label.c_str(), k.m.pixels, k.m.shadowed, k.outline, k.bound,
+                    k.m.mismatches);
+        EXPECT_LE(k.m.mismatches, k.bound) << c.file << " " << label;
     }
 }
 
@@ -408,29 +422,18 @@ TEST(RasterShadowSoft, PcssPenumbraAgainstTheRayTracedAreaLight) {
 // and the contact line opens; z-pass with the eye in the volume).
 TEST(RasterShadowScenes, BrokenSettingsExceedTheOutlineBound) {
     // ratio as in MismatchCountsPerTechniqueStayOnTheOutline for the scene's own settings.
-    struct Case {
-        const char* file;
-        std::map<std::string, std::string> knobs;
-        double ratio;
-    };
-    const std::vector<Case> cases = {
+    const std::vector<OutlineCase> cases = {
         {"acne-tilted-plane.toml", {{"bias", "constant"}}, 0.13},
         {"box-on-plane-spot.toml", {{"bias", "constant"}}, 0.13},
         {"peter-panning-wall.toml", {{"map_size", "32"}}, 0.16},
         {"grazing-thin-pole.toml", {{"map_size", "64"}}, 0.13},
         {"camera-in-volume.toml", {{"volume_mode", "zpass"}}, 0.05},
     };
-    for (const Case& c : cases) {
-        const Scene s = load(c.file);
-        const RenderResult& rt = raytraced(c.file);
-        const RenderResult r = rastered(s, scene_knobs(s, c.knobs));
-        const std::string light = light_name(s);
-        const Mismatch m = compare(r, rt, light);
-        const int outline = outline_pixels(rt, light);
-        const int bound = int(std::ceil(outline * c.ratio));
+    for (const OutlineCase& c : cases) {
+        const OutlineCheck k = check_outline(c);
         std::printf("[can-fail] %-28s %-18s outline %4d bound %3d mismatches %4d\n", c.file,
-                    (c.knobs.begin()->first + "=" + c.knobs.begin()->second).c_str(), outline,
-                    bound, m.mismatches);
-        EXPECT_GT(m.mismatches, bound) << c.file;
+                    (c.knobs.begin()->first + "=" + c.knobs.begin()->second).c_str(), k.outline,
+                    k.bound, k.m.mismatches);
+        EXPECT_GT(k.m.mismatches, k.bound) << c.file;
     }
 }
