@@ -241,6 +241,9 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     return why;
 }
 
+// Long on purpose: it is the description's format, the one place that says what the fixed
+// loader (loader.py) receives, block by block (image and world, camera, lights, materials,
+// meshes, sampling); the lights' and materials' visitors are its tables.
 json blender_description(const Scene& original, BlenderEngine engine, Quality quality) {
     // EEVEE's light sizes have fixed minimums in scene units (scene_scale.h): a scene far from
     // metre size goes to Blender scaled by a power of two, its image unchanged. The loader
@@ -500,12 +503,8 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
     for (const OracleTexture& t : textures)
         settings["texture:" + t.file] = texels_hash(t.image);
     const std::string key = reference_key(input + blender_loader_script(), version, settings);
-    const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty()
-            ? std::nullopt
-            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
-    if (cache && !m_config.refresh)
-        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
     const fs::path abs_work = fs::absolute(work_dir);
     d["output_dir"] = abs_work.string();
@@ -563,9 +562,7 @@ Expected<Reference> BlenderOracle::render(const Scene& scene, Quality quality,
     p.input_hash = sha256_hex(input);
     p.wall_seconds = run->wall_seconds;
     p.log = run->log;
-    if (cache)
-        if (Status s = cache->store(name(), key, ref); !s)
-            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    store_reference(cache, name(), key, ref);
     return ref;
 }
 

@@ -111,21 +111,12 @@ Diagnostic parse_failure(const Scene& scene, const Sdl& sdl, const std::string& 
     return d;
 }
 
-} // namespace
-
-Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
-                                         const fs::path& work_dir) const {
-    const std::string version = povray_version();
-    if (version.empty())
-        return make_error(SourceLoc{}, "povray is not installed (Debian package povray)",
-                          ErrorKind::tool);
-    auto sdl_options = povray_sdl_options(scene, quality);
-    if (!sdl_options) return sdl_options.error();
-    const SdlOptions so = *sdl_options;
+/// Everything that decides the pixels besides the SDL: the cache key's settings and the
+/// provenance's.
+std::map<std::string, std::string> key_settings(const Scene& scene, Quality quality,
+                                                const SdlOptions& so, const std::string& threads,
+                                                const std::vector<OracleTexture>& textures) {
     const bool radiosity = so.radiosity.recursion_limit > 0;
-    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and determinism"); +WT1 is.
-    const std::string threads = radiosity ? "+WT1" : "+WT2";
-    const Sdl sdl = write_sdl(scene, so);
     const int w = scene.image.width, h = scene.image.height;
     std::map<std::string, std::string> settings{
         {"quality", quality_name(quality)},
@@ -147,31 +138,53 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
                         r.low_error_factor, r.adc_bailout);
     }
     // The premultiplied textures the SDL names: their texels go into the key.
-    const std::vector<OracleTexture> textures = premultiplied_textures(scene);
     for (const OracleTexture& t : textures)
         settings["texture:" + t.file] = texels_hash(t.image);
-    const std::string key = reference_key(sdl.text, version, settings);
-    const std::optional<ReferenceCache> cache =
-        m_config.cache_root.empty()
-            ? std::nullopt
-            : std::optional<ReferenceCache>(ReferenceCache(m_config.cache_root));
-    if (cache && !m_config.refresh)
-        if (auto hit = cache->load(name(), key)) return std::move(*hit);
+    return settings;
+}
 
+/// The work folder's povray.conf (file I/O restricted to the folder, no shell-outs: POV's own
+/// security model), scene.pov and the textures it names.
+Status write_inputs(const fs::path& work_dir, const Sdl& sdl,
+                    const std::vector<OracleTexture>& textures) {
     std::error_code ec;
     fs::create_directories(work_dir / ".povray" / "3.7", ec);
     {
-        // File I/O restricted to the work folder; no shell-outs (POV's own security model).
         std::ofstream conf(work_dir / ".povray" / "3.7" / "povray.conf");
         conf << "[File I/O Security]\nrestricted\n[Shellout Security]\nforbidden\n[Permitted "
                 "Paths]\nread+write = .\n";
     }
-    {
-        std::ofstream f(work_dir / "scene.pov");
-        f << sdl.text;
-        if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
-    }
-    if (Status st = write_oracle_textures(textures, work_dir); !st) return st.error();
+    std::ofstream f(work_dir / "scene.pov");
+    f << sdl.text;
+    if (!f) return io_error((work_dir / "scene.pov").string(), "cannot write the SDL");
+    return write_oracle_textures(textures, work_dir);
+}
+
+} // namespace
+
+Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
+                                         const fs::path& work_dir) const {
+    const std::string version = povray_version();
+    if (version.empty())
+        return make_error(SourceLoc{}, "povray is not installed (Debian package povray)",
+                          ErrorKind::tool);
+    auto sdl_options = povray_sdl_options(scene, quality);
+    if (!sdl_options) return sdl_options.error();
+    const SdlOptions so = *sdl_options;
+    const bool radiosity = so.radiosity.recursion_limit > 0;
+    // Radiosity with more than one thread is not reproducible (oracles/CONVENTIONS.md "Sampling and
+    // determinism"); +WT1 is.
+    const std::string threads = radiosity ? "+WT1" : "+WT2";
+    const Sdl sdl = write_sdl(scene, so);
+    const int w = scene.image.width, h = scene.image.height;
+    const std::vector<OracleTexture> textures = premultiplied_textures(scene);
+    const std::map<std::string, std::string> settings =
+        key_settings(scene, quality, so, threads, textures);
+    const std::string key = reference_key(sdl.text, version, settings);
+    const std::optional<ReferenceCache> cache = oracle_cache(m_config);
+    if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
+
+    if (Status s = write_inputs(work_dir, sdl, textures); !s) return s.error();
     const double timeout = m_config.timeout_seconds > 0 ? m_config.timeout_seconds
                                                         : (quality == Quality::ci ? 120.0 : 1800.0);
     ProcessSpec spec;
@@ -218,9 +231,7 @@ Expected<Reference> PovrayOracle::render(const Scene& scene, Quality quality,
     if (std::regex_search(run->log, m, std::regex(R"(Trace Time:\s+(.*))")))
         p.settings["trace_time"] = m[1];
     p.render_seconds = povray_render_seconds(run->log);
-    if (cache)
-        if (Status s = cache->store(name(), key, ref); !s)
-            p.log += "\n[crosslight] cache store failed: " + s.error().message;
+    store_reference(cache, name(), key, ref);
     return ref;
 }
 
