@@ -237,7 +237,7 @@ json to_json(const RunRecord& run) {
         for (size_t k = 0; k < s.comparisons.size(); ++k)
             if (const auto& f = s.comparisons[k].first_try)
                 comps[k]["first_try"] = {{"verdict", verdict_name(f->verdict)},
-                                         {"value", number(f->value)},
+                                         {"value", json_number(f->value)},
                                          {"reason", f->reason},
                                          {"seed", f->seed},
                                          {"rerun_seed", f->rerun_seed}};
