@@ -1,6 +1,7 @@
 #include "reports/cli/cache_command.h"
 
 #include "oracles/common/cache.h"
+#include "reports/suite/outputs.h"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -29,11 +30,6 @@ std::string human_bytes(uint64_t b) {
 /// "povray/KEY": the item as named in messages (the root is printed once).
 std::string item_name(const CacheItem& item) {
     return item.oracle.empty() ? item.name : item.oracle + "/" + item.name;
-}
-
-int fail_with(const Diagnostic& d) {
-    std::fputs(d.format().c_str(), stderr);
-    return exit_code(d.kind);
 }
 
 Expected<std::vector<CacheItem>> scan_root(const fs::path& root) {

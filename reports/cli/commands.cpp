@@ -35,11 +35,6 @@ using nlohmann::json;
 
 namespace {
 
-int fail_with(const Diagnostic& d) {
-    print_error(d.format());
-    return exit_code(d.kind);
-}
-
 /// JSON for stdout; a string that is not UTF-8 is replaced, never a crash after the work.
 void print_json(const json& j) {
     std::printf("%s\n", j.dump(2, ' ', false, json::error_handler_t::replace).c_str());

@@ -123,6 +123,11 @@ void print_error(std::string_view text) {
     std::fputs(terminal_safe(text).c_str(), stderr);
 }
 
+int fail_with(const Diagnostic& d) {
+    print_error(d.format());
+    return exit_code(d.kind);
+}
+
 bool is_valid_utf8(std::string_view s) {
     for (size_t i = 0; i < s.size();) {
         uint32_t cp = 0;

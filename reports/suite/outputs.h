@@ -26,6 +26,10 @@ std::string terminal_safe(std::string_view s);
 /// fputs(terminal_safe(text), stderr).
 void print_error(std::string_view text);
 
+/// Prints the diagnostic and returns the exit code of its kind (2 bad input, 3 tool, ...): how
+/// a verb ends on an error.
+int fail_with(const Diagnostic& d);
+
 /// Whether `s` is well-formed UTF-8 (no overlongs, no surrogates, nothing above U+10FFFF).
 bool is_valid_utf8(std::string_view s);
 

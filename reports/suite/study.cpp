@@ -28,11 +28,6 @@ using nlohmann::json;
 
 namespace {
 
-int fail_with(const Diagnostic& d) {
-    print_error(d.format());
-    return exit_code(d.kind);
-}
-
 json number(double v) {
     if (std::isnan(v)) return "nan";
     if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
