@@ -204,6 +204,28 @@ Status check_size(const std::string& path, const ImageHeader& h, int64_t max_pix
     return Ok{};
 }
 
+/// A damaged header can claim far more pixels than its file can hold (the fuzzers found a 690-byte
+/// EXR with a 2359300 x 4 data window that made OpenEXR allocate hundreds of MB before failing):
+/// no codec of PNG or EXR expands its input more than deflate does, at most 1032:1 (RLE 64:1,
+/// PIZ and B44/DWA less), so stored data beyond k_max_expansion times the file size, above a
+/// floor that any legitimate small image stays under, is refused before anything is decoded.
+Status check_expansion(const std::string& path, const OIIO::ImageSpec& spec) {
+    constexpr int64_t k_max_expansion = 2048;               // twice deflate's bound
+    constexpr int64_t k_always_allowed = int64_t(16) << 20; // 16 MiB: a 1080p half RGB image
+    std::error_code ec;
+    const auto file_bytes = std::filesystem::file_size(path, ec);
+    if (ec) return Ok{}; // open_image has read it; a size it cannot tell is not this check's
+    const int64_t stored = int64_t(spec.width) * int64_t(spec.height) *
+                           int64_t(std::max(1, spec.nchannels)) * int64_t(spec.format.size());
+    if (stored <= std::max(k_always_allowed, k_max_expansion * int64_t(file_bytes))) return Ok{};
+    return make_error(SourceLoc{path},
+                      fmt::format("image claims {} x {} pixels of {} channels ({} bytes) in a "
+                                  "file of {} bytes: more than any PNG or EXR codec expands "
+                                  "({}:1); the header is damaged",
+                                  spec.width, spec.height, spec.nchannels, stored,
+                                  uint64_t(file_bytes), k_max_expansion));
+}
+
 /// Copies the data window `data` (at offset (dx, dy) of the display window) into `display`.
 void place(const Image& data, int dx, int dy, Image& display) {
     const int channels = display.channels();
@@ -234,6 +256,7 @@ Expected<Image> read_image(const std::string& path, ReadOptions options) {
     const OIIO::ImageSpec& spec = in.spec();
     const ImageHeader header = header_of(spec);
     if (Status s = check_size(path, header, options.max_pixels); !s) return s.error();
+    if (Status s = check_expansion(path, spec); !s) return s.error();
     if (std::string_view(in.format_name()) == "png")
         if (Status s = check_png_chunks(path); !s) return s.error();
     const int channels = std::clamp(spec.nchannels, 1, std::max(1, options.max_channels));

@@ -76,5 +76,17 @@ TEST(FuzzFinding, ExrAttributeLargerThanTheFileIsRejectedFromTheHeader) {
         << image.error().format();
 }
 
+// cl_fuzz_exr: a 690-byte pxr24 EXR whose data window is 2359300 x 4 (a 4 x 4 display window).
+// OpenEXR allocated hundreds of MB (out of memory under the fuzzer's ASan) before its zlib
+// failed; read_image refuses it from the claimed size against the file's, before decoding.
+TEST(FuzzFinding, ExrDataWindowBeyondAnyCodecsExpansionIsRejectedBeforeDecoding) {
+    const fs::path file = files_dir() / "exr_data_window_claims_9m_pixels_in_690_bytes.exr";
+    const Expected<Image> image = read_image(file.string());
+    ASSERT_FALSE(image);
+    EXPECT_NE(image.error().message.find("more than any PNG or EXR codec expands"),
+              std::string::npos)
+        << image.error().format();
+}
+
 } // namespace
 } // namespace cl
