@@ -367,6 +367,138 @@ std::vector<Pass> RaytraceMethod::passes(const Scene& scene) const {
     return p;
 }
 
+namespace {
+
+/// The image and its AOVs while the camera stage fills them.
+struct Frame {
+    Image image, coverage, depth, normal;
+    std::vector<Image> shadow; ///< one per shadow-casting light (Tracer::shadow_lights)
+    Frame(int w, int h, size_t shadow_lights)
+        : image(w, h, 3), coverage(w, h, 1), depth(w, h, 1), normal(w, h, 3),
+          shadow(shadow_lights, Image(w, h, 1)) {}
+};
+
+/// What every camera block reads.
+struct CameraStage {
+    const Tracer& tracer;
+    const CameraSetup& cam;
+    StrataGrid pixel_grid;
+    int samples = 1;
+    bool differentials = false;
+};
+
+// Camera rays go to Embree in 4 x 4 pixel packets (rtcIntersect16), one packet per pixel
+// sample index k; each pixel still sums its samples in the order k = 0 .. N-1 with its own
+// random stream, so the image does not depend on the packet layout or the thread count.
+constexpr int block = 4; // 4 x 4 = EmbreeScene::packet_size
+static_assert(block * block == EmbreeScene::packet_size);
+
+/// One block's running sums and the packet it traces, allocated once per tile.
+struct BlockScratch {
+    struct Acc {
+        int x = 0, y = 0;
+        Rgb sum, nsum;
+        double cov = 0, dsum = 0;
+    };
+    explicit BlockScratch(size_t shadow_lights)
+        : lights(shadow_lights), ssum(shadow_lights * block * block, 0.0) {
+        rngs.reserve(block * block);
+    }
+    size_t lights;
+    Acc acc[block * block];
+    std::vector<double> ssum; ///< per pixel and shadow light; reused, no allocation per block
+    std::vector<Rng> rngs;
+    Ray rays[block * block];
+    Tracer::Primary primary[block * block];
+    FirstHit first;
+};
+
+/// Sample k of every pixel of the block: its camera rays (stratified jitter, the footprint of
+/// one stratum), one Embree packet, then each pixel's trace added to its sums.
+void trace_sample(const CameraStage& st, int k, int n, BlockScratch& b, Counts& c) {
+    const int N = st.samples;
+    b.rngs.clear();
+    for (int i = 0; i < n; ++i) {
+        const int x = b.acc[i].x, y = b.acc[i].y;
+        Rng& rng = b.rngs.emplace_back(Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k)));
+        double sx = 0.5, sy = 0.5;
+        if (N > 1) {
+            sx = ((k % st.pixel_grid.nx) + rng.next_double()) / st.pixel_grid.nx;
+            sy = ((k / st.pixel_grid.nx) + rng.next_double()) / st.pixel_grid.ny;
+        }
+        b.rays[i] = st.cam.ray(x + sx, y + sy);
+        // The footprint of one stratum: the samples' spacing.
+        if (st.differentials)
+            b.rays[i].diff =
+                st.cam.differential(x + sx, y + sy, 1.0 / st.pixel_grid.nx, 1.0 / st.pixel_grid.ny);
+    }
+    st.tracer.primary_packet(b.rays, n, b.primary);
+    for (int i = 0; i < n; ++i) {
+        b.first.hit = false; // keeps the shadow vector's storage
+        b.first.shadow.clear();
+        ++c.n[camera];
+        const Rgb L = st.tracer.trace(b.rays[i], 0, b.rngs[size_t(i)], c, &b.first, &b.primary[i]);
+        if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
+            ++c.n[nan_s];
+        else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
+            ++c.n[inf_s];
+        b.acc[i].sum += L; // never clamped: a NaN sample makes a NaN pixel
+        if (b.first.hit) {
+            b.acc[i].cov += 1;
+            b.acc[i].dsum += b.first.depth;
+            b.acc[i].nsum += b.first.normal;
+            for (size_t l = 0; l < b.lights && l < b.first.shadow.size(); ++l)
+                b.ssum[size_t(i) * b.lights + l] += b.first.shadow[l];
+        }
+    }
+}
+
+/// The block of pixels [bx, min(bx + 4, x1)) x [by, min(by + 4, y1)): every sample, then the
+/// means into the frame.
+void trace_block(const CameraStage& st, int bx, int by, int x1, int y1, BlockScratch& b, Frame& f,
+                 Counts& c) {
+    int n = 0;
+    for (int y = by; y < std::min(by + block, y1); ++y)
+        for (int x = bx; x < std::min(bx + block, x1); ++x)
+            b.acc[n++] = BlockScratch::Acc{x, y, Rgb(0.0), Rgb(0.0), 0, 0};
+    std::fill(b.ssum.begin(), b.ssum.end(), 0.0);
+    for (int k = 0; k < st.samples; ++k)
+        trace_sample(st, k, n, b, c);
+    const double inv = 1.0 / st.samples;
+    for (int i = 0; i < n; ++i) {
+        const int x = b.acc[i].x, y = b.acc[i].y;
+        f.image.set_rgb(x, y, Vec3f(b.acc[i].sum * inv));
+        f.coverage.at(x, y, 0) = float(b.acc[i].cov * inv);
+        f.depth.at(x, y, 0) = float(b.acc[i].dsum * inv);
+        f.normal.set_rgb(x, y, Vec3f(b.acc[i].nsum * inv));
+        for (size_t l = 0; l < b.lights; ++l)
+            f.shadow[l].at(x, y, 0) = float(b.ssum[size_t(i) * b.lights + l] * inv);
+    }
+}
+
+/// The AOVs and counters of a finished frame into the result.
+void write_outputs(const Scene& scene, const Tracer& tracer, const EmbreeScene& rt, Frame& f,
+                   const std::atomic<int64_t> (&totals)[counter_count], RenderResult& res) {
+    res.image = std::move(f.image);
+    res.aovs["coverage"] = std::move(f.coverage);
+    res.aovs["depth"] = std::move(f.depth);
+    res.aovs["normal"] = std::move(f.normal);
+    for (size_t i = 0; i < f.shadow.size(); ++i)
+        res.aovs["shadow:" + light_label(scene, size_t(tracer.shadow_lights()[i]))] =
+            std::move(f.shadow[i]);
+    res.counters["rays_camera"] = double(totals[camera].load());
+    res.counters["rays_shadow"] = double(totals[shadow].load());
+    res.counters["rays_reflection"] = double(totals[reflection].load());
+    res.counters["rays_refraction"] = double(totals[refraction].load());
+    res.counters["nan_samples"] = double(totals[nan_s].load());
+    res.counters["inf_samples"] = double(totals[inf_s].load());
+    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
+    res.counters["triangles"] = double(rt.triangle_count());
+    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
+}
+
+} // namespace
+
 Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
@@ -383,116 +515,27 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     auto textures = rt::SceneTextures::load(scene);
     if (!textures) return textures.error();
     const Tracer tracer(scene, **rt, *textures, int(depth), int(light_samples));
-    const bool differentials = textures->any();
     const CameraSetup cam(scene);
-    const int W = scene.image.width, H = scene.image.height, N = int(spp);
-    const StrataGrid pixel_grid = strata_grid(N);
+    const CameraStage stage{tracer, cam, strata_grid(int(spp)), int(spp), textures->any()};
+    const int W = scene.image.width, H = scene.image.height;
 
-    RenderResult res;
-    res.image = Image(W, H, 3);
-    Image coverage(W, H, 1), depth_aov(W, H, 1), normal_aov(W, H, 3);
-    std::vector<Image> shadow_aov(tracer.shadow_lights().size(), Image(W, H, 1));
+    Frame frame(W, H, tracer.shadow_lights().size());
     std::atomic<int64_t> totals[counter_count] = {};
-
-    // Camera rays go to Embree in 4 x 4 pixel packets (rtcIntersect16), one packet per pixel
-    // sample index k; each pixel still sums its samples in the order k = 0 .. N-1 with its own
-    // random stream, so the image does not depend on the packet layout or the thread count.
-    constexpr int block = 4; // 4 x 4 = EmbreeScene::packet_size
-    static_assert(block * block == EmbreeScene::packet_size);
     parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
         Counts c;
-        FirstHit first;
-        const size_t S = shadow_aov.size();
-        struct Acc {
-            int x = 0, y = 0;
-            Rgb sum, nsum;
-            double cov = 0, dsum = 0;
-        };
-        Acc acc[block * block];
-        std::vector<double> ssum(S * block * block, 0.0); // reused: no allocation per block
-        std::vector<Rng> rngs;
-        rngs.reserve(block * block);
-        Ray rays[block * block];
-        Tracer::Primary primary[block * block];
+        BlockScratch scratch(frame.shadow.size());
         for (int by = y0; by < y1; by += block)
-            for (int bx = x0; bx < x1; bx += block) {
-                int n = 0;
-                for (int y = by; y < std::min(by + block, y1); ++y)
-                    for (int x = bx; x < std::min(bx + block, x1); ++x)
-                        acc[n++] = Acc{x, y, Rgb(0.0), Rgb(0.0), 0, 0};
-                std::fill(ssum.begin(), ssum.end(), 0.0);
-                for (int k = 0; k < N; ++k) {
-                    rngs.clear();
-                    for (int i = 0; i < n; ++i) {
-                        const int x = acc[i].x, y = acc[i].y;
-                        Rng& rng = rngs.emplace_back(
-                            Rng::for_sample(uint32_t(x), uint32_t(y), uint32_t(k)));
-                        double sx = 0.5, sy = 0.5;
-                        if (N > 1) {
-                            sx = ((k % pixel_grid.nx) + rng.next_double()) / pixel_grid.nx;
-                            sy = ((k / pixel_grid.nx) + rng.next_double()) / pixel_grid.ny;
-                        }
-                        rays[i] = cam.ray(x + sx, y + sy);
-                        // The footprint of one stratum: the samples' spacing.
-                        if (differentials)
-                            rays[i].diff = cam.differential(x + sx, y + sy, 1.0 / pixel_grid.nx,
-                                                            1.0 / pixel_grid.ny);
-                    }
-                    tracer.primary_packet(rays, n, primary);
-                    for (int i = 0; i < n; ++i) {
-                        first.hit = false; // keeps the shadow vector's storage
-                        first.shadow.clear();
-                        ++c.n[camera];
-                        const Rgb L =
-                            tracer.trace(rays[i], 0, rngs[size_t(i)], c, &first, &primary[i]);
-                        if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
-                            ++c.n[nan_s];
-                        else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
-                            ++c.n[inf_s];
-                        acc[i].sum += L; // never clamped: a NaN sample makes a NaN pixel
-                        if (first.hit) {
-                            acc[i].cov += 1;
-                            acc[i].dsum += first.depth;
-                            acc[i].nsum += first.normal;
-                            for (size_t l = 0; l < S && l < first.shadow.size(); ++l)
-                                ssum[size_t(i) * S + l] += first.shadow[l];
-                        }
-                    }
-                }
-                const double inv = 1.0 / N;
-                for (int i = 0; i < n; ++i) {
-                    const int x = acc[i].x, y = acc[i].y;
-                    res.image.set_rgb(x, y, Vec3f(acc[i].sum * inv));
-                    coverage.at(x, y, 0) = float(acc[i].cov * inv);
-                    depth_aov.at(x, y, 0) = float(acc[i].dsum * inv);
-                    normal_aov.set_rgb(x, y, Vec3f(acc[i].nsum * inv));
-                    for (size_t l = 0; l < S; ++l)
-                        shadow_aov[l].at(x, y, 0) = float(ssum[size_t(i) * S + l] * inv);
-                }
-            }
+            for (int bx = x0; bx < x1; bx += block)
+                trace_block(stage, bx, by, x1, y1, scratch, frame, c);
         for (int i = 0; i < counter_count; ++i)
             totals[i] += c.n[i];
     });
     if (auto e = (*rt)->check_errors(); !e) return e.error();
 
-    res.aovs["coverage"] = std::move(coverage);
-    res.aovs["depth"] = std::move(depth_aov);
-    res.aovs["normal"] = std::move(normal_aov);
-    for (size_t i = 0; i < shadow_aov.size(); ++i)
-        res.aovs["shadow:" + light_label(scene, size_t(tracer.shadow_lights()[i]))] =
-            std::move(shadow_aov[i]);
-
-    res.counters["rays_camera"] = double(totals[camera].load());
-    res.counters["rays_shadow"] = double(totals[shadow].load());
-    res.counters["rays_reflection"] = double(totals[reflection].load());
-    res.counters["rays_refraction"] = double(totals[refraction].load());
-    res.counters["nan_samples"] = double(totals[nan_s].load());
-    res.counters["inf_samples"] = double(totals[inf_s].load());
-    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
-    res.counters["triangles"] = double((*rt)->triangle_count());
-    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
+    RenderResult res;
+    write_outputs(scene, tracer, **rt, frame, totals, res);
     echo_knobs(*knobs, res.settings);
-    res.settings["samples"] = fmt::format("{}", N); // "scene" resolved
+    res.settings["samples"] = fmt::format("{}", spp); // "scene" resolved
     res.settings["threads"] = fmt::format("{}", thread_count());
     res.wall_seconds = clock.wall_seconds();
     res.cpu_seconds = clock.cpu_seconds();
