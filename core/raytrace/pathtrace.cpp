@@ -501,6 +501,63 @@ std::vector<Pass> PathtraceMethod::passes(const Scene& scene) const {
     return p;
 }
 
+namespace {
+
+/// What every pixel of the camera stage reads.
+struct PixelStage {
+    const Tracer& tracer;
+    const CameraSetup& cam;
+    int samples = 1;
+    bool jitter = false;        ///< image.samples > 1: paths start anywhere in the pixel
+    bool differentials = false; ///< the scene samples textures
+    double footprint = 1.0;     ///< the texture footprint of one path, in pixels
+    bool use_sobol = true;
+    uint32_t seed = 0;
+};
+
+/// Pixel (x, y)'s N paths: their mean and the variance of that mean (Welford's running mean and
+/// sum of squared deviations, per channel; never clamped: a NaN sample makes a NaN pixel and a
+/// NaN variance).
+std::pair<Rgb, Rgb> trace_pixel(const PixelStage& st, int x, int y, Counts& c) {
+    const int N = st.samples;
+    Rgb mean(0.0), m2(0.0);
+    for (int k = 0; k < N; ++k) {
+        PathSampler smp(st.use_sobol, uint32_t(x), uint32_t(y), uint32_t(k), st.seed);
+        double sx = 0.5, sy = 0.5;
+        if (st.jitter) smp.next_2d(sx, sy);
+        ++c.n[camera];
+        Ray ray = st.cam.ray(x + sx, y + sy);
+        if (st.differentials)
+            ray.diff = st.cam.differential(x + sx, y + sy, st.footprint, st.footprint);
+        const Rgb L = st.tracer.trace(ray, 0, 0, smp, c);
+        if (is_nonfinite(L, [](double v) { return std::isnan(v); }))
+            ++c.n[nan_s];
+        else if (is_nonfinite(L, [](double v) { return std::isinf(v); }))
+            ++c.n[inf_s];
+        const Rgb delta = L - mean;
+        mean += delta / double(k + 1);
+        m2 += delta * (L - mean);
+    }
+    return {mean, N > 1 ? m2 / (double(N - 1) * double(N)) : Rgb(0.0)};
+}
+
+void write_counters(const EmbreeScene& rt, const std::atomic<int64_t> (&totals)[counter_count],
+                    RenderResult& res) {
+    res.counters["rays_camera"] = double(totals[camera].load());
+    res.counters["rays_shadow"] = double(totals[shadow].load());
+    res.counters["rays_bounce"] = double(totals[bounce].load());
+    res.counters["rays_reflection"] = double(totals[reflection].load());
+    res.counters["rays_refraction"] = double(totals[refraction].load());
+    res.counters["rays_escaped"] = double(totals[escaped].load());
+    res.counters["nan_samples"] = double(totals[nan_s].load());
+    res.counters["inf_samples"] = double(totals[inf_s].load());
+    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
+    res.counters["triangles"] = double(rt.triangle_count());
+    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
+}
+
+} // namespace
+
 Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options& options) const {
     const Stopwatch clock;
     if (Status ok = check_renderable(*this, scene, options); !ok) return ok.error();
@@ -521,47 +578,31 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     auto textures = rt::SceneTextures::load(scene);
     if (!textures) return textures.error();
     const Tracer tracer(scene, **rt, *textures, int(*bounces), int(*depth));
-    const bool differentials = textures->any();
     const CameraSetup cam(scene);
     const int W = scene.image.width, H = scene.image.height, N = int(*spp);
     const bool jitter = scene.image.samples > 1;
     // N jittered paths sample a pixel about 1/sqrt(N) pixels apart: the texture footprint of
     // one (pbrt's camera-ray scaling; without jitter every path starts at the pixel centre).
-    const double footprint = jitter ? 1.0 / std::sqrt(double(N)) : 1.0;
-    const bool use_sobol = *sampler == "sobol";
-    const auto seed32 = uint32_t(*seed);
+    const PixelStage stage{tracer,
+                           cam,
+                           N,
+                           jitter,
+                           textures->any(),
+                           jitter ? 1.0 / std::sqrt(double(N)) : 1.0,
+                           *sampler == "sobol",
+                           uint32_t(*seed)};
 
     RenderResult res;
     res.image = Image(W, H, 3);
     Image variance(W, H, 3);
     std::atomic<int64_t> totals[counter_count] = {};
-
     parallel_tiles(W, H, tile_size, [&](int x0, int y0, int x1, int y1) {
         Counts c;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
-                // Welford's running mean and sum of squared deviations, per channel.
-                Rgb mean(0.0), m2(0.0);
-                for (int k = 0; k < N; ++k) {
-                    PathSampler smp(use_sobol, uint32_t(x), uint32_t(y), uint32_t(k), seed32);
-                    double sx = 0.5, sy = 0.5;
-                    if (jitter) smp.next_2d(sx, sy);
-                    ++c.n[camera];
-                    Ray ray = cam.ray(x + sx, y + sy);
-                    if (differentials)
-                        ray.diff = cam.differential(x + sx, y + sy, footprint, footprint);
-                    const Rgb L = tracer.trace(ray, 0, 0, smp, c);
-                    if (is_nonfinite(L, [](double v) { return std::isnan(v); }))
-                        ++c.n[nan_s];
-                    else if (is_nonfinite(L, [](double v) { return std::isinf(v); }))
-                        ++c.n[inf_s];
-                    // Never clamped: a NaN sample makes a NaN pixel (and a NaN variance).
-                    const Rgb delta = L - mean;
-                    mean += delta / double(k + 1);
-                    m2 += delta * (L - mean);
-                }
+                const auto [mean, var] = trace_pixel(stage, x, y, c);
                 res.image.set_rgb(x, y, Vec3f(mean));
-                if (N > 1) variance.set_rgb(x, y, Vec3f(m2 / (double(N - 1) * double(N))));
+                if (N > 1) variance.set_rgb(x, y, Vec3f(var));
             }
         for (int i = 0; i < counter_count; ++i)
             totals[i] += c.n[i];
@@ -569,17 +610,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     if (auto e = (*rt)->check_errors(); !e) return e.error();
 
     if (N > 1) res.aovs["variance"] = std::move(variance);
-    res.counters["rays_camera"] = double(totals[camera].load());
-    res.counters["rays_shadow"] = double(totals[shadow].load());
-    res.counters["rays_bounce"] = double(totals[bounce].load());
-    res.counters["rays_reflection"] = double(totals[reflection].load());
-    res.counters["rays_refraction"] = double(totals[refraction].load());
-    res.counters["rays_escaped"] = double(totals[escaped].load());
-    res.counters["nan_samples"] = double(totals[nan_s].load());
-    res.counters["inf_samples"] = double(totals[inf_s].load());
-    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
-    res.counters["triangles"] = double((*rt)->triangle_count());
-    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
+    write_counters(**rt, totals, res);
     echo_knobs(*knob, res.settings);
     res.settings["spp"] = fmt::format("{}", N); // as used
     res.settings["threads"] = fmt::format("{}", thread_count());
