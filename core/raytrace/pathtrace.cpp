@@ -220,6 +220,10 @@ enum Counter {
     tex_lookups,
     counter_count
 };
+/// The counters' names in RenderResult::counters, in the order of Counter.
+constexpr const char* k_counter_names[counter_count] = {
+    "rays_camera",  "rays_shadow", "rays_bounce", "rays_reflection",   "rays_refraction",
+    "rays_escaped", "nan_samples", "inf_samples", "max_depth_reached", "texture_lookups"};
 
 struct Counts {
     int64_t n[counter_count] = {};
@@ -543,17 +547,9 @@ std::pair<Rgb, Rgb> trace_pixel(const PixelStage& st, int x, int y, Counts& c) {
 
 void write_counters(const EmbreeScene& rt, const std::atomic<int64_t> (&totals)[counter_count],
                     RenderResult& res) {
-    res.counters["rays_camera"] = double(totals[camera].load());
-    res.counters["rays_shadow"] = double(totals[shadow].load());
-    res.counters["rays_bounce"] = double(totals[bounce].load());
-    res.counters["rays_reflection"] = double(totals[reflection].load());
-    res.counters["rays_refraction"] = double(totals[refraction].load());
-    res.counters["rays_escaped"] = double(totals[escaped].load());
-    res.counters["nan_samples"] = double(totals[nan_s].load());
-    res.counters["inf_samples"] = double(totals[inf_s].load());
-    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
+    for (int i = 0; i < counter_count; ++i)
+        res.counters[k_counter_names[i]] = double(totals[i].load());
     res.counters["triangles"] = double(rt.triangle_count());
-    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
 }
 
 } // namespace

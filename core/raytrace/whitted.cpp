@@ -93,6 +93,10 @@ enum Counter {
     tex_lookups,
     counter_count
 };
+/// The counters' names in RenderResult::counters, in the order of Counter.
+constexpr const char* k_counter_names[counter_count] = {
+    "rays_camera", "rays_shadow", "rays_reflection",   "rays_refraction",
+    "nan_samples", "inf_samples", "max_depth_reached", "texture_lookups"};
 
 struct Counts {
     int64_t n[counter_count] = {};
@@ -486,15 +490,9 @@ void write_outputs(const Scene& scene, const Tracer& tracer, const EmbreeScene& 
     for (size_t i = 0; i < f.shadow.size(); ++i)
         res.aovs["shadow:" + light_label(scene, size_t(tracer.shadow_lights()[i]))] =
             std::move(f.shadow[i]);
-    res.counters["rays_camera"] = double(totals[camera].load());
-    res.counters["rays_shadow"] = double(totals[shadow].load());
-    res.counters["rays_reflection"] = double(totals[reflection].load());
-    res.counters["rays_refraction"] = double(totals[refraction].load());
-    res.counters["nan_samples"] = double(totals[nan_s].load());
-    res.counters["inf_samples"] = double(totals[inf_s].load());
-    res.counters["max_depth_reached"] = double(totals[depth_cap].load());
+    for (int i = 0; i < counter_count; ++i)
+        res.counters[k_counter_names[i]] = double(totals[i].load());
     res.counters["triangles"] = double(rt.triangle_count());
-    res.counters["texture_lookups"] = double(totals[tex_lookups].load());
 }
 
 } // namespace
