@@ -187,22 +187,31 @@ Status check_studies(const Check& check, const std::vector<const Method*>& metho
     return Ok{};
 }
 
+/// The methods and oracles a check lists exist: `what` names the check in the message ("[[check.
+/// metamorphic]] light-power"). Without methods to check against (a bare planner) any passes.
+Status check_listed_subjects(const SourceLoc& loc, const std::string& what,
+                             const std::optional<std::vector<std::string>>& listed_methods,
+                             const std::vector<std::string>& listed_oracles,
+                             const std::vector<const Method*>& methods,
+                             const std::vector<OracleCandidate>& oracles) {
+    for (const std::string& name : listed_methods.value_or(std::vector<std::string>{}))
+        if (!find_method(methods, name) && !methods.empty())
+            return make_error(loc, fmt::format("{}: unknown method '{}'", what, name));
+    for (const std::string& name : listed_oracles)
+        if (!find_oracle(oracles, name))
+            return make_error(loc, fmt::format("{}: unknown oracle '{}' (oracles: {})", what, name,
+                                               fmt::join(oracle_names(oracles), ", ")));
+    return Ok{};
+}
+
 /// [[check.metamorphic]] names real methods and oracles.
 Status check_metamorphic(const Check& check, const std::vector<const Method*>& methods,
                          const std::vector<OracleCandidate>& oracles) {
-    for (const MetamorphicSpec& mm : check.metamorphic) {
-        for (const std::string& name : mm.methods.value_or(std::vector<std::string>{}))
-            if (!find_method(methods, name) && !methods.empty())
-                return make_error(mm.loc,
-                                  fmt::format("[[check.metamorphic]] {}: unknown method '{}'",
-                                              mm.relation, name));
-        for (const std::string& name : mm.oracles)
-            if (!find_oracle(oracles, name))
-                return make_error(
-                    mm.loc,
-                    fmt::format("[[check.metamorphic]] {}: unknown oracle '{}' (oracles: {})",
-                                mm.relation, name, fmt::join(oracle_names(oracles), ", ")));
-    }
+    for (const MetamorphicSpec& mm : check.metamorphic)
+        if (Status s = check_listed_subjects(mm.loc, "[[check.metamorphic]] " + mm.relation,
+                                             mm.methods, mm.oracles, methods, oracles);
+            !s)
+            return s;
     return Ok{};
 }
 
@@ -210,16 +219,10 @@ Status check_metamorphic(const Check& check, const std::vector<const Method*>& m
 Status check_breakpoints(const Check& check, const std::vector<const Method*>& methods,
                          const std::vector<OracleCandidate>& oracles) {
     for (const BreakpointSpec& bp : check.breakpoints) {
-        for (const std::string& name : bp.methods.value_or(std::vector<std::string>{}))
-            if (!find_method(methods, name) && !methods.empty())
-                return make_error(
-                    bp.loc,
-                    fmt::format("[[check.breakpoint]] {}: unknown method '{}'", bp.name, name));
-        for (const std::string& name : bp.oracles)
-            if (!find_oracle(oracles, name))
-                return make_error(
-                    bp.loc,
-                    fmt::format("[[check.breakpoint]] {}: unknown oracle '{}'", bp.name, name));
+        if (Status s = check_listed_subjects(bp.loc, "[[check.breakpoint]] " + bp.name, bp.methods,
+                                             bp.oracles, methods, oracles);
+            !s)
+            return s;
         for (const ExpectedBreak& e : bp.expect_break) {
             const bool swept = contains(bp.oracles, e.subject) ||
                                (bp.methods ? contains(*bp.methods, e.subject)
