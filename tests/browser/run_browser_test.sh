@@ -12,6 +12,12 @@ if ! command -v node >/dev/null || [ ! -x "$chromium" ] || [ ! -d "$out/node_mod
   echo "  ./crosslight.sh deps installs them (npm ci from tests/browser/package-lock.json)" >&2
   exit 77
 fi
+# Only ever below the build tree's folder for this test, which CMake passes: never an empty or
+# root path, which would turn the clean-up below on the user's files.
+case "$out" in
+  "" | / | "$HOME" | "$src" | "$src"/*) echo "cl_browser_report: refusing output folder '$out'" >&2; exit 2 ;;
+esac
+[ -d "$out" ] || { echo "cl_browser_report: no folder $out" >&2; exit 2; }
 work="$out/run"
 rm -rf "$work" "$out/artifacts"
 mkdir -p "$work"
