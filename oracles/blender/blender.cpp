@@ -35,6 +35,13 @@ using nlohmann::json;
 
 namespace {
 
+/// Whether the scene has an area light: EEVEE then needs soft shadows, which converge over its
+/// TAA samples (point, spot and sun lights are exact at one).
+bool has_area_light(const Scene& scene) {
+    return std::any_of(scene.lights.begin(), scene.lights.end(),
+                       [](const Light& l) { return std::holds_alternative<AreaLight>(l.shape); });
+}
+
 constexpr double k_pi = std::numbers::pi;
 
 /// Our Y-up frame to Blender's Z-up frame: a rotation of +90 degrees about X.
@@ -271,7 +278,7 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
     cam["matrix"] = world_matrix(to_blender(f.right), to_blender(f.up), to_blender(-f.forward),
                                  to_blender(c.position));
     d["camera"] = cam;
-    bool area_lights = false;
+    const bool area_lights = has_area_light(scene);
     d["lights"] = json::array();
     for (const auto& l : scene.lights) {
         json jl;
@@ -303,7 +310,6 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
                 // Area: Cycles radiance L = P / (4 A), so P = 4 A L; it emits along local -Z,
                 // so local X = u, local Y = -v, local Z = -(u x v).
                 [&](const AreaLight& a) {
-                    area_lights = true;
                     jl["type"] = "AREA";
                     const double area = length(cross(a.u, a.v));
                     colour_energy(jl, a.radiance, 4.0 * area);
@@ -449,12 +455,7 @@ Expected<int> blender_cycles_samples(const Scene& scene, Quality quality) {
 }
 
 Expected<int> blender_eevee_samples(const Scene& scene, Quality quality) {
-    // Area lights need EEVEE's soft shadows, which converge over its TAA samples; point and
-    // directional lights are exact at one.
-    bool area_lights = false;
-    for (const Light& l : scene.lights)
-        area_lights = area_lights || std::holds_alternative<AreaLight>(l.shape);
-    const int by_quality = area_lights ? (quality == Quality::ci ? 16 : 64) : 1;
+    const int by_quality = has_area_light(scene) ? (quality == Quality::ci ? 16 : 64) : 1;
     const auto it = scene.check.settings.find("eevee");
     if (it == scene.check.settings.end()) return by_quality;
     Options o;

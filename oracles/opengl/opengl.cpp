@@ -70,10 +70,6 @@ std::optional<SettingValue> raster_knob(const Scene& scene, const std::string& k
     return k->second;
 }
 
-Expected<KnobValues> raster_knob_values(const Scene& scene) {
-    return parse_raster_settings(drawn_raster_settings(scene));
-}
-
 /// The raster knobs that choose and tune the shadow technique: raster's shadow declarations
 /// (core/shadows/shadows.h shadow_knobs()) and its volume_mode (core/raster/shadow_pass.h).
 bool is_shadow_knob(const std::string& name) {
@@ -82,7 +78,8 @@ bool is_shadow_knob(const std::string& name) {
 
 Expected<gl::Settings> resolve_settings(const Scene& scene) {
     gl::Settings s;
-    const Expected<KnobValues> knobs = raster_knob_values(scene);
+    const std::map<std::string, SettingValue> drawn = drawn_raster_settings(scene);
+    const Expected<KnobValues> knobs = parse_raster_settings(drawn);
     if (!knobs) return knobs.error();
     s.shading = knobs->choice("shading");
     s.depth = knobs->choice("depth");
@@ -92,7 +89,7 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
     // Shadow knobs: validated above with raster's declarations, passed on as given for the
     // child to parse the same way (and for the cache key).
     for (const auto& [knob, v] : knobs->all())
-        if (v.given && is_shadow_knob(knob)) s.shadow_knobs[knob] = raster_knob(scene, knob)->text;
+        if (v.given && is_shadow_knob(knob)) s.shadow_knobs[knob] = drawn.at(knob).text;
     if (auto m = scene.check.settings.find(oracle_name); m != scene.check.settings.end())
         if (auto k = m->second.find(shadow_lookup_key); k != m->second.end())
             s.shadow_lookup = k->second.text;
