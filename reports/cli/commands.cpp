@@ -53,12 +53,6 @@ Status check_unique_knobs(const std::vector<std::string>& assignments, const std
     return Ok{};
 }
 
-json number(double v) {
-    if (std::isnan(v)) return "nan";
-    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-    return v;
-}
-
 Expected<Plan> plan_for(const Registry& registry, const Scene& scene) {
     return make_plan(scene, registry.method_list(), registry.candidates(scene));
 }
@@ -148,7 +142,7 @@ json render_json(const Scene& scene, const CommandArgs& a, const RenderResult& r
     j["settings"] = r.settings;
     json counters = json::object();
     for (const auto& [k, v] : r.counters)
-        counters[k] = number(v);
+        counters[k] = json_number(v);
     j["counters"] = counters;
     j["warnings"] = r.warnings;
     j["aovs"] = aov_files;
@@ -156,8 +150,8 @@ json render_json(const Scene& scene, const CommandArgs& a, const RenderResult& r
     for (const auto& p : probes)
         jp.push_back({{"pixel", {p.x, p.y}},
                       {"expected", {p.expected[0], p.expected[1], p.expected[2]}},
-                      {"got", {number(p.got[0]), number(p.got[1]), number(p.got[2])}},
-                      {"worst_rel", number(p.worst_rel)},
+                      {"got", {json_number(p.got[0]), json_number(p.got[1]), json_number(p.got[2])}},
+                      {"worst_rel", json_number(p.worst_rel)},
                       {"rel_tol", p.rel_tol},
                       {"abs_tol", p.abs_tol},
                       {"pass", p.pass},
@@ -319,13 +313,13 @@ int cmd_compare(const CommandArgs& a) {
         j["b"] = a.image_b;
         json m = json::object();
         for (const auto& [k, v] : c->metrics)
-            m[k] = number(v);
+            m[k] = json_number(v);
         j["metrics"] = m;
         json g = json::object();
         for (const auto& [k, v] : c->after_gain)
-            g[k] = number(v);
+            g[k] = json_number(v);
         j["after_gain"] = g;
-        j["gain"] = number(c->gain);
+        j["gain"] = json_number(c->gain);
         j["nan_test"] = c->nan_test;
         j["nan_reference"] = c->nan_reference;
         j["inf_test"] = c->inf_test;
@@ -453,9 +447,9 @@ json history_json(const fs::path& db, const HistoryTrends& t) {
     for (const HistorySeries& s : t.series) {
         json values = json::array(), limits = json::array();
         for (double v : s.values)
-            values.push_back(number(v));
+            values.push_back(json_number(v));
         for (double v : s.limits)
-            limits.push_back(number(v));
+            limits.push_back(json_number(v));
         comps.push_back({{"scene", s.scene},
                          {"method", s.method},
                          {"against", s.against},

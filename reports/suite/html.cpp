@@ -381,10 +381,9 @@ std::string stability_table(const RunRecord& run) {
     return h + "</table>" + breakpoint_sections(run);
 }
 
-} // namespace
-
-std::string render_html(const RunRecord& run, const std::vector<std::string>& notes,
-                        const ReportHistory& history) {
+/// The page's head and title line: the run's totals, its command, and any problems met while
+/// writing the report.
+std::string report_header(const RunRecord& run, const std::vector<std::string>& notes) {
     const auto t = run.totals();
     std::string h =
         "<!doctype html><html><head><meta charset=utf-8><title>crosslight report</title><style>";
@@ -405,16 +404,12 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
             h += esc(n);
         h += "</pre></div>";
     }
+    return h;
+}
 
-    h += changes_section(history);
-
-    // 1. Calibration: every renderer against the closed form, before anything else.
-    h += calibration_section(run);
-
-    h += stability_table(run);
-
-    // 2. Every comparison, failures first.
-    h += "<h2 id=comparisons>Comparisons (failures first)</h2><p class=filter>show:";
+/// Every comparison of the run in one filterable table, failures first.
+std::string comparisons_section(const RunRecord& run, const ReportHistory& history) {
+    std::string h = "<h2 id=comparisons>Comparisons (failures first)</h2><p class=filter>show:";
     for (Verdict v : {Verdict::fail, Verdict::error, Verdict::warn, Verdict::na, Verdict::pass})
         h += fmt::format(" <label><input type=checkbox checked data-verdict={}> {}</label>",
                          verdict_key(v), badge(v));
@@ -430,79 +425,113 @@ std::string render_html(const RunRecord& run, const std::vector<std::string>& no
     });
     for (const auto& [s, c] : all)
         h += comparison_row(*s, *c, history);
-    h += "</table>";
+    return h + "</table>";
+}
 
-    // 3. Per scene: plan, renders, references, probes, comparison cards.
-    // A render's status cell: ok, its error, and any warnings the method gave about its answer.
-    const auto render_status = [&](const RenderRecord& r) {
-        std::string st = r.ok ? "ok" : "<b>error</b><pre>" + esc(r.error) + "</pre>";
-        for (const auto& w : r.warnings)
-            st += "<br><b>warning:</b> " + esc(w);
-        return st;
-    };
-    for (const auto& s : run.scenes) {
-        h += fmt::format("<h2 id=\"s-{}\">{} <small>({})</small></h2>", esc(s.name), esc(s.name),
-                         esc(s.file));
-        h += fmt::format("<details><summary>plan</summary><pre>{}</pre></details>",
-                         esc(s.plan_text));
-        h += "<table><tr><th>method</th><th>status</th><th>wall (s)</th><th>cpu "
-             "(s)</th><th>NaN/Inf</th><th>counters</th><th>settings</th></tr>";
-        for (const auto& r : s.renders) {
-            std::string counters, settings;
-            for (const auto& [k, v] : r.counters)
-                counters += fmt::format("{}={} ", esc(k), num(v));
-            for (const auto& [k, v] : r.settings)
-                settings += fmt::format("{}={} ", esc(k), esc(v));
-            h += fmt::format(
-                "<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
-                "<td class=num>{}/{}</td><td><small>{}</small></td><td><small>{}</small></td></tr>",
-                esc(r.method), render_status(r), num(r.wall_seconds), num(r.cpu_seconds),
-                r.nan_values, r.inf_values, counters, settings);
-        }
-        h += "</table>";
-        if (!s.references.empty()) {
-            h += "<table><tr><th>oracle</th><th>status</th><th>tool</th><th>wall "
-                 "(s)</th><th>samples</th><th>seed</th><th>cache</th><th>input hash</th></tr>";
-            for (const auto& r : s.references)
-                h += fmt::format("<tr><td>{}</td><td>{}</td><td>{} {}</td><td class=num>{}</td><td "
-                                 "class=num>{}</td>"
-                                 "<td class=num>{}</td><td>{}</td><td><code>{}</code></td></tr>",
-                                 esc(r.oracle),
-                                 r.ok ? "ok" : "<b>oracle error</b><pre>" + esc(r.error) + "</pre>",
-                                 esc(r.tool), esc(r.version), num(r.wall_seconds), r.samples,
-                                 r.seed, r.cache_hit ? "hit" : "rendered", esc(r.input_hash));
-        }
-        if (!s.probes.empty()) {
-            h += "<table><tr><th>method</th><th>pixel</th><th>expected</th><th>got</th><th>worst "
-                 "rel</th><th>tolerance</th><th>why</th><th></th></tr>";
-            for (const auto& p : s.probes)
-                h += fmt::format(
-                    "<tr><td>{}</td><td>({}, {})</td><td class=num>{:.7g} {:.7g} {:.7g}</td>"
-                    "<td class=num>{:.7g} {:.7g} {:.7g}</td><td class=num>{}</td><td>rel {} abs "
-                    "{}</td>"
-                    "<td>{}</td><td>{}</td></tr>",
-                    esc(p.method), p.x, p.y, p.expected[0], p.expected[1], p.expected[2], p.got[0],
-                    p.got[1], p.got[2], num(p.worst_rel), num(p.rel_tol), num(p.abs_tol),
-                    esc(p.why), badge(p.pass ? Verdict::pass : Verdict::fail));
-            h += "</table>";
-        }
-        for (const auto& st : s.studies) {
-            h +=
-                fmt::format("<section class=study><h3>study: {} with {}{}</h3>{}", esc(st.method),
-                            esc(fmt::format("{}", fmt::join(st.sweep, " x "))),
-                            st.set.empty() ? "" : esc(fmt::format(" ({})", fmt::join(st.set, " "))),
-                            st.why.empty() ? "" : "<p>" + esc(st.why) + "</p>");
-            if (!st.error.empty())
-                h += fmt::format("<p><b>study error</b></p><pre>{}</pre>", esc(st.error));
-            else
-                h += study_html(st.outcome);
-            h += "</section>";
-        }
-        for (const auto& [name, members] : scene_figures(s))
-            h += figure_html(name, members);
-        for (const auto& c : s.comparisons)
-            h += comparison_card(s, c);
+/// A render's status cell: ok, its error, and any warnings the method gave about its answer.
+std::string render_status(const RenderRecord& r) {
+    std::string st = r.ok ? "ok" : "<b>error</b><pre>" + esc(r.error) + "</pre>";
+    for (const auto& w : r.warnings)
+        st += "<br><b>warning:</b> " + esc(w);
+    return st;
+}
+
+/// A scene's renders: status, times, non-finite values, counters and settings.
+std::string render_table(const SceneRecord& s) {
+    std::string h = "<table><tr><th>method</th><th>status</th><th>wall (s)</th><th>cpu "
+                    "(s)</th><th>NaN/Inf</th><th>counters</th><th>settings</th></tr>";
+    for (const auto& r : s.renders) {
+        std::string counters, settings;
+        for (const auto& [k, v] : r.counters)
+            counters += fmt::format("{}={} ", esc(k), num(v));
+        for (const auto& [k, v] : r.settings)
+            settings += fmt::format("{}={} ", esc(k), esc(v));
+        h += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td class=num>{}</td><td class=num>{}</td>"
+            "<td class=num>{}/{}</td><td><small>{}</small></td><td><small>{}</small></td></tr>",
+            esc(r.method), render_status(r), num(r.wall_seconds), num(r.cpu_seconds), r.nan_values,
+            r.inf_values, counters, settings);
     }
+    return h + "</table>";
+}
+
+/// A scene's references: status, tool, time, sampling, cache and input hash (none: empty).
+std::string reference_table(const SceneRecord& s) {
+    if (s.references.empty()) return "";
+    std::string h = "<table><tr><th>oracle</th><th>status</th><th>tool</th><th>wall "
+                    "(s)</th><th>samples</th><th>seed</th><th>cache</th><th>input hash</th></tr>";
+    for (const auto& r : s.references)
+        h += fmt::format("<tr><td>{}</td><td>{}</td><td>{} {}</td><td class=num>{}</td><td "
+                         "class=num>{}</td>"
+                         "<td class=num>{}</td><td>{}</td><td><code>{}</code></td></tr>",
+                         esc(r.oracle),
+                         r.ok ? "ok" : "<b>oracle error</b><pre>" + esc(r.error) + "</pre>",
+                         esc(r.tool), esc(r.version), num(r.wall_seconds), r.samples, r.seed,
+                         r.cache_hit ? "hit" : "rendered", esc(r.input_hash));
+    return h;
+}
+
+/// A scene's probes: pixel, expected and got, error against tolerance (none: empty).
+std::string probe_table(const SceneRecord& s) {
+    if (s.probes.empty()) return "";
+    std::string h =
+        "<table><tr><th>method</th><th>pixel</th><th>expected</th><th>got</th><th>worst "
+        "rel</th><th>tolerance</th><th>why</th><th></th></tr>";
+    for (const auto& p : s.probes)
+        h += fmt::format("<tr><td>{}</td><td>({}, {})</td><td class=num>{:.7g} {:.7g} {:.7g}</td>"
+                         "<td class=num>{:.7g} {:.7g} {:.7g}</td><td class=num>{}</td><td>rel {} "
+                         "abs {}</td>"
+                         "<td>{}</td><td>{}</td></tr>",
+                         esc(p.method), p.x, p.y, p.expected[0], p.expected[1], p.expected[2],
+                         p.got[0], p.got[1], p.got[2], num(p.worst_rel), num(p.rel_tol),
+                         num(p.abs_tol), esc(p.why), badge(p.pass ? Verdict::pass : Verdict::fail));
+    return h + "</table>";
+}
+
+/// A scene's studies, each in its section, then its figures.
+std::string study_sections(const SceneRecord& s) {
+    std::string h;
+    for (const auto& st : s.studies) {
+        h += fmt::format("<section class=study><h3>study: {} with {}{}</h3>{}", esc(st.method),
+                         esc(fmt::format("{}", fmt::join(st.sweep, " x "))),
+                         st.set.empty() ? "" : esc(fmt::format(" ({})", fmt::join(st.set, " "))),
+                         st.why.empty() ? "" : "<p>" + esc(st.why) + "</p>");
+        if (!st.error.empty())
+            h += fmt::format("<p><b>study error</b></p><pre>{}</pre>", esc(st.error));
+        else
+            h += study_html(st.outcome);
+        h += "</section>";
+    }
+    for (const auto& [name, members] : scene_figures(s))
+        h += figure_html(name, members);
+    return h;
+}
+
+/// Per scene: plan, renders, references, probes, studies and comparison cards.
+std::string scene_section(const SceneRecord& s) {
+    std::string h = fmt::format("<h2 id=\"s-{}\">{} <small>({})</small></h2>", esc(s.name),
+                                esc(s.name), esc(s.file));
+    h += fmt::format("<details><summary>plan</summary><pre>{}</pre></details>", esc(s.plan_text));
+    h += render_table(s) + reference_table(s) + probe_table(s) + study_sections(s);
+    for (const auto& c : s.comparisons)
+        h += comparison_card(s, c);
+    return h;
+}
+
+} // namespace
+
+std::string render_html(const RunRecord& run, const std::vector<std::string>& notes,
+                        const ReportHistory& history) {
+    std::string h = report_header(run, notes);
+    h += changes_section(history);
+    // 1. Calibration: every renderer against the closed form, before anything else.
+    h += calibration_section(run);
+    h += stability_table(run);
+    // 2. Every comparison, failures first.
+    h += comparisons_section(run, history);
+    // 3. Per scene: plan, renders, references, probes, comparison cards.
+    for (const auto& s : run.scenes)
+        h += scene_section(s);
     h += "<script>";
     h += k_script;
     h += "</script></body></html>\n";

@@ -28,12 +28,6 @@ using nlohmann::json;
 
 namespace {
 
-json number(double v) {
-    if (std::isnan(v)) return "nan";
-    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-    return v;
-}
-
 std::optional<double> parse_number(const std::string& s) {
     double v = 0;
     const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
@@ -596,7 +590,7 @@ Expected<StudyOutcome> measure_study(const Registry& registry, const Scene& scen
 json study_json(const StudyOutcome& o) {
     json j;
     j["truth"] = o.truth;
-    j["truth_rmse"] = number(o.truth_rmse);
+    j["truth_rmse"] = json_number(o.truth_rmse);
     j["truth_rmse_how"] = o.truth_rmse_how;
     j["repeat"] = o.repeat;
     j["seeds"] = o.seeds;
@@ -612,18 +606,18 @@ json study_json(const StudyOutcome& o) {
         const json settings = settings_json(p.settings);
         json runs = json::array();
         for (double t : p.seconds.runs)
-            runs.push_back(number(t));
+            runs.push_back(json_number(t));
         j["points"].push_back({{"settings", settings},
                                {"seconds",
-                                {{"median", number(p.seconds.median)},
-                                 {"min", number(p.seconds.min)},
-                                 {"max", number(p.seconds.max)},
+                                {{"median", json_number(p.seconds.median)},
+                                 {"min", json_number(p.seconds.min)},
+                                 {"max", json_number(p.seconds.max)},
                                  {"runs", runs}}},
-                               {"cpu_seconds", number(p.cpu_seconds)},
-                               {"rmse", number(p.rmse)},
-                               {"mean_rel", number(p.mean_rel)},
-                               {"max_rel", number(p.max_rel)},
-                               {"spread", number(p.spread)},
+                               {"cpu_seconds", json_number(p.cpu_seconds)},
+                               {"rmse", json_number(p.rmse)},
+                               {"mean_rel", json_number(p.mean_rel)},
+                               {"max_rel", json_number(p.max_rel)},
+                               {"spread", json_number(p.spread)},
                                {"truth_limited", p.truth_limited},
                                {"error", p.error},
                                {"note", p.note}});
@@ -632,11 +626,11 @@ json study_json(const StudyOutcome& o) {
                                  {"settings", settings},
                                  {"seed", r.seed},
                                  {"repeat", r.repeat},
-                                 {"wall_seconds", number(r.wall_seconds)},
-                                 {"cpu_seconds", number(r.cpu_seconds)},
-                                 {"rmse", number(r.rmse)},
-                                 {"mean_rel", number(r.mean_rel)},
-                                 {"max_rel", number(r.max_rel)}});
+                                 {"wall_seconds", json_number(r.wall_seconds)},
+                                 {"cpu_seconds", json_number(r.cpu_seconds)},
+                                 {"rmse", json_number(r.rmse)},
+                                 {"mean_rel", json_number(r.mean_rel)},
+                                 {"max_rel", json_number(r.max_rel)}});
     }
     j["fits"] = json::array();
     for (const StudyFit& f : o.fits) {
@@ -646,7 +640,7 @@ json study_json(const StudyOutcome& o) {
                 {"points", f.fit.points}};
         if (f.fit.fitted()) {
             jf["order"] = f.fit.order;
-            jf["interval"] = {number(f.fit.lo), number(f.fit.hi)};
+            jf["interval"] = {json_number(f.fit.lo), json_number(f.fit.hi)};
         } else {
             jf["reason"] = f.fit.reason;
         }
@@ -680,107 +674,169 @@ std::string study_csv(const StudyOutcome& o) {
 
 namespace {
 
+std::string fmt_or(double v, const char* none = "&ndash;") {
+    return std::isfinite(v) ? fmt::format("{:.4g}", v) : std::string(none);
+}
+
+/// The log-log frame over the points (x, RMSE) with both positive, reaching down to the
+/// truth's own RMSE when known; none when no point has both.
+std::optional<LogFrame> log_frame(const std::vector<std::pair<double, double>>& xy,
+                                  double truth_rmse) {
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (const auto& [x, rmse] : xy)
+        if (x > 0 && rmse > 0) {
+            x0 = std::min(x0, std::log10(x));
+            x1 = std::max(x1, std::log10(x));
+            y0 = std::min(y0, std::log10(rmse));
+            y1 = std::max(y1, std::log10(rmse));
+        }
+    if (!std::isfinite(x0)) return std::nullopt;
+    if (truth_rmse > 0) y0 = std::min(y0, std::log10(truth_rmse));
+    return LogFrame(x0, x1, y0, y1);
+}
+
+/// The truth's own RMSE as a dashed line across the frame (nothing when it is not known).
+std::string truth_line(const LogFrame& frame, double truth_rmse) {
+    if (!(truth_rmse > 0)) return "";
+    return fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 "
+                       "3'><title>the truth's "
+                       "own RMSE {3:.3g}</title></line>",
+                       LogFrame::L, LogFrame::W - 10, frame.py(std::log10(truth_rmse)), truth_rmse);
+}
+
+/// A point's marker, hollow when truth-limited; `title` is its (escaped) tooltip.
+std::string marker(double X, double Y, const char* colour, bool hollow, const std::string& title) {
+    return fmt::format(
+        "<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{}</title></circle>", X, Y,
+        hollow ? "#fff" : colour, colour, title);
+}
+
+/// Appends the pixel (X, Y) to an SVG path: a move for the first, a line after.
+void extend_path(std::string& path, double X, double Y) {
+    path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
+}
+
+std::string legend_entry(const char* colour, const std::string& label) {
+    return fmt::format("<span style='color:{}'>&#9679; {}</span> ", colour, xml_escape(label));
+}
+
+/// The errors to read a time off at: 1, 2 and 5 times each power of ten within [lo, hi].
+std::vector<double> rmse_targets(double lo, double hi) {
+    std::vector<double> targets;
+    if (std::isfinite(lo))
+        for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
+            for (double m : {1.0, 2.0, 5.0})
+                if (const double t = m * std::pow(10.0, d); t >= lo && t <= hi)
+                    targets.push_back(t);
+    return targets;
+}
+
+/// One plot of a study: RMSE against time or against one numeric knob. Points form series
+/// along one axis (the plotted knob, or on the time plot the first numeric knob); each series
+/// is one setting of the other axes, as the fits are grouped.
+struct StudyPlot {
+    const StudyOutcome& o;
+    bool by_time;
+    size_t axis, series_axis; ///< o.axes.size(): none
+
+    StudyPlot(const StudyOutcome& outcome, const std::string& against)
+        : o(outcome), by_time(against == "time") {
+        const size_t none = o.axes.size();
+        axis = by_time ? none
+                       : size_t(std::find(o.axes.begin(), o.axes.end(), against) - o.axes.begin());
+        series_axis = axis;
+        if (by_time)
+            for (size_t a = 0; a < o.axes.size() && series_axis == none; ++a)
+                if (o.numeric[a]) series_axis = a;
+    }
+    double x(const StudyPoint& p) const {
+        return by_time ? p.seconds.median : parse_number(value_of(p.settings[axis])).value_or(NAN);
+    }
+    std::string series(const StudyPoint& p) const {
+        std::vector<std::string> key;
+        for (size_t b = 0; b < p.settings.size(); ++b)
+            if (b != series_axis) key.push_back(p.settings[b]);
+        return settings_text(key);
+    }
+    /// The fit drawn with series `label` (of its axis against this plot's x), or null.
+    const StudyFit* fit_of(const std::string& label) const {
+        for (const auto& f : o.fits)
+            if (series_axis != o.axes.size() && f.axis == o.axes[series_axis] &&
+                f.against == (by_time ? std::string("time") : o.axes[axis]) &&
+                settings_text(f.group) == label && f.fit.fitted())
+                return &f;
+        return nullptr;
+    }
+};
+
+/// The markers and the joining path of one series of a study plot.
+std::string series_svg(const StudyPlot& plot, const LogFrame& frame, const std::string& label,
+                       const char* colour) {
+    std::string s, path;
+    for (const auto& p : plot.o.points) {
+        if (plot.series(p) != label || !(plot.x(p) > 0) || !(p.rmse > 0)) continue;
+        const double X = frame.px(std::log10(plot.x(p))), Y = frame.py(std::log10(p.rmse));
+        extend_path(path, X, Y);
+        s += marker(X, Y, colour, p.truth_limited,
+                    fmt::format("{}: {:.3g} s, RMSE {:.3g}{}",
+                                xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
+                                p.truth_limited ? " (truth-limited, not fitted)" : ""));
+    }
+    return s + fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.3/>", path, colour);
+}
+
+/// A series' fitted line over its fitted points' range, and its 95% interval as a fan about
+/// the range's centre; nothing when the series has no fit.
+std::string fit_svg(const StudyPlot& plot, const LogFrame& frame, const std::string& label,
+                    const char* colour) {
+    const StudyFit* f = plot.fit_of(label);
+    if (!f) return "";
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto& p : plot.o.points)
+        if (plot.series(p) == label && plot.x(p) > 0 && !p.truth_limited) {
+            lo = std::min(lo, std::log(plot.x(p)));
+            hi = std::max(hi, std::log(plot.x(p)));
+        }
+    const double mid = 0.5 * (lo + hi), ymid = f->fit.log_c + f->fit.order * mid;
+    std::string s;
+    for (const auto& [slope, dash] :
+         {std::pair{f->fit.order, "0"}, std::pair{f->fit.lo, "2 3"}, std::pair{f->fit.hi, "2 3"}}) {
+        const double ya = ymid + slope * (lo - mid), yb = ymid + slope * (hi - mid);
+        s +=
+            fmt::format("<line x1={:.1f} y1={:.1f} x2={:.1f} y2={:.1f} stroke='{}' "
+                        "stroke-dasharray='{}'/>",
+                        frame.px(lo / std::log(10.0)), frame.py(ya / std::log(10.0)),
+                        frame.px(hi / std::log(10.0)), frame.py(yb / std::log(10.0)), colour, dash);
+    }
+    return s;
+}
+
 /// Log-log SVG of RMSE against `against` ("time" or a numeric axis): one series per group of
 /// the other axes' settings, hollow markers for truth-limited points, the fitted line of each
 /// group with its 95% interval as a fan about the data's centre, and the truth's own error as
 /// a dashed line.
 std::string study_svg(const StudyOutcome& o, const std::string& against) {
-    const bool by_time = against == "time";
-    const size_t none = o.axes.size();
-    const size_t axis =
-        by_time ? none : size_t(std::find(o.axes.begin(), o.axes.end(), against) - o.axes.begin());
-    // Points form series along one axis (the plotted knob, or on the time plot the first
-    // numeric knob); each series is one setting of the other axes, as the fits are grouped.
-    size_t series_axis = axis;
-    if (by_time)
-        for (size_t a = 0; a < o.axes.size() && series_axis == none; ++a)
-            if (o.numeric[a]) series_axis = a;
-    auto x_of = [&](const StudyPoint& p) {
-        return by_time ? p.seconds.median : parse_number(value_of(p.settings[axis])).value_or(NAN);
-    };
-    auto label_of = [&](const StudyPoint& p) {
-        std::vector<std::string> key;
-        for (size_t b = 0; b < p.settings.size(); ++b)
-            if (b != series_axis) key.push_back(p.settings[b]);
-        return settings_text(key);
-    };
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    const StudyPlot plot(o, against);
+    std::vector<std::pair<double, double>> xy;
     for (const auto& p : o.points)
-        if (x_of(p) > 0 && p.rmse > 0) {
-            x0 = std::min(x0, std::log10(x_of(p)));
-            x1 = std::max(x1, std::log10(x_of(p)));
-            y0 = std::min(y0, std::log10(p.rmse));
-            y1 = std::max(y1, std::log10(p.rmse));
-        }
-    if (!std::isfinite(x0))
+        xy.emplace_back(plot.x(p), p.rmse);
+    const std::optional<LogFrame> frame = log_frame(xy, o.truth_rmse);
+    if (!frame)
         return "<p>No point has a positive value and error on this axis: nothing to plot.</p>";
-    if (o.truth_rmse > 0) y0 = std::min(y0, std::log10(o.truth_rmse));
-    const LogFrame frame(x0, x1, y0, y1);
-    auto px = [&](double lx) { return frame.px(lx); };
-    auto py = [&](double ly) { return frame.py(ly); };
-    const double W = LogFrame::W, L = LogFrame::L;
-    std::string s = frame.open(against == "time" ? std::string("wall time (s), median") : against);
-    if (o.truth_rmse > 0)
-        s += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 "
-                         "3'><title>the truth's "
-                         "own RMSE {3:.3g}</title></line>",
-                         L, W - 10, py(std::log10(o.truth_rmse)), o.truth_rmse);
+    std::string s = frame->open(plot.by_time ? std::string("wall time (s), median") : against);
+    s += truth_line(*frame, o.truth_rmse);
     std::vector<std::string> labels;
     for (const auto& p : o.points)
-        if (std::find(labels.begin(), labels.end(), label_of(p)) == labels.end())
-            labels.push_back(label_of(p));
+        if (std::find(labels.begin(), labels.end(), plot.series(p)) == labels.end())
+            labels.push_back(plot.series(p));
+    std::string legend;
     for (size_t g = 0; g < labels.size(); ++g) {
         const char* colour = plot_colours[g % std::size(plot_colours)];
-        std::string path;
-        for (const auto& p : o.points) {
-            if (label_of(p) != labels[g] || !(x_of(p) > 0) || !(p.rmse > 0)) continue;
-            const double X = px(std::log10(x_of(p))), Y = py(std::log10(p.rmse));
-            path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
-            s += fmt::format(
-                "<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{}: {:.3g} s, RMSE "
-                "{:.3g}{}</title></circle>",
-                X, Y, p.truth_limited ? "#fff" : colour, colour,
-                xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
-                p.truth_limited ? " (truth-limited, not fitted)" : "");
-        }
-        s += fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.3/>", path, colour);
-        // The fitted line over the fitted points' range, and the interval's fan about its centre.
-        for (const auto& f : o.fits) {
-            const bool mine = series_axis != none && f.axis == o.axes[series_axis] &&
-                              f.against == (by_time ? std::string("time") : o.axes[axis]) &&
-                              settings_text(f.group) == labels[g];
-            if (!mine || !f.fit.fitted()) continue;
-            double lo = INFINITY, hi = -INFINITY;
-            for (const auto& p : o.points)
-                if (label_of(p) == labels[g] && x_of(p) > 0 && !p.truth_limited) {
-                    lo = std::min(lo, std::log(x_of(p)));
-                    hi = std::max(hi, std::log(x_of(p)));
-                }
-            const double mid = 0.5 * (lo + hi), ymid = f.fit.log_c + f.fit.order * mid;
-            auto line = [&](double slope, const char* dash) {
-                const double ya = ymid + slope * (lo - mid), yb = ymid + slope * (hi - mid);
-                s += fmt::format("<line x1={:.1f} y1={:.1f} x2={:.1f} y2={:.1f} stroke='{}' "
-                                 "stroke-dasharray='{}'/>",
-                                 px(lo / std::log(10.0)), py(ya / std::log(10.0)),
-                                 px(hi / std::log(10.0)), py(yb / std::log(10.0)), colour, dash);
-            };
-            line(f.fit.order, "0");
-            line(f.fit.lo, "2 3");
-            line(f.fit.hi, "2 3");
-            break;
-        }
+        s += series_svg(plot, *frame, labels[g], colour) + fit_svg(plot, *frame, labels[g], colour);
+        legend += legend_entry(colour, labels[g].empty() ? std::string("all points") : labels[g]);
     }
-    std::string legend;
-    for (size_t g = 0; g < labels.size(); ++g)
-        legend += fmt::format(
-            "<span style='color:{}'>&#9679; {}</span> ", plot_colours[g % std::size(plot_colours)],
-            xml_escape(labels[g].empty() ? std::string("all points") : labels[g]));
     return s + "</svg><div style='font-size:12px'>" + legend +
            "&#9675; truth-limited (not fitted); dashed: the fit's 95% interval</div>";
-}
-
-std::string fmt_or(double v, const char* none = "&ndash;") {
-    return std::isfinite(v) ? fmt::format("{:.4g}", v) : std::string(none);
 }
 
 } // namespace
@@ -819,12 +875,7 @@ std::string study_html(const StudyOutcome& o) {
             lo = std::min(lo, p.rmse);
             hi = std::max(hi, p.rmse);
         }
-    std::vector<double> targets;
-    if (std::isfinite(lo))
-        for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
-            for (double m : {1.0, 2.0, 5.0})
-                if (const double t = m * std::pow(10.0, d); t >= lo && t <= hi)
-                    targets.push_back(t);
+    const std::vector<double> targets = rmse_targets(lo, hi);
     bool any_time_fit = false;
     for (const auto& f : o.fits)
         any_time_fit |= f.against == "time" && f.fit.fitted();
@@ -917,14 +968,17 @@ std::vector<ParetoPoint> pareto_front(const std::vector<FigureMember>& members) 
     return front;
 }
 
-std::string figure_html(const std::string& name, const std::vector<FigureMember>& members) {
-    if (members.empty()) return {};
+namespace {
+
+/// Whether point i of member m is on the front.
+bool on_front(const std::vector<ParetoPoint>& front, size_t m, size_t i) {
+    return std::any_of(front.begin(), front.end(),
+                       [&](const ParetoPoint& q) { return q.member == m && q.point == i; });
+}
+
+/// The figure's opening: its truth and what each member's time measures.
+std::string figure_intro(const std::string& name, const std::vector<FigureMember>& members) {
     const StudyOutcome& first = *members.front().outcome;
-    const std::vector<ParetoPoint> front = pareto_front(members);
-    auto is_front = [&](size_t m, size_t i) {
-        return std::any_of(front.begin(), front.end(),
-                           [&](const ParetoPoint& q) { return q.member == m && q.point == i; });
-    };
     std::string h = fmt::format(
         "<section class=figure><h3>figure: {}</h3><p>every study of this figure against one "
         "truth: {}; its own RMSE: {} ({}). Time per member: ",
@@ -933,65 +987,59 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
     for (size_t m = 0; m < members.size(); ++m)
         h += fmt::format("{}{}: the {}", m ? "; " : "", xml_escape(members[m].label),
                          xml_escape(members[m].outcome->clock));
-    h += ".</p>";
+    return h + ".</p>";
+}
 
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+/// The plot of every member's RMSE against time, with the Pareto front; empty when no point
+/// was measured.
+std::string figure_plot(const std::vector<FigureMember>& members,
+                        const std::vector<ParetoPoint>& front) {
+    const double truth_rmse = members.front().outcome->truth_rmse;
+    std::vector<std::pair<double, double>> xy;
     for (const auto& mem : members)
         for (const auto& p : mem.outcome->points)
-            if (p.seconds.median > 0 && p.rmse > 0) {
-                x0 = std::min(x0, std::log10(p.seconds.median));
-                x1 = std::max(x1, std::log10(p.seconds.median));
-                y0 = std::min(y0, std::log10(p.rmse));
-                y1 = std::max(y1, std::log10(p.rmse));
-            }
-    if (!std::isfinite(x0)) return h + "<p>No point was measured: nothing to plot.</p></section>";
-    if (first.truth_rmse > 0) y0 = std::min(y0, std::log10(first.truth_rmse));
-    const LogFrame frame(x0, x1, y0, y1);
-    std::string svg = frame.open("time (s), median");
-    if (first.truth_rmse > 0)
-        svg += fmt::format("<line x1={0} x2={1} y1={2} y2={2} stroke='#888' stroke-dasharray='4 "
-                           "3'><title>the truth's "
-                           "own RMSE {3:.3g}</title></line>",
-                           LogFrame::L, LogFrame::W - 10, frame.py(std::log10(first.truth_rmse)),
-                           first.truth_rmse);
+            xy.emplace_back(p.seconds.median, p.rmse);
+    const std::optional<LogFrame> frame = log_frame(xy, truth_rmse);
+    if (!frame) return "";
+    std::string svg = frame->open("time (s), median") + truth_line(*frame, truth_rmse);
     std::string legend;
     for (size_t m = 0; m < members.size(); ++m) {
         const char* colour = plot_colours[m % std::size(plot_colours)];
         std::string path;
         for (const auto& p : members[m].outcome->points) {
             if (!(p.seconds.median > 0) || !(p.rmse > 0)) continue;
-            const double X = frame.px(std::log10(p.seconds.median)),
-                         Y = frame.py(std::log10(p.rmse));
-            path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", X, Y);
-            svg += fmt::format("<circle cx={:.1f} cy={:.1f} r=4 fill='{}' stroke='{}'><title>{} "
-                               "{}: {:.3g} s, RMSE "
-                               "{:.3g}{}</title></circle>",
-                               X, Y, p.truth_limited ? "#fff" : colour, colour,
-                               xml_escape(members[m].label), xml_escape(settings_text(p.settings)),
-                               p.seconds.median, p.rmse, p.truth_limited ? " (truth-limited)" : "");
+            const double X = frame->px(std::log10(p.seconds.median)),
+                         Y = frame->py(std::log10(p.rmse));
+            extend_path(path, X, Y);
+            svg +=
+                marker(X, Y, colour, p.truth_limited,
+                       fmt::format("{} {}: {:.3g} s, RMSE {:.3g}{}", xml_escape(members[m].label),
+                                   xml_escape(settings_text(p.settings)), p.seconds.median, p.rmse,
+                                   p.truth_limited ? " (truth-limited)" : ""));
         }
         svg += fmt::format("<path d='{}' fill=none stroke='{}' stroke-opacity=0.4/>", path, colour);
-        legend += fmt::format("<span style='color:{}'>&#9679; {}</span> ", colour,
-                              xml_escape(members[m].label));
+        legend += legend_entry(colour, members[m].label);
     }
     std::string front_path;
     for (const auto& q : front) {
         const StudyPoint& p = members[q.member].outcome->points[q.point];
-        front_path +=
-            fmt::format("{}{:.1f},{:.1f} ", front_path.empty() ? "M" : "L",
-                        frame.px(std::log10(p.seconds.median)), frame.py(std::log10(p.rmse)));
+        extend_path(front_path, frame->px(std::log10(p.seconds.median)),
+                    frame->py(std::log10(p.rmse)));
     }
     svg += fmt::format(
         "<path d='{}' fill=none stroke='#000' stroke-width=1.5 stroke-dasharray='6 3'/></svg>",
         front_path);
-    h += "<figure>" + svg + "<figcaption style='font-size:12px'>RMSE against time. " + legend +
-         "&#9675; truth-limited; black dashes: the Pareto front (no point of any member is both "
-         "faster and more "
-         "accurate)</figcaption></figure>";
+    return "<figure>" + svg + "<figcaption style='font-size:12px'>RMSE against time. " + legend +
+           "&#9675; truth-limited; black dashes: the Pareto front (no point of any member is both "
+           "faster and more "
+           "accurate)</figcaption></figure>";
+}
 
-    h += "<table><caption>order of RMSE against time (95% "
-         "interval)</caption><tr><th>member</th><th>axis</th>"
-         "<th>group</th><th>order</th><th>95% interval</th><th>why not fitted</th></tr>";
+/// Each member's order of RMSE against time, with its interval or why it was not fitted.
+std::string figure_order_table(const std::vector<FigureMember>& members) {
+    std::string h = "<table><caption>order of RMSE against time (95% "
+                    "interval)</caption><tr><th>member</th><th>axis</th>"
+                    "<th>group</th><th>order</th><th>95% interval</th><th>why not fitted</th></tr>";
     for (const auto& mem : members)
         for (const auto& f : mem.outcome->fits)
             if (f.against == "time")
@@ -1004,10 +1052,12 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
                                 f.fit.fitted() ? fmt::format("[{:.3g}, {:.3g}]", f.fit.lo, f.fit.hi)
                                                : std::string("&ndash;"),
                                 xml_escape(f.fit.reason));
-    h += "</table>";
+    return h + "</table>";
+}
 
-    // Time to reach an RMSE: on the fitted line (the fastest group) and the fastest point
-    // measured at or below it; the targets span the errors the figure measured.
+/// Time to reach an RMSE: on the fitted line (the fastest group) and the fastest point
+/// measured at or below it; the targets span the errors the figure measured.
+std::string figure_time_table(const std::vector<FigureMember>& members) {
     double lo = INFINITY, hi = 0;
     for (const auto& mem : members)
         for (const auto& p : mem.outcome->points)
@@ -1015,35 +1065,33 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
                 lo = std::min(lo, p.rmse);
                 hi = std::max(hi, p.rmse);
             }
-    std::vector<double> targets;
-    if (std::isfinite(lo))
-        for (double d = std::floor(std::log10(lo)); d <= std::ceil(std::log10(hi)); d += 1)
-            for (double mult : {1.0, 2.0, 5.0})
-                if (const double t = mult * std::pow(10.0, d); t >= lo && t <= hi)
-                    targets.push_back(t);
-    if (!targets.empty()) {
-        h += "<table><caption>seconds to reach an RMSE: fitted line / fastest measured point "
-             "(&ndash;: not "
-             "reached)</caption><tr><th>member</th>";
-        for (double t : targets)
-            h += fmt::format("<th>{:.3g}</th>", t);
-        h += "</tr>";
-        for (const auto& mem : members) {
-            h += fmt::format("<tr><td>{}</td>", xml_escape(mem.label));
-            for (double t : targets) {
-                double fitted = NAN;
-                fastest_time_fit(*mem.outcome, t, fitted);
-                h += fmt::format("<td class=num>{} / {}</td>", fmt_or(fitted),
-                                 fmt_or(measured_time_to_error(*mem.outcome, t)));
-            }
-            h += "</tr>";
+    const std::vector<double> targets = rmse_targets(lo, hi);
+    if (targets.empty()) return "";
+    std::string h = "<table><caption>seconds to reach an RMSE: fitted line / fastest measured "
+                    "point (&ndash;: not "
+                    "reached)</caption><tr><th>member</th>";
+    for (double t : targets)
+        h += fmt::format("<th>{:.3g}</th>", t);
+    h += "</tr>";
+    for (const auto& mem : members) {
+        h += fmt::format("<tr><td>{}</td>", xml_escape(mem.label));
+        for (double t : targets) {
+            double fitted = NAN;
+            fastest_time_fit(*mem.outcome, t, fitted);
+            h += fmt::format("<td class=num>{} / {}</td>", fmt_or(fitted),
+                             fmt_or(measured_time_to_error(*mem.outcome, t)));
         }
-        h += "</table>";
+        h += "</tr>";
     }
+    return h + "</table>";
+}
 
-    h += "<table><caption>every "
-         "point</caption><tr><th>member</th><th>settings</th><th>RMSE</th><th>seconds median "
-         "[min, max]</th><th>Pareto</th><th>note</th></tr>";
+/// Every point of every member, marked when it is on the Pareto front.
+std::string figure_point_table(const std::vector<FigureMember>& members,
+                               const std::vector<ParetoPoint>& front) {
+    std::string h = "<table><caption>every "
+                    "point</caption><tr><th>member</th><th>settings</th><th>RMSE</th><th>seconds "
+                    "median [min, max]</th><th>Pareto</th><th>note</th></tr>";
     for (size_t m = 0; m < members.size(); ++m)
         for (size_t i = 0; i < members[m].outcome->points.size(); ++i) {
             const StudyPoint& p = members[m].outcome->points[i];
@@ -1052,12 +1100,23 @@ std::string figure_html(const std::string& name, const std::vector<FigureMember>
                              "<td>{}</td></tr>",
                              xml_escape(members[m].label), xml_escape(settings_text(p.settings)),
                              fmt_or(p.rmse), fmt_or(p.seconds.median), fmt_or(p.seconds.min),
-                             fmt_or(p.seconds.max), is_front(m, i) ? "&#10003;" : "",
+                             fmt_or(p.seconds.max), on_front(front, m, i) ? "&#10003;" : "",
                              p.truth_limited    ? "truth-limited"
                              : !p.error.empty() ? "failed"
                                                 : "");
         }
-    return h + "</table></section>";
+    return h + "</table>";
+}
+
+} // namespace
+
+std::string figure_html(const std::string& name, const std::vector<FigureMember>& members) {
+    if (members.empty()) return {};
+    const std::vector<ParetoPoint> front = pareto_front(members);
+    const std::string intro = figure_intro(name, members), plot = figure_plot(members, front);
+    if (plot.empty()) return intro + "<p>No point was measured: nothing to plot.</p></section>";
+    return intro + plot + figure_order_table(members) + figure_time_table(members) +
+           figure_point_table(members, front) + "</section>";
 }
 
 std::vector<std::pair<std::string, std::vector<FigureMember>>>
@@ -1081,7 +1140,7 @@ json figure_json(const std::string& name, const std::vector<FigureMember>& membe
         j["members"].push_back(m.label);
     if (!members.empty()) {
         j["truth"] = members.front().outcome->truth;
-        j["truth_rmse"] = number(members.front().outcome->truth_rmse);
+        j["truth_rmse"] = json_number(members.front().outcome->truth_rmse);
     }
     for (const auto& q : pareto_front(members)) {
         const StudyPoint& p = members[q.member].outcome->points[q.point];
@@ -1090,8 +1149,8 @@ json figure_json(const std::string& name, const std::vector<FigureMember>& membe
                                {"point", q.point},
                                {"label", members[q.member].label},
                                {"settings", settings},
-                               {"seconds", number(p.seconds.median)},
-                               {"rmse", number(p.rmse)}});
+                               {"seconds", json_number(p.seconds.median)},
+                               {"rmse", json_number(p.rmse)}});
     }
     return j;
 }
