@@ -192,6 +192,102 @@ Status remove_history_run(const std::filesystem::path& path, int64_t id) {
 
 namespace {
 
+/// Inserts the run's row (its totals and exit code); false when SQLite refused.
+bool insert_run_row(sqlite3* h, const RunRecord& run) {
+    sqlite3_stmt* raw = nullptr;
+    if (sqlite3_prepare_v2(h,
+                           "INSERT INTO runs(started, finished, wall_seconds, command, quality, "
+                           "host, version, pass, warn, fail, na, error, exit_code) "
+                           "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)",
+                           -1, &raw, nullptr) != SQLITE_OK)
+        return false;
+    Stmt s(raw);
+    sqlite3_bind_text(raw, 1, run.started.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(raw, 2, run.finished.c_str(), -1, SQLITE_TRANSIENT);
+    bind_double(raw, 3, run.wall_seconds);
+    sqlite3_bind_text(raw, 4, run.command.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(raw, 5, run.quality.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(raw, 6, run.host.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(raw, 7, run.version.c_str(), -1, SQLITE_TRANSIENT);
+    const auto t = run.totals();
+    int col = 8;
+    for (const char* k : {"pass", "warn", "fail", "n.a.", "error"})
+        sqlite3_bind_int(raw, col++, t.at(k));
+    sqlite3_bind_int(raw, 13, run.exit_code());
+    return sqlite3_step(raw) == SQLITE_DONE;
+}
+
+/// One row of the results table, as insert_results writes it.
+struct ResultRow {
+    const std::string &scene, &method, &against, &kind;
+    std::string verdict;
+    const std::string& metric;
+    double value, limit;
+    const std::string& reason;
+    double wall;
+};
+
+/// The prepared INSERT of the results rows of one run.
+class ResultInsert {
+  public:
+    ResultInsert(sqlite3* h, sqlite3_int64 run_id) : m_run_id(run_id) {
+        sqlite3_stmt* raw = nullptr;
+        if (sqlite3_prepare_v2(
+                h,
+                "INSERT INTO results(run_id, scene, method, against, kind, verdict, metric, "
+                "value, limit_value, reason, wall_seconds) VALUES(?,?,?,?,?,?,?,?,?,?,?)",
+                -1, &raw, nullptr) == SQLITE_OK)
+            m_stmt.reset(raw);
+    }
+    bool prepared() const { return m_stmt != nullptr; }
+    bool insert(const ResultRow& r) {
+        sqlite3_stmt* raw = m_stmt.get();
+        sqlite3_reset(raw);
+        sqlite3_bind_int64(raw, 1, m_run_id);
+        int col = 2;
+        for (const std::string* text :
+             {&r.scene, &r.method, &r.against, &r.kind, &r.verdict, &r.metric})
+            sqlite3_bind_text(raw, col++, text->c_str(), -1, SQLITE_TRANSIENT);
+        bind_double(raw, 8, r.value);
+        bind_double(raw, 9, r.limit);
+        sqlite3_bind_text(raw, 10, r.reason.c_str(), -1, SQLITE_TRANSIENT);
+        bind_double(raw, 11, r.wall);
+        return sqlite3_step(raw) == SQLITE_DONE;
+    }
+
+  private:
+    sqlite3_int64 m_run_id;
+    Stmt m_stmt;
+};
+
+/// Inserts every comparison (and the first try of a re-run cell) and probe of the run: what
+/// failed, for the rollback's message, or null.
+const char* insert_results(sqlite3* h, sqlite3_int64 run_id, const RunRecord& run) {
+    ResultInsert rows(h, run_id);
+    if (!rows.prepared()) return "cannot prepare";
+    for (const auto& sc : run.scenes) {
+        for (const auto& c : sc.comparisons) {
+            if (!rows.insert({sc.name, c.method, c.against, c.kind, verdict_name(c.verdict),
+                              c.metric, c.value, c.limit, c.reason, c.wall_seconds}))
+                return "cannot insert a result";
+            // The first try of a re-run cell, under its own kind so trends skip it.
+            if (c.first_try &&
+                !rows.insert(
+                    {sc.name, c.method, c.against, k_first_try_kind,
+                     verdict_name(c.first_try->verdict), c.metric, c.first_try->value, c.limit,
+                     fmt::format("run seed {}: {}", c.first_try->seed, c.first_try->reason),
+                     c.wall_seconds}))
+                return "cannot insert a first try";
+        }
+        for (const auto& p : sc.probes)
+            if (!rows.insert({sc.name, p.method, fmt::format("probe({},{})", p.x, p.y), "probe",
+                              p.pass ? "pass" : "fail", "worst_rel", p.worst_rel, p.rel_tol, p.why,
+                              0.0}))
+                return "cannot insert a probe";
+    }
+    return nullptr;
+}
+
 Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, const RunRecord& run) {
     if (sqlite3_exec(h, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr) != SQLITE_OK)
         return db_error(path, h, "cannot begin");
@@ -203,75 +299,9 @@ Expected<int64_t> insert_run(const std::filesystem::path& path, sqlite3* h, cons
     // Inside the transaction: a run that cannot be recorded leaves no half-made schema either.
     if (sqlite3_exec(h, k_schema, nullptr, nullptr, nullptr) != SQLITE_OK)
         return rollback("cannot create the schema");
-    const auto t = run.totals();
-    {
-        sqlite3_stmt* raw = nullptr;
-        if (sqlite3_prepare_v2(
-                h,
-                "INSERT INTO runs(started, finished, wall_seconds, command, quality, host, "
-                "version, pass, warn, fail, na, error, exit_code) "
-                "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?)",
-                -1, &raw, nullptr) != SQLITE_OK)
-            return rollback("cannot prepare");
-        Stmt s(raw);
-        sqlite3_bind_text(raw, 1, run.started.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 2, run.finished.c_str(), -1, SQLITE_TRANSIENT);
-        bind_double(raw, 3, run.wall_seconds);
-        sqlite3_bind_text(raw, 4, run.command.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 5, run.quality.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 6, run.host.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 7, run.version.c_str(), -1, SQLITE_TRANSIENT);
-        int col = 8;
-        for (const char* k : {"pass", "warn", "fail", "n.a.", "error"})
-            sqlite3_bind_int(raw, col++, t.at(k));
-        sqlite3_bind_int(raw, 13, run.exit_code());
-        if (sqlite3_step(raw) != SQLITE_DONE) return rollback("cannot insert the run");
-    }
+    if (!insert_run_row(h, run)) return rollback("cannot insert the run");
     const sqlite3_int64 run_id = sqlite3_last_insert_rowid(h);
-    sqlite3_stmt* raw = nullptr;
-    if (sqlite3_prepare_v2(
-            h,
-            "INSERT INTO results(run_id, scene, method, against, kind, verdict, metric, "
-            "value, limit_value, reason, wall_seconds) VALUES(?,?,?,?,?,?,?,?,?,?,?)",
-            -1, &raw, nullptr) != SQLITE_OK)
-        return rollback("cannot prepare");
-    Stmt s(raw);
-    auto insert = [&](const std::string& scene, const std::string& method,
-                      const std::string& against, const std::string& kind,
-                      const std::string& verdict, const std::string& metric, double value,
-                      double limit, const std::string& reason, double wall) {
-        sqlite3_reset(raw);
-        sqlite3_bind_int64(raw, 1, run_id);
-        sqlite3_bind_text(raw, 2, scene.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 3, method.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 4, against.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 5, kind.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 6, verdict.c_str(), -1, SQLITE_TRANSIENT);
-        sqlite3_bind_text(raw, 7, metric.c_str(), -1, SQLITE_TRANSIENT);
-        bind_double(raw, 8, value);
-        bind_double(raw, 9, limit);
-        sqlite3_bind_text(raw, 10, reason.c_str(), -1, SQLITE_TRANSIENT);
-        bind_double(raw, 11, wall);
-        return sqlite3_step(raw) == SQLITE_DONE;
-    };
-    for (const auto& sc : run.scenes) {
-        for (const auto& c : sc.comparisons) {
-            if (!insert(sc.name, c.method, c.against, c.kind, verdict_name(c.verdict), c.metric,
-                        c.value, c.limit, c.reason, c.wall_seconds))
-                return rollback("cannot insert a result");
-            // The first try of a re-run cell, under its own kind so trends skip it.
-            if (c.first_try &&
-                !insert(sc.name, c.method, c.against, k_first_try_kind,
-                        verdict_name(c.first_try->verdict), c.metric, c.first_try->value, c.limit,
-                        fmt::format("run seed {}: {}", c.first_try->seed, c.first_try->reason),
-                        c.wall_seconds))
-                return rollback("cannot insert a first try");
-        }
-        for (const auto& p : sc.probes)
-            if (!insert(sc.name, p.method, fmt::format("probe({},{})", p.x, p.y), "probe",
-                        p.pass ? "pass" : "fail", "worst_rel", p.worst_rel, p.rel_tol, p.why, 0.0))
-                return rollback("cannot insert a probe");
-    }
+    if (const char* failed = insert_results(h, run_id, run)) return rollback(failed);
     if (sqlite3_exec(h, "COMMIT", nullptr, nullptr, nullptr) != SQLITE_OK)
         return rollback("cannot commit");
     return int64_t{run_id};
