@@ -885,86 +885,83 @@ class Loader {
             Material m;
             m.name = name;
             m.loc = loc(t.source());
-            auto need = [&](std::string_view k) -> const toml::node& {
-                return required(t, k, context);
-            };
-            auto exponent = [&](double fallback) {
-                const toml::node* e = t.get("exponent");
-                return e ? positive(*e, "exponent") : fallback;
-            };
-            auto ior = [&](double fallback) {
-                const toml::node* e = t.get("ior");
-                return e ? positive(*e, "ior") : fallback;
-            };
-            auto specular = [&](Rgb fallback) {
-                const toml::node* s = t.get("specular");
-                return s ? scalar_or_colour(*s, "specular") : fallback;
-            };
-            if (type == "lambert") {
-                m.model = Lambert{unit_colour(need("albedo"), "albedo")};
-            } else if (type == "phong" || type == "blinn-phong") {
-                const Rgb albedo = unit_colour(need("albedo"), "albedo");
-                const Rgb ks = specular(Rgb(0));
-                const double h = exponent(32.0);
-                if (type == "phong")
-                    m.model = Phong{albedo, ks, h};
-                else
-                    m.model = BlinnPhong{albedo, ks, h};
-            } else if (type == "cook-torrance") {
-                CookTorrance ct;
-                ct.albedo = unit_colour(need("albedo"), "albedo");
-                ct.specular = scalar_or_colour(need("specular"), "specular");
-                const toml::node& r = need("roughness");
-                ct.roughness = number(r, "roughness");
-                if (!(ct.roughness > 0 && ct.roughness <= 1))
-                    fail(r,
-                         fmt::format(
-                             "'roughness' must be in (0, 1] (GGX alpha = roughness^2; a perfectly "
-                             "smooth surface is type = \"mirror\"), got {}",
-                             number_text(ct.roughness)));
-                ct.ior = ior(1.5);
-                m.model = ct;
-            } else if (type == "oren-nayar") {
-                OrenNayar on;
-                on.albedo = unit_colour(need("albedo"), "albedo");
-                const toml::node& r = need("roughness");
-                on.roughness = number(r, "roughness");
-                if (!(on.roughness >= 0 && on.roughness <= std::numbers::pi / 2))
-                    fail(r,
-                         fmt::format(
-                             "'roughness' (sigma, the facet slope deviation in radians) must be in "
-                             "[0, pi/2], got {}",
-                             number_text(on.roughness)));
-                m.model = on;
-            } else if (type == "mirror") {
-                m.model = Mirror{unit_colour(need("reflectance"), "reflectance")};
-            } else {
-                Glass g;
-                g.ior = ior(1.5);
-                if (const toml::node* tint = t.get("tint")) g.tint = unit_colour(*tint, "tint");
-                m.model = g;
-            }
+            m.model = material_model(t, type, context);
             SourceLoc emission_at;
             if (const toml::node* e = t.get("emission")) {
                 m.emission = colour(*e, "emission");
                 emission_at = loc(*e);
             }
             m_emission_locs.push_back(emission_at);
-            if (const toml::node* tx = t.get("texture")) {
-                const ResolvedPath p = resolve(*tx, "texture", &k_texture_extensions);
-                m.texture = TextureRef{p.written, p.canonical, loc(*tx), decode_texture(*tx, p)};
-            }
-            if (const toml::node* f = t.get("filter")) {
-                const std::string s = choice(*f, "filter", {"nearest", "bilinear", "trilinear"});
-                m.filter = s == "nearest" ? TextureFilter::nearest
-                                          : (s == "bilinear" ? TextureFilter::bilinear
-                                                             : TextureFilter::trilinear);
-            }
-            if (const toml::node* w = t.get("wrap"))
-                m.wrap = choice(*w, "wrap", {"repeat", "clamp"}) == "repeat" ? TextureWrap::repeat
-                                                                             : TextureWrap::clamp;
+            read_texture_keys(t, m);
             scene.materials.push_back(std::move(m));
         }
+    }
+
+    /// The BRDF of a [material.NAME] of `type` (checked against k_material_types) from its keys.
+    MaterialModel material_model(const toml::table& t, const std::string& type,
+                                 const std::string& context) const {
+        auto need = [&](std::string_view k) -> const toml::node& {
+            return required(t, k, context);
+        };
+        auto optional_positive = [&](const char* k, double fallback) {
+            const toml::node* e = t.get(k);
+            return e ? positive(*e, k) : fallback;
+        };
+        if (type == "lambert") return Lambert{unit_colour(need("albedo"), "albedo")};
+        if (type == "phong" || type == "blinn-phong") {
+            const Rgb albedo = unit_colour(need("albedo"), "albedo");
+            const toml::node* s = t.get("specular");
+            const Rgb ks = s ? scalar_or_colour(*s, "specular") : Rgb(0);
+            const double h = optional_positive("exponent", 32.0);
+            if (type == "phong") return Phong{albedo, ks, h};
+            return BlinnPhong{albedo, ks, h};
+        }
+        if (type == "cook-torrance") {
+            CookTorrance ct;
+            ct.albedo = unit_colour(need("albedo"), "albedo");
+            ct.specular = scalar_or_colour(need("specular"), "specular");
+            const toml::node& r = need("roughness");
+            ct.roughness = number(r, "roughness");
+            if (!(ct.roughness > 0 && ct.roughness <= 1))
+                fail(r, fmt::format("'roughness' must be in (0, 1] (GGX alpha = roughness^2; a "
+                                    "perfectly smooth surface is type = \"mirror\"), got {}",
+                                    number_text(ct.roughness)));
+            ct.ior = optional_positive("ior", 1.5);
+            return ct;
+        }
+        if (type == "oren-nayar") {
+            OrenNayar on;
+            on.albedo = unit_colour(need("albedo"), "albedo");
+            const toml::node& r = need("roughness");
+            on.roughness = number(r, "roughness");
+            if (!(on.roughness >= 0 && on.roughness <= std::numbers::pi / 2))
+                fail(r, fmt::format("'roughness' (sigma, the facet slope deviation in radians) "
+                                    "must be in [0, pi/2], got {}",
+                                    number_text(on.roughness)));
+            return on;
+        }
+        if (type == "mirror") return Mirror{unit_colour(need("reflectance"), "reflectance")};
+        Glass g;
+        g.ior = optional_positive("ior", 1.5);
+        if (const toml::node* tint = t.get("tint")) g.tint = unit_colour(*tint, "tint");
+        return g;
+    }
+
+    /// A material's texture, filter and wrap keys.
+    void read_texture_keys(const toml::table& t, Material& m) {
+        if (const toml::node* tx = t.get("texture")) {
+            const ResolvedPath p = resolve(*tx, "texture", &k_texture_extensions);
+            m.texture = TextureRef{p.written, p.canonical, loc(*tx), decode_texture(*tx, p)};
+        }
+        if (const toml::node* f = t.get("filter")) {
+            const std::string s = choice(*f, "filter", {"nearest", "bilinear", "trilinear"});
+            m.filter = s == "nearest"
+                           ? TextureFilter::nearest
+                           : (s == "bilinear" ? TextureFilter::bilinear : TextureFilter::trilinear);
+        }
+        if (const toml::node* w = t.get("wrap"))
+            m.wrap = choice(*w, "wrap", {"repeat", "clamp"}) == "repeat" ? TextureWrap::repeat
+                                                                         : TextureWrap::clamp;
     }
 
     /// Decodes a texture file once (materials naming the same file share it) within what is left
@@ -1258,6 +1255,47 @@ class Loader {
         return out;
     }
 
+    /// [check.settings.NAME]: each method's or oracle's knobs, in file order.
+    void read_check_settings(const toml::node& n, Check& c) const {
+        for (const auto& [key, value] :
+             in_file_order(table(n, "settings", "[check.settings.NAME]"))) {
+            const std::string method(key->str());
+            if (!valid_name(method, true))
+                fail(*key, fmt::format("method or oracle name '{}' must match {}", method,
+                                       element_name_pattern));
+            const std::string shown = fmt::format("[check.settings.{}]", method);
+            auto& knobs = c.settings[method];
+            for (const auto& [k, v] :
+                 in_file_order(table(*value, fmt::format("settings.{}", method), shown)))
+                knobs.emplace(std::string(k->str()), setting(*k, *v));
+        }
+    }
+
+    /// [[check.study]]: every study, the later members of a figure without a truth of their own.
+    void read_check_studies(const toml::node& n, Check& c) const {
+        const toml::array& studies = table_array(n, "check.study");
+        for (size_t i = 0; i < studies.size(); ++i) {
+            const toml::table& st_table = *studies.get(i)->as_table();
+            StudySpec spec = read_study(st_table, fmt::format("[[check.study]] #{}", i + 1));
+            // One figure, one truth: its points are only comparable against the same image
+            // (members of other qualities never run together, so they may have their own).
+            const bool later_member =
+                !spec.figure.empty() &&
+                std::any_of(c.studies.begin(), c.studies.end(), [&](const StudySpec& o) {
+                    const bool run_together =
+                        o.quality.empty() || spec.quality.empty() || o.quality == spec.quality;
+                    return o.figure == spec.figure && run_together;
+                });
+            if (later_member && !spec.truth_sets.empty())
+                fail(*st_table.get("truth_set"),
+                     fmt::format("'truth_set' of figure '{}' is its first study's: the studies "
+                                 "of one figure "
+                                 "are measured against one truth",
+                                 spec.figure));
+            c.studies.push_back(std::move(spec));
+        }
+    }
+
     Check read_check(const toml::table& t) {
         check_keys(t,
                    {"methods", "oracles", "truth", "probe", "tolerance", "settings", "study",
@@ -1286,42 +1324,8 @@ class Loader {
             for (const auto& [key, value] :
                  in_file_order(table(*tol, "tolerance", "[check.tolerance]")))
                 c.tolerances.emplace(std::string(key->str()), read_tolerance(*key, *value));
-        if (const toml::node* s = t.get("settings"))
-            for (const auto& [key, value] :
-                 in_file_order(table(*s, "settings", "[check.settings.NAME]"))) {
-                const std::string method(key->str());
-                if (!valid_name(method, true))
-                    fail(*key, fmt::format("method or oracle name '{}' must match {}", method,
-                                           element_name_pattern));
-                const std::string shown = fmt::format("[check.settings.{}]", method);
-                auto& knobs = c.settings[method];
-                for (const auto& [k, v] :
-                     in_file_order(table(*value, fmt::format("settings.{}", method), shown)))
-                    knobs.emplace(std::string(k->str()), setting(*k, *v));
-            }
-        if (const toml::node* st = t.get("study")) {
-            const toml::array& studies = table_array(*st, "check.study");
-            for (size_t i = 0; i < studies.size(); ++i) {
-                const toml::table& st_table = *studies.get(i)->as_table();
-                StudySpec spec = read_study(st_table, fmt::format("[[check.study]] #{}", i + 1));
-                // One figure, one truth: its points are only comparable against the same image
-                // (members of other qualities never run together, so they may have their own).
-                const bool later_member =
-                    !spec.figure.empty() &&
-                    std::any_of(c.studies.begin(), c.studies.end(), [&](const StudySpec& o) {
-                        const bool run_together =
-                            o.quality.empty() || spec.quality.empty() || o.quality == spec.quality;
-                        return o.figure == spec.figure && run_together;
-                    });
-                if (later_member && !spec.truth_sets.empty())
-                    fail(*st_table.get("truth_set"),
-                         fmt::format("'truth_set' of figure '{}' is its first study's: the studies "
-                                     "of one figure "
-                                     "are measured against one truth",
-                                     spec.figure));
-                c.studies.push_back(std::move(spec));
-            }
-        }
+        if (const toml::node* s = t.get("settings")) read_check_settings(*s, c);
+        if (const toml::node* st = t.get("study")) read_check_studies(*st, c);
         if (const toml::node* mm = t.get("metamorphic")) {
             const toml::array& relations = table_array(*mm, "check.metamorphic");
             for (size_t i = 0; i < relations.size(); ++i)
