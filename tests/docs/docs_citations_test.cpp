@@ -3,6 +3,7 @@
 // docs) for
 // - a `.md` path that resolves neither from the root nor from the citing file's folder,
 // - a section named in quotes right after a `.md` path without a heading starting with that name,
+//   or a "principle N" / "section N" right after it without that numbered item or heading,
 // - a reference outside the repository (a shared folder beside it, an absolute path of the
 //   development machine) or to
 //   an unnamed "sheet" (the old lecture/recipe sheets that never shipped),
@@ -91,6 +92,16 @@ fs::path resolve(const fs::path& citing_dir, const std::string& cited) {
     return fs::exists(k_root / cited) ? k_root / cited : citing_dir / cited;
 }
 
+/// Whether a Markdown file has item `n` of a numbered citation: "principle N" is a numbered list
+/// line "N. ...", "section N" a heading starting with "N" ("## 5. Lights", "## 5 Lights").
+bool has_numbered(const fs::path& md, const std::string& kind, const std::string& n) {
+    const std::regex item(kind == "principle" ? "^" + n + R"(\. )" : R"(^#+\s+)" + n + R"(\b)");
+    std::istringstream in(slurp(md));
+    for (std::string line; std::getline(in, line);)
+        if (std::regex_search(line, item)) return true;
+    return false;
+}
+
 bool heading_starts_with(const fs::path& md, const std::string& section) {
     static std::map<fs::path, std::vector<std::string>> cache; // each cited file read once
     auto it = cache.find(md);
@@ -104,7 +115,8 @@ bool heading_starts_with(const fs::path& md, const std::string& section) {
 /// rows, empty to skip the ID check.
 void scan_line(const std::string& line, const fs::path& dir, const std::string& where,
                const std::set<std::string>& ids, std::vector<Finding>& out) {
-    static const std::regex md(R"(([A-Za-z0-9_./-]*[A-Za-z0-9_-]\.md)\b(?:,? (["'])([^"']+)\2)?)");
+    static const std::regex md(R"(([A-Za-z0-9_./-]*[A-Za-z0-9_-]\.md)\b(?:,? (["'])([^"']+)\2|,? )"
+                               R"((principle|section) ([0-9]+)\b)?)");
     static const std::regex url(R"(https?://\S+)");
     static const std::regex outside(R"(\.\./shared\b|/wor[k]/)");
     static const std::regex sheet(R"(\bsheet[ -][0-9])");
@@ -123,6 +135,9 @@ void scan_line(const std::string& line, const fs::path& dir, const std::string& 
             else if ((*it)[3].matched && !heading_starts_with(resolve(dir, cited), (*it)[3]))
                 out.push_back({where, "cites section \"" + (*it)[3].str() + "\" of " + cited +
                                           ", which has no such heading"});
+            else if ((*it)[4].matched && !has_numbered(resolve(dir, cited), (*it)[4], (*it)[5]))
+                out.push_back({where, "cites " + (*it)[4].str() + " " + (*it)[5].str() + " of " +
+                                          cited + ", which has none"});
         }
     if (std::regex_search(no_urls, outside))
         out.push_back({where, "refers outside the repository"});
@@ -178,6 +193,15 @@ TEST(CitationScanner, ExistingMarkdownAndItsSectionsPass) {
     const std::string ok =
         "// scenes/FORMAT.md \"Lights\", oracles/CONVENTIONS.md 'EEVEE lights', ARCHITECTURE.md\n";
     EXPECT_TRUE(scan_text(ok, k_probe, {}).empty()) << describe(scan_text(ok, k_probe, {}));
+}
+
+TEST(CitationScanner, NumberedPrinciplesAndSectionsMustExist) {
+    const std::string arch = md("ARCHITECTURE");
+    EXPECT_TRUE(scan_text("// " + arch + " principle 7\n", k_probe, {}).empty());
+    const auto f = scan_text("// " + arch + " principle 70\n", k_probe, {});
+    ASSERT_EQ(f.size(), 1u) << describe(f);
+    EXPECT_NE(f[0].what.find("principle 70"), std::string::npos);
+    EXPECT_EQ(scan_text("// " + arch + ", section 9\n", k_probe, {}).size(), 1u);
 }
 
 TEST(CitationScanner, UnknownSectionIsAFinding) {

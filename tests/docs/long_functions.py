@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Lists the function bodies in C++ files longer than LIMIT lines, longest first.
 
-usage: long_functions.py LIMIT DIR...   (e.g. 80 core oracles reports)
+usage: long_functions.py [--check] LIMIT DIR...   (e.g. 80 core oracles reports)
+
+With --check (the ctest cl_long_functions) it exits 1 when a body over LIMIT lines gives no
+reason, so a new long function fails CI instead of waiting for the next clean-up.
 
 A brace scan, not a parser: comments, strings and raw strings are blanked first, then every
 top-level body whose header has a ')' (and is not a namespace, class, enum or initialiser) is
@@ -81,13 +84,23 @@ def scan(path, limit):
     return res
 
 def main():
-    limit = int(sys.argv[1]); rows = []
-    for root in sys.argv[2:]:
+    args = sys.argv[1:]
+    check = args[:1] == ['--check']
+    if check: args = args[1:]
+    limit = int(args[0]); rows = []
+    for root in args[1:]:
         for p in sorted(pathlib.Path(root).rglob('*')):
             if p.suffix in ('.cpp', '.h', '.hpp', '.cc') and p.is_file():
                 rows += scan(p, limit)
     for length, where, name in sorted(rows, reverse=True):
         print(f'{length:5d}  {where}  {name}')
+    if not check: return 0
+    unexplained = [r for r in rows if not r[2].endswith('(reason given)')]
+    for length, where, name in sorted(unexplained, reverse=True):
+        print(f'{where}: {name} is {length} lines (over {limit}) without a "// Long on purpose:" '
+              'reason above it: split it into its stages, or say why it stays long',
+              file=sys.stderr)
+    return 1 if unexplained else 0
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
