@@ -277,6 +277,13 @@ Vec3 lane_direction(RTCRayN* rays, unsigned N, unsigned i) {
     return Vec3(RTCRayN_dir_x(rays, N, i), RTCRayN_dir_y(rays, N, i), RTCRayN_dir_z(rays, N, i));
 }
 
+/// Lane i's ray against the shape within the lane's [t_near, t_far]: the hit's t, normal and aux.
+bool lane_hits(const Analytic& s, RTCRayN* rays, unsigned N, unsigned i, double& t, Vec3& n,
+               int& aux) {
+    return s.hit(lane_origin(rays, N, i), lane_direction(rays, N, i), RTCRayN_tnear(rays, N, i),
+                 RTCRayN_tfar(rays, N, i), t, n, aux);
+}
+
 void analytic_intersect(const RTCIntersectFunctionNArguments* args) {
     const auto* s = static_cast<const Analytic*>(args->geometryUserPtr);
     const unsigned N = args->N;
@@ -284,14 +291,12 @@ void analytic_intersect(const RTCIntersectFunctionNArguments* args) {
     RTCHitN* hits = RTCRayHitN_HitN(args->rayhit, N);
     for (unsigned i = 0; i < N; ++i) {
         if (args->valid[i] != -1) continue;
-        const Vec3 o = lane_origin(rays, N, i), d = lane_direction(rays, N, i);
-        float& t_far = RTCRayN_tfar(rays, N, i);
         double t = 0;
         Vec3 n;
         int aux = 0;
-        if (!s->hit(o, d, RTCRayN_tnear(rays, N, i), t_far, t, n, aux)) continue;
+        if (!lane_hits(*s, rays, N, i, t, n, aux)) continue;
         // t < t_far in double with t_far a float: rounding to float can reach t_far, not pass it.
-        t_far = float(t);
+        RTCRayN_tfar(rays, N, i) = float(t);
         RTCHitN_Ng_x(hits, N, i) = float(n.x);
         RTCHitN_Ng_y(hits, N, i) = float(n.y);
         RTCHitN_Ng_z(hits, N, i) = float(n.z);
@@ -309,13 +314,11 @@ void analytic_occluded(const RTCOccludedFunctionNArguments* args) {
     RTCRayN* rays = args->ray;
     for (unsigned i = 0; i < N; ++i) {
         if (args->valid[i] != -1) continue;
-        const Vec3 o = lane_origin(rays, N, i), d = lane_direction(rays, N, i);
-        float& t_far = RTCRayN_tfar(rays, N, i);
         double t = 0;
         Vec3 n;
         int aux = 0;
-        if (s->hit(o, d, RTCRayN_tnear(rays, N, i), t_far, t, n, aux))
-            t_far = -std::numeric_limits<float>::infinity(); // Embree's "occluded" mark
+        if (lane_hits(*s, rays, N, i, t, n, aux))
+            RTCRayN_tfar(rays, N, i) = -std::numeric_limits<float>::infinity(); // "occluded"
     }
 }
 
@@ -484,6 +487,70 @@ Expected<std::unique_ptr<Analytic>> analytic_shape(const Object& obj, const Xfor
 
 } // namespace
 
+namespace {
+
+/// An object's error: "object 3 'name': what".
+Diagnostic object_error(size_t oi, const Object& obj, const std::string& what) {
+    return make_error(obj.loc, fmt::format("object {}{}: {}", oi,
+                                           obj.name.empty() ? "" : " '" + obj.name + "'", what));
+}
+
+/// A triangle geometry of the mesh object's world-space triangles (kept in im.meshes[oi]).
+Expected<RTCGeometry> mesh_geometry(EmbreeScene::Impl& im, const EmbreeScene& self, size_t oi,
+                                    const Object& obj, const Xform& xf) {
+    const Mesh& mesh = std::get<Mesh>(obj.shape);
+    if (!mesh.data) return object_error(oi, obj, "mesh '" + mesh.file + "' has no loaded data");
+    std::unique_ptr<MeshData> md = world_mesh(mesh, xf);
+    for (uint32_t idx : md->indices)
+        if (idx >= md->positions.size()) return object_error(oi, obj, "mesh index out of range");
+    RTCGeometry g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), md->positions.size()));
+    auto* ib = static_cast<uint32_t*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
+                                md->indices.size() / 3));
+    if (!vb || !ib) {
+        rtcReleaseGeometry(g);
+        auto e = self.check_errors();
+        return e ? object_error(oi, obj, "Embree could not allocate mesh buffers") : e.error();
+    }
+    for (size_t i = 0; i < md->positions.size(); ++i) {
+        vb[3 * i] = md->positions[i].x;
+        vb[3 * i + 1] = md->positions[i].y;
+        vb[3 * i + 2] = md->positions[i].z;
+    }
+    std::copy(md->indices.begin(), md->indices.end(), ib);
+    im.meshes[oi] = std::move(md);
+    return g;
+}
+
+/// A user geometry of the object's exact shape (kept in im.analytic[oi]).
+Expected<RTCGeometry> analytic_geometry(EmbreeScene::Impl& im, size_t oi, const Object& obj,
+                                        const Xform& xf) {
+    Expected<std::unique_ptr<Analytic>> made = analytic_shape(obj, xf);
+    if (!made) return object_error(oi, obj, made.error().message);
+    std::unique_ptr<Analytic> a = std::move(*made);
+    RTCGeometry g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(g, 1);
+    rtcSetGeometryUserData(g, a.get());
+    rtcSetGeometryBoundsFunction(g, &analytic_bounds, nullptr);
+    rtcSetGeometryIntersectFunction(g, &analytic_intersect);
+    rtcSetGeometryOccludedFunction(g, &analytic_occluded);
+    im.analytic[oi] = std::move(a);
+    return g;
+}
+
+/// Commits the object's geometry into the scene and records which object its id is.
+void attach(EmbreeScene::Impl& im, RTCGeometry g, size_t oi) {
+    rtcCommitGeometry(g);
+    const unsigned id = rtcAttachGeometry(im.scene, g);
+    rtcReleaseGeometry(g);
+    if (im.geom_to_object.size() <= id) im.geom_to_object.resize(id + 1, -1);
+    im.geom_to_object[id] = int(oi);
+}
+
+} // namespace
+
 Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
     std::unique_ptr<EmbreeScene> self(new EmbreeScene());
     Impl& im = *self->m_impl;
@@ -503,56 +570,14 @@ Expected<std::unique_ptr<EmbreeScene>> EmbreeScene::build(const Scene& scene) {
     im.meshes.resize(scene.objects.size());
     for (size_t oi = 0; oi < scene.objects.size(); ++oi) {
         const Object& obj = scene.objects[oi];
-        auto where = [&](const std::string& msg) {
-            return make_error(obj.loc,
-                              fmt::format("object {}{}: {}", oi,
-                                          obj.name.empty() ? "" : " '" + obj.name + "'", msg));
-        };
         auto xf = Xform::from(obj.transform);
-        if (!xf) return where(xf.error().message);
-        RTCGeometry g = nullptr;
-        if (const auto* mesh = std::get_if<Mesh>(&obj.shape)) {
-            if (!mesh->data) return where("mesh '" + mesh->file + "' has no loaded data");
-            std::unique_ptr<MeshData> md = world_mesh(*mesh, *xf);
-            for (uint32_t idx : md->indices)
-                if (idx >= md->positions.size()) return where("mesh index out of range");
-            g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-            auto* vb = static_cast<float*>(
-                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                        3 * sizeof(float), md->positions.size()));
-            auto* ib = static_cast<uint32_t*>(
-                rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                        3 * sizeof(uint32_t), md->indices.size() / 3));
-            if (!vb || !ib) {
-                rtcReleaseGeometry(g);
-                auto e = self->check_errors();
-                return e ? where("Embree could not allocate mesh buffers") : e.error();
-            }
-            for (size_t i = 0; i < md->positions.size(); ++i) {
-                vb[3 * i] = md->positions[i].x;
-                vb[3 * i + 1] = md->positions[i].y;
-                vb[3 * i + 2] = md->positions[i].z;
-            }
-            std::copy(md->indices.begin(), md->indices.end(), ib);
-            self->m_triangles += int64_t(md->indices.size() / 3);
-            im.meshes[oi] = std::move(md);
-        } else {
-            Expected<std::unique_ptr<Analytic>> made = analytic_shape(obj, *xf);
-            if (!made) return where(made.error().message);
-            std::unique_ptr<Analytic> a = std::move(*made);
-            g = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_USER);
-            rtcSetGeometryUserPrimitiveCount(g, 1);
-            rtcSetGeometryUserData(g, a.get());
-            rtcSetGeometryBoundsFunction(g, &analytic_bounds, nullptr);
-            rtcSetGeometryIntersectFunction(g, &analytic_intersect);
-            rtcSetGeometryOccludedFunction(g, &analytic_occluded);
-            im.analytic[oi] = std::move(a);
-        }
-        rtcCommitGeometry(g);
-        const unsigned id = rtcAttachGeometry(im.scene, g);
-        rtcReleaseGeometry(g);
-        if (im.geom_to_object.size() <= id) im.geom_to_object.resize(id + 1, -1);
-        im.geom_to_object[id] = int(oi);
+        if (!xf) return object_error(oi, obj, xf.error().message);
+        Expected<RTCGeometry> g = std::holds_alternative<Mesh>(obj.shape)
+                                      ? mesh_geometry(im, *self, oi, obj, *xf)
+                                      : analytic_geometry(im, oi, obj, *xf);
+        if (!g) return g.error();
+        if (im.meshes[oi]) self->m_triangles += int64_t(im.meshes[oi]->indices.size() / 3);
+        attach(im, *g, oi);
         if (auto e = self->check_errors(); !e) return e.error();
     }
     rtcCommitScene(im.scene);
