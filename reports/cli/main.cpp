@@ -49,29 +49,41 @@ void add_global_options(CLI::App& app, GlobalArgs& o) {
         ->check(CLI::PositiveNumber & k_finite);
 }
 
+/// The options several verbs share, each defined once: the scene file, --json and --quality.
+void add_scene_argument(CLI::App* verb, cl::CommandArgs& a) {
+    verb->add_option("scene", a.scene, "scene file")->required();
+}
+
+void add_json_flag(CLI::App* verb, cl::CommandArgs& a) {
+    verb->add_flag("--json", a.json, "print one JSON object on stdout");
+}
+
+void add_quality_option(CLI::App* verb, cl::CommandArgs& a, const std::string& help) {
+    verb->add_option("--quality", a.quality, help)->check(CLI::IsMember({"ci", "full"}));
+}
+
 /// `render`: one of our methods on a scene.
 CLI::App* add_render_command(CLI::App& app, cl::CommandArgs& a) {
     auto* render = app.add_subcommand("render", "render a scene with one of our methods");
-    render->add_option("scene", a.scene, "scene file")->required();
+    add_scene_argument(render, a);
     render->add_option("--method,-m", a.method, "method (raytrace, pathtrace, raster, radiosity)")
         ->required();
     render->add_option("--set", a.sets, "knob=value (repeatable)");
     render->add_option("-o,--output", a.output, "output EXR")->required();
     render->add_option("--aov-dir", a.aov_dir, "also write each AOV as DIR/NAME.exr");
-    render->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(render, a);
     return render;
 }
 
 /// `reference`: an oracle on a scene.
 CLI::App* add_reference_command(CLI::App& app, cl::CommandArgs& a) {
     auto* reference = app.add_subcommand("reference", "render a scene with an oracle");
-    reference->add_option("scene", a.scene, "scene file")->required();
+    add_scene_argument(reference, a);
     reference->add_option("--oracle", a.oracle, "oracle name")->required();
-    reference->add_option("--quality", a.quality, "ci | full")
-        ->check(CLI::IsMember({"ci", "full"}));
+    add_quality_option(reference, a, "ci | full");
     reference->add_flag("--refresh", a.refresh, "re-render even if a cached reference exists");
     reference->add_option("-o,--output", a.output, "output EXR")->required();
-    reference->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(reference, a);
     return reference;
 }
 
@@ -88,7 +100,7 @@ CLI::App* add_compare_command(CLI::App& app, cl::CommandArgs& a) {
         ->check(k_finite);
     compare->add_option("--maps", a.maps_dir,
                         "write per-pixel metric maps (EXR) and heatmaps (PNG) here");
-    compare->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(compare, a);
     return compare;
 }
 
@@ -96,22 +108,20 @@ CLI::App* add_compare_command(CLI::App& app, cl::CommandArgs& a) {
 CLI::App* add_plan_command(CLI::App& app, cl::CommandArgs& a) {
     auto* plan =
         app.add_subcommand("plan", "print what a scene needs: methods, oracles, passes, reasons");
-    plan->add_option("scene", a.scene, "scene file")->required();
-    plan->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_scene_argument(plan, a);
+    add_json_flag(plan, a);
     return plan;
 }
 
 /// `export`: the scene as an oracle receives it.
 CLI::App* add_export_command(CLI::App& app, cl::CommandArgs& a) {
     auto* exp = app.add_subcommand("export", "write the scene as an oracle would receive it");
-    exp->add_option("scene", a.scene, "scene file")->required();
+    add_scene_argument(exp, a);
     exp->add_option("--to", a.export_to, "json | povray | blender")
         ->required()
         ->check(CLI::IsMember({"json", "povray", "blender"}));
     exp->add_option("-o,--output", a.output, "output file")->required();
-    exp->add_option("--quality", a.quality,
-                    "ci | full (sampling settings in the Blender description)")
-        ->check(CLI::IsMember({"ci", "full"}));
+    add_quality_option(exp, a, "ci | full (sampling settings in the Blender description)");
     return exp;
 }
 
@@ -119,7 +129,7 @@ CLI::App* add_export_command(CLI::App& app, cl::CommandArgs& a) {
 CLI::App* add_validate_command(CLI::App& app, cl::CommandArgs& a) {
     auto* validate = app.add_subcommand("validate", "run the suite: scenes x methods x oracles");
     validate->add_option("inputs", a.inputs, "scene files or folders (default: scenes)");
-    validate->add_option("--quality", a.quality, "ci | full")->check(CLI::IsMember({"ci", "full"}));
+    add_quality_option(validate, a, "ci | full");
     validate->add_option("--out", a.out_dir, "report folder (default: report)");
     validate->add_option("--junit", a.junit, "also write JUnit XML here");
     validate->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
@@ -134,7 +144,7 @@ CLI::App* add_validate_command(CLI::App& app, cl::CommandArgs& a) {
 /// `study`: a knob swept, error against run time.
 CLI::App* add_study_command(CLI::App& app, cl::CommandArgs& a) {
     auto* study = app.add_subcommand("study", "sweep a knob: error against run time");
-    study->add_option("scene", a.scene, "scene file")->required();
+    add_scene_argument(study, a);
     auto* study_method =
         study->add_option("--method,-m", a.method, "the method whose knobs are swept");
     auto* study_oracle =
@@ -142,10 +152,7 @@ CLI::App* add_study_command(CLI::App& app, cl::CommandArgs& a) {
                           "instead of --method: an oracle whose settings are swept (fresh "
                           "renders, timed by the tool's own render clock)");
     study_method->excludes(study_oracle);
-    study
-        ->add_option("--quality", a.quality,
-                     "ci | full: the quality an oracle renders at (default ci)")
-        ->check(CLI::IsMember({"ci", "full"}));
+    add_quality_option(study, a, "ci | full: the quality an oracle renders at (default ci)");
     study->add_option("--sweep", a.sweeps, "knob=v1,v2,... (repeatable: the product is swept)")
         ->required();
     study->add_option("--set", a.sets, "fixed knob=value (repeatable)");
@@ -158,7 +165,7 @@ CLI::App* add_study_command(CLI::App& app, cl::CommandArgs& a) {
     study->add_option("--seeds", a.seeds, "seeds per point for a stochastic method (default 3)")
         ->check(CLI::Range(1, 100));
     study->add_option("--out", a.out_dir, "output folder (default: study)");
-    study->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(study, a);
     return study;
 }
 
@@ -167,7 +174,7 @@ CLI::App* add_methods_command(CLI::App& app, cl::CommandArgs& a) {
     auto* methods = app.add_subcommand(
         "methods", "list our methods and their knobs (type, range, default, help)");
     methods->add_option("method", a.method, "only this method");
-    methods->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(methods, a);
     return methods;
 }
 
@@ -221,7 +228,7 @@ int main(int argc, char** argv) {
     // 1000 runs: about three years of nightlies, and a bound on what one read loads.
     history->add_option("--last", a.last, "runs shown, newest last (default 10)")
         ->check(CLI::Range(1, 1000));
-    history->add_flag("--json", a.json, "print one JSON object on stdout");
+    add_json_flag(history, a);
     history->add_option("--record-bench", a.record_bench,
                         "append the ratios of a saved cl_bench summary as one run (instead of "
                         "reading)");
