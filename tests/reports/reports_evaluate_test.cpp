@@ -18,6 +18,19 @@ Comparison comparison_with(const std::string& metric, double value) {
     return c;
 }
 
+/// A 4 x 4 scene with nothing in it but `tail` (its [check] tables), loaded as NAME.toml.
+Expected<Scene> small_scene(const std::string& name, const std::string& tail = "") {
+    return load_scene_from_string("format = 1\nname = \"" + name + "\"\n" + R"([image]
+width = 4
+height = 4
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+)" + tail,
+                                  name + ".toml");
+}
+
 ComparisonRecord record() {
     ComparisonRecord r;
     r.method = "raytrace";
@@ -67,19 +80,9 @@ TEST(ApplyTolerance, NoToleranceIsAWarningWithReason) {
 }
 
 TEST(ToleranceFor, SceneOverridesDefaultAndDefaultsHaveReasons) {
-    Expected<Scene> s = load_scene_from_string(R"(format = 1
-name = "tol"
-[image]
-width = 4
-height = 4
-[camera]
-position = [0.0, 0.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[check.tolerance]
+    Expected<Scene> s = small_scene("tol", R"([check.tolerance]
 "raytrace:analytic" = { metric = "rmse", max = 0.5, why = "because" }
-)",
-                                               "tol.toml");
+)");
     ASSERT_TRUE(s) << s.error().format();
     auto t = tolerance_for(*s, "raytrace", "analytic");
     ASSERT_TRUE(t);
@@ -92,22 +95,12 @@ fov = 40.0
 }
 
 TEST(CheckProbes, RelativeAndAbsoluteToleranceAndNan) {
-    Expected<Scene> s = load_scene_from_string(R"(format = 1
-name = "probes"
-[image]
-width = 4
-height = 4
-[camera]
-position = [0.0, 0.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[[check.probe]]
+    Expected<Scene> s = small_scene("probes", R"([[check.probe]]
 pixel = [1, 2]
 value = [0.5, 0.5, 0.5]
 rel_tol = 1e-2
 why = "test"
-)",
-                                               "probes.toml");
+)");
     ASSERT_TRUE(s) << s.error().format();
     Image img(4, 4, 3, 0.0f);
     img.set_rgb(1, 2, {0.504f, 0.5f, 0.496f});
@@ -122,19 +115,9 @@ TEST(MethodOptions, CommandLineOverridesSceneAndRejectsMalformed) {
     const Registry reg = make_registry();
     const Method* m = reg.method("raytrace");
     ASSERT_TRUE(m);
-    Expected<Scene> s = load_scene_from_string(R"(format = 1
-name = "knobs"
-[image]
-width = 4
-height = 4
-[camera]
-position = [0.0, 0.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[check.settings.raytrace]
+    Expected<Scene> s = small_scene("knobs", R"([check.settings.raytrace]
 depth = 3
-)",
-                                               "knobs.toml");
+)");
     ASSERT_TRUE(s) << s.error().format();
     auto o = method_options(*s, *m, {});
     ASSERT_TRUE(o);
@@ -154,17 +137,7 @@ depth = 3
 // raster against its OpenGL twin: the default passes the float-shading error measured on the
 // raster scenes (1.6e-4 at a tight highlight) and fails a light only 1% brighter.
 TEST(ToleranceFor, OpenglDefaultPassesFloatShadingAndFailsABrighterLight) {
-    Expected<Scene> s = load_scene_from_string(R"(format = 1
-name = "tol"
-[image]
-width = 4
-height = 4
-[camera]
-position = [0.0, 0.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-)",
-                                               "tol.toml");
+    Expected<Scene> s = small_scene("tol");
     ASSERT_TRUE(s) << s.error().format();
     const auto t = tolerance_for(*s, "raster", "opengl");
     ASSERT_TRUE(t);
