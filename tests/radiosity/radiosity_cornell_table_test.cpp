@@ -15,6 +15,7 @@
 #include "core/radiosity/radiosity.h"
 #include "core/raytrace/pathtrace.h"
 #include "core/scene/loader.h"
+#include "tests/radiosity/radiosity_test_util.h"
 
 #include <gtest/gtest.h>
 
@@ -24,12 +25,7 @@
 namespace cl {
 namespace {
 
-Options knobs(const std::map<std::string, std::string>& kv) {
-    Options o;
-    for (const auto& [k, v] : kv)
-        o.values[k] = SettingValue{v, SourceLoc{"table", 1, 1}};
-    return o;
-}
+using radiosity_test::options_of;
 
 struct Errors {
     double mean_rel = 0, max_rel = 0, bias = 0;
@@ -68,7 +64,7 @@ TEST(CornellTable, DISABLED_ErrorVersusTimeAgainstPathtrace) {
     const Scene& scene = *s;
     constexpr int pt_spp = 1024;
     auto ref = make_pathtrace_method()->render(
-        scene, knobs({{"bounces", "4"}, {"spp", std::to_string(pt_spp)}}));
+        scene, options_of({{"bounces", "4"}, {"spp", std::to_string(pt_spp)}}));
     ASSERT_TRUE(ref.has_value()) << ref.error().format();
     {
         const Image& var = ref->aovs.at("variance");
@@ -95,12 +91,12 @@ TEST(CornellTable, DISABLED_ErrorVersusTimeAgainstPathtrace) {
                 "patches", "ff_s", "solve_s", "wall_s", "iters", "mean_rel", "max_rel", "bias");
     const RadiosityMethod radiosity;
     auto row = [&](const char* ps, const char* ff, const char* solver) {
-        auto r = radiosity.render(scene, knobs({{"patch_size", ps},
-                                                {"form_factor", ff},
-                                                {"solver", solver},
-                                                {"samples", "4"},
-                                                {"hemicube_res", "64"},
-                                                {"bounces", "4"}}));
+        auto r = radiosity.render(scene, options_of({{"patch_size", ps},
+                                                     {"form_factor", ff},
+                                                     {"solver", solver},
+                                                     {"samples", "4"},
+                                                     {"hemicube_res", "64"},
+                                                     {"bounces", "4"}}));
         ASSERT_TRUE(r.has_value()) << r.error().format();
         const Errors e = errors(r->image, ref->image);
         std::printf("%-10s %-9s %-12s %7.0f %8.3f %8.4f %8.3f %8.0f %9.2e %9.2e %+9.2e\n", ps, ff,
@@ -116,10 +112,10 @@ TEST(CornellTable, DISABLED_ErrorVersusTimeAgainstPathtrace) {
     // timed on the converged system (bounces = "all", the default) instead, against the same 4-bounce reference
     // (the difference is the 5th+ bounces, printed as the bias change).
     for (const char* solver : {"jacobi", "gauss-seidel", "southwell", "direct"}) {
-        auto r = radiosity.render(scene, knobs({{"patch_size", "0.1"},
-                                                {"form_factor", "analytic"},
-                                                {"solver", solver},
-                                                {"samples", "4"}}));
+        auto r = radiosity.render(scene, options_of({{"patch_size", "0.1"},
+                                                     {"form_factor", "analytic"},
+                                                     {"solver", solver},
+                                                     {"samples", "4"}}));
         ASSERT_TRUE(r.has_value()) << r.error().format();
         const Errors e = errors(r->image, ref->image);
         std::printf("%-10s %-9s %-12s %7.0f %8.3f %8.4f %8.3f %8.0f %9.2e %9.2e %+9.2e  "

@@ -26,10 +26,8 @@ Expected<RenderResult> try_render(const Scene& s, std::map<std::string, std::str
     return RadiosityMethod{}.render(s, radiosity_test::options_of(knobs));
 }
 
-RenderResult render(const Scene& s, std::map<std::string, std::string> knobs) {
-    auto r = try_render(s, std::move(knobs));
-    EXPECT_TRUE(r.has_value()) << (r ? "" : r.error().format());
-    return r ? std::move(*r) : RenderResult{};
+RenderResult render(const Scene& s, const std::map<std::string, std::string>& knobs) {
+    return radiosity_test::render_with(RadiosityMethod{}, s, knobs);
 }
 
 using radiosity_test::from_text;
