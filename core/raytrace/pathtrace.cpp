@@ -80,6 +80,7 @@
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
 #include "core/raytrace/texturing.h"
+#include "core/raytrace/traced_scene.h"
 #include "core/scene/knob.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
@@ -545,13 +546,6 @@ std::pair<Rgb, Rgb> trace_pixel(const PixelStage& st, int x, int y, Counts& c) {
     return {mean, N > 1 ? m2 / (double(N - 1) * double(N)) : Rgb(0.0)};
 }
 
-void write_counters(const EmbreeScene& rt, const std::atomic<int64_t> (&totals)[counter_count],
-                    RenderResult& res) {
-    for (int i = 0; i < counter_count; ++i)
-        res.counters[k_counter_names[i]] = double(totals[i].load());
-    res.counters["triangles"] = double(rt.triangle_count());
-}
-
 } // namespace
 
 Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options& options) const {
@@ -566,14 +560,10 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     const std::optional<int64_t> seed = knob->integer("seed");
     const std::optional<std::string> sampler = knob->choice("sampler");
     const std::optional<int64_t> depth = knob->integer("depth");
-    if (scene.image.width < 1 || scene.image.height < 1)
-        return make_error(scene.camera.loc, "image size must be at least 1 x 1");
-
-    auto rt = EmbreeScene::build(scene);
-    if (!rt) return rt.error();
-    auto textures = rt::SceneTextures::load(scene);
-    if (!textures) return textures.error();
-    const Tracer tracer(scene, **rt, *textures, int(*bounces), int(*depth));
+    const Expected<rt::TracedScene> traced = rt::build_traced_scene(scene);
+    if (!traced) return traced.error();
+    const EmbreeScene& rt = *traced->embree;
+    const Tracer tracer(scene, rt, traced->textures, int(*bounces), int(*depth));
     const CameraSetup cam(scene);
     const int W = scene.image.width, H = scene.image.height, N = int(*spp);
     const bool jitter = scene.image.samples > 1;
@@ -583,7 +573,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
                            cam,
                            N,
                            jitter,
-                           textures->any(),
+                           traced->textures.any(),
                            jitter ? 1.0 / std::sqrt(double(N)) : 1.0,
                            *sampler == "sobol",
                            uint32_t(*seed)};
@@ -603,10 +593,10 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
         for (int i = 0; i < counter_count; ++i)
             totals[i] += c.n[i];
     });
-    if (auto e = (*rt)->check_errors(); !e) return e.error();
+    if (auto e = rt.check_errors(); !e) return e.error();
 
     if (N > 1) res.aovs["variance"] = std::move(variance);
-    write_counters(**rt, totals, res);
+    rt::write_counters(k_counter_names, totals, rt, res);
     echo_knobs(*knob, res.settings);
     res.settings["spp"] = fmt::format("{}", N); // as used
     res.settings["threads"] = fmt::format("{}", thread_count());

@@ -59,6 +59,7 @@
 #include "core/math/transform.h"
 #include "core/raytrace/embree_scene.h"
 #include "core/raytrace/texturing.h"
+#include "core/raytrace/traced_scene.h"
 #include "core/shading/brdf.h"
 #include "core/shading/lights.h"
 #include "core/shading/optics.h"
@@ -490,9 +491,7 @@ void write_outputs(const Scene& scene, const Tracer& tracer, const EmbreeScene& 
     for (size_t i = 0; i < f.shadow.size(); ++i)
         res.aovs["shadow:" + light_label(scene, size_t(tracer.shadow_lights()[i]))] =
             std::move(f.shadow[i]);
-    for (int i = 0; i < counter_count; ++i)
-        res.counters[k_counter_names[i]] = double(totals[i].load());
-    res.counters["triangles"] = double(rt.triangle_count());
+    rt::write_counters(k_counter_names, totals, rt, res);
 }
 
 } // namespace
@@ -505,16 +504,12 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     const int64_t depth = knobs->integer("depth");
     const int64_t spp = knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
     const int64_t light_samples = knobs->integer("light_samples");
-    if (scene.image.width < 1 || scene.image.height < 1)
-        return make_error(scene.camera.loc, "image size must be at least 1 x 1");
-
-    auto rt = EmbreeScene::build(scene);
-    if (!rt) return rt.error();
-    auto textures = rt::SceneTextures::load(scene);
-    if (!textures) return textures.error();
-    const Tracer tracer(scene, **rt, *textures, int(depth), int(light_samples));
+    const Expected<rt::TracedScene> traced = rt::build_traced_scene(scene);
+    if (!traced) return traced.error();
+    const EmbreeScene& rt = *traced->embree;
+    const Tracer tracer(scene, rt, traced->textures, int(depth), int(light_samples));
     const CameraSetup cam(scene);
-    const CameraStage stage{tracer, cam, strata_grid(int(spp)), int(spp), textures->any()};
+    const CameraStage stage{tracer, cam, strata_grid(int(spp)), int(spp), traced->textures.any()};
     const int W = scene.image.width, H = scene.image.height;
 
     Frame frame(W, H, tracer.shadow_lights().size());
@@ -528,10 +523,10 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
         for (int i = 0; i < counter_count; ++i)
             totals[i] += c.n[i];
     });
-    if (auto e = (*rt)->check_errors(); !e) return e.error();
+    if (auto e = rt.check_errors(); !e) return e.error();
 
     RenderResult res;
-    write_outputs(scene, tracer, **rt, frame, totals, res);
+    write_outputs(scene, tracer, rt, frame, totals, res);
     echo_knobs(*knobs, res.settings);
     res.settings["samples"] = fmt::format("{}", spp); // "scene" resolved
     res.settings["threads"] = fmt::format("{}", thread_count());
