@@ -468,7 +468,7 @@ std::string reference_table(const SceneRecord& s) {
                          r.ok ? "ok" : "<b>oracle error</b><pre>" + esc(r.error) + "</pre>",
                          esc(r.tool), esc(r.version), num(r.wall_seconds), r.samples, r.seed,
                          r.cache_hit ? "hit" : "rendered", esc(r.input_hash));
-    return h;
+    return h + "</table>";
 }
 
 /// A scene's probes: pixel, expected and got, error against tolerance (none: empty).

@@ -176,3 +176,25 @@ TEST(Html, StudySectionNamesTheTruthAndWhyNothingIsFitted) {
     EXPECT_NE(h.find("render failed"), std::string::npos);
     EXPECT_EQ(render_html(sample_run(), {}).find("study: "), std::string::npos);
 }
+
+// Every table the report opens it closes: the references table was left open, so a browser
+// nested what followed it (the probes, the study sections) inside it.
+TEST(Html, EveryTableIsClosed) {
+    RunRecord run = run_with_study();
+    ReferenceRecord ref;
+    ref.oracle = "analytic";
+    ref.ok = true;
+    run.scenes[0].references.push_back(ref);
+    ProbeRecord probe;
+    probe.method = "raytrace";
+    run.scenes[0].probes.push_back(probe);
+    const std::string h = render_html(run, {});
+    const auto count = [&](const std::string& tag) {
+        size_t n = 0;
+        for (size_t at = h.find(tag); at != std::string::npos; at = h.find(tag, at + 1))
+            ++n;
+        return n;
+    };
+    EXPECT_GT(count("<table"), 2u);
+    EXPECT_EQ(count("<table"), count("</table>"));
+}
