@@ -137,8 +137,8 @@ TEST(CliMetamorphic, RelationsHoldAndAFarTranslationBreaksTheRasterizer) {
     }
     std::string text = slurp(dst / scene);
     const std::string near = "offset = [64.0, 0.0, 32.0]";
-    ASSERT_NE(text.find(near), std::string::npos);
-    text.replace(text.find(near), near.size(), "offset = [65536.0, 0.0, 32768.0]");
+    ASSERT_NO_FATAL_FAILURE(
+        cl::cli_test::replace_once(text, near, "offset = [65536.0, 0.0, 32768.0]"));
     std::ofstream(dst / scene) << text;
     const Result r = s.crosslight("validate stress --out far --no-progress");
     EXPECT_EQ(r.code, 1) << r.err;

@@ -21,11 +21,7 @@ using cl::cli_test::Result;
 using cl::cli_test::Scratch;
 using cl::cli_test::slurp;
 
-void replace_once(std::string& text, const std::string& what, const std::string& with) {
-    const size_t at = text.find(what);
-    ASSERT_NE(at, std::string::npos) << what;
-    text.replace(at, what.size(), with);
-}
+using cl::cli_test::replace_once;
 
 const nlohmann::json* find_study(const nlohmann::json& scene, const std::string& method) {
     for (const auto& st : scene["studies"])

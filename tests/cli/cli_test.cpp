@@ -380,8 +380,8 @@ TEST(Cli, ExpectedOrderFailsWhenTheSamplerLosesItsStratification) {
     // Only the closed form as oracle: the verdict under test is the study's, and Blender's
     // renders of this scene would add a minute to the test.
     const std::string truth = "truth = \"analytic\"";
-    ASSERT_NE(text.find(truth), std::string::npos);
-    text.replace(text.find(truth), truth.size(), truth + "\noracles = [\"analytic\"]");
+    ASSERT_NO_FATAL_FAILURE(
+        cl::cli_test::replace_once(text, truth, truth + "\noracles = [\"analytic\"]"));
     std::ofstream(f) << text;
     const std::string only = " --no-progress --history h.sqlite scenes/calibration/area-light.toml";
     {
@@ -399,8 +399,8 @@ TEST(Cli, ExpectedOrderFailsWhenTheSamplerLosesItsStratification) {
     // The same scene with the study's points forced onto random samples.
     text = slurp(f);
     const std::string key = "sweep = [\"spp=4,16,64\"]";
-    ASSERT_NE(text.find(key), std::string::npos);
-    text.replace(text.find(key), key.size(), key + "\nset = [\"sampler=random\"]");
+    ASSERT_NO_FATAL_FAILURE(
+        cl::cli_test::replace_once(text, key, key + "\nset = [\"sampler=random\"]"));
     std::ofstream(f) << text;
     const Result r = s.crosslight("validate --out bad" + only);
     EXPECT_EQ(r.code, 1) << r.err;

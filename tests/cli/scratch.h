@@ -29,6 +29,14 @@ inline std::string slurp(const std::filesystem::path& p) {
     return s.str();
 }
 
+/// Replaces the first `what` in `text` by `with`; a fatal failure when `what` is not there (wrap
+/// the call in ASSERT_NO_FATAL_FAILURE to stop the test there).
+inline void replace_once(std::string& text, const std::string& what, const std::string& with) {
+    const size_t at = text.find(what);
+    ASSERT_NE(at, std::string::npos) << what;
+    text.replace(at, what.size(), with);
+}
+
 /// A scratch folder (tests/scratch_dir.h) that runs crosslight inside it.
 class Scratch : public cl::testing::ScratchDir {
   public:
