@@ -148,14 +148,15 @@ json render_json(const Scene& scene, const CommandArgs& a, const RenderResult& r
     j["aovs"] = aov_files;
     json jp = json::array();
     for (const auto& p : probes)
-        jp.push_back({{"pixel", {p.x, p.y}},
-                      {"expected", {p.expected[0], p.expected[1], p.expected[2]}},
-                      {"got", {json_number(p.got[0]), json_number(p.got[1]), json_number(p.got[2])}},
-                      {"worst_rel", json_number(p.worst_rel)},
-                      {"rel_tol", p.rel_tol},
-                      {"abs_tol", p.abs_tol},
-                      {"pass", p.pass},
-                      {"why", p.why}});
+        jp.push_back(
+            {{"pixel", {p.x, p.y}},
+             {"expected", {p.expected[0], p.expected[1], p.expected[2]}},
+             {"got", {json_number(p.got[0]), json_number(p.got[1]), json_number(p.got[2])}},
+             {"worst_rel", json_number(p.worst_rel)},
+             {"rel_tol", p.rel_tol},
+             {"abs_tol", p.abs_tol},
+             {"pass", p.pass},
+             {"why", p.why}});
     j["probes"] = jp;
     j["probes_failed"] = failed;
     return j;
