@@ -287,36 +287,135 @@ json to_json(const RunRecord& run) {
     return j;
 }
 
+namespace {
+
+std::map<std::string, double> numbers_from(const json& j) {
+    std::map<std::string, double> m;
+    for (const auto& [k, v] : j.items())
+        m[k] = number_from(v);
+    return m;
+}
+
+RenderRecord render_from_json(const json& r) {
+    RenderRecord rr;
+    rr.method = r.at("method").get<std::string>();
+    rr.ok = r.at("ok").get<bool>();
+    rr.error = r.value("error", "");
+    rr.wall_seconds = number_from(r.value("wall_seconds", json(0.0)));
+    rr.cpu_seconds = number_from(r.value("cpu_seconds", json(0.0)));
+    rr.counters = numbers_from(r.value("counters", json::object()));
+    rr.settings = r.value("settings", std::map<std::string, std::string>{});
+    rr.warnings = r.value("warnings", std::vector<std::string>{});
+    rr.nan_values = r.value("nan_values", int64_t(0));
+    rr.inf_values = r.value("inf_values", int64_t(0));
+    rr.image_exr = r.value("image_exr", "");
+    rr.image_png = r.value("image_png", "");
+    rr.command = r.value("command", "");
+    return rr;
+}
+
+ReferenceRecord reference_from_json(const json& r) {
+    ReferenceRecord rr;
+    rr.oracle = r.at("oracle").get<std::string>();
+    rr.ok = r.at("ok").get<bool>();
+    rr.error = r.value("error", "");
+    rr.exit_code = r.value("exit_code", 0);
+    rr.wall_seconds = number_from(r.value("wall_seconds", json(0.0)));
+    rr.tool = r.value("tool", "");
+    rr.version = r.value("version", "");
+    rr.settings = r.value("settings", std::map<std::string, std::string>{});
+    rr.samples = r.value("samples", 0);
+    rr.seed = r.value("seed", uint64_t(0));
+    rr.input_hash = r.value("input_hash", "");
+    rr.cache_hit = r.value("cache_hit", false);
+    rr.log = r.value("log", "");
+    rr.image_exr = r.value("image_exr", "");
+    rr.image_png = r.value("image_png", "");
+    rr.command = r.value("command", "");
+    return rr;
+}
+
+ComparisonRecord comparison_from_json(const json& c) {
+    ComparisonRecord cr;
+    cr.method = c.at("method").get<std::string>();
+    cr.against = c.at("against").get<std::string>();
+    cr.kind = c.at("kind").get<std::string>();
+    cr.verdict = verdict_from(c.at("verdict").get<std::string>());
+    cr.reason = c.value("reason", "");
+    cr.metric = c.value("metric", "");
+    cr.value = number_from(c.at("value"));
+    cr.limit = number_from(c.value("limit", json(0.0)));
+    cr.limit_is_min = c.value("limit_is_min", false);
+    cr.why = c.value("why", "");
+    cr.metrics = numbers_from(c.value("metrics", json::object()));
+    cr.after_gain = numbers_from(c.value("after_gain", json::object()));
+    cr.gain = number_from(c.value("gain", json(1.0)));
+    cr.nonfinite_pixels = c.value("nonfinite_pixels", int64_t(0));
+    cr.image_test = c.value("image_test", "");
+    cr.image_ref = c.value("image_ref", "");
+    cr.image_diff = c.value("image_diff", "");
+    cr.image_flip = c.value("image_flip", "");
+    cr.wall_seconds = number_from(c.value("wall_seconds", json(0.0)));
+    cr.command = c.value("command", "");
+    cr.flaky = c.value("flaky", false);
+    if (c.contains("first_try")) {
+        const json& f = c.at("first_try");
+        cr.first_try = FirstTry{verdict_from(f.at("verdict").get<std::string>()),
+                                number_from(f.at("value")), f.value("reason", ""),
+                                f.value("seed", uint64_t(0)), f.value("rerun_seed", uint64_t(0))};
+    }
+    return cr;
+}
+
+ProbeRecord probe_from_json(const json& p) {
+    ProbeRecord pr;
+    pr.method = p.at("method").get<std::string>();
+    pr.x = p.at("pixel").at(0).get<int>();
+    pr.y = p.at("pixel").at(1).get<int>();
+    for (int k = 0; k < 3; ++k) {
+        pr.expected[k] = number_from(p.at("expected").at(size_t(k)));
+        pr.got[k] = number_from(p.at("got").at(size_t(k)));
+    }
+    pr.rel_tol = p.value("rel_tol", 0.0);
+    pr.abs_tol = p.value("abs_tol", 0.0);
+    pr.worst_rel = number_from(p.at("worst_rel"));
+    pr.pass = p.at("pass").get<bool>();
+    pr.why = p.value("why", "");
+    return pr;
+}
+
+SceneRecord scene_from_json(const json& js) {
+    SceneRecord s;
+    s.name = js.at("name").get<std::string>();
+    s.file = js.at("file").get<std::string>();
+    s.topic = js.value("topic", "");
+    s.plan_text = js.value("plan", "");
+    s.skipped = js.value("skipped", std::map<std::string, std::string>{});
+    for (const auto& r : js.at("renders"))
+        s.renders.push_back(render_from_json(r));
+    for (const auto& r : js.value("references", json::array()))
+        s.references.push_back(reference_from_json(r));
+    for (const auto& c : js.at("comparisons"))
+        s.comparisons.push_back(comparison_from_json(c));
+    for (const auto& p : js.value("probes", json::array()))
+        s.probes.push_back(probe_from_json(p));
+    return s;
+}
+
+} // namespace
+
 std::optional<RunRecord> run_from_json(const json& j) {
     try {
         RunRecord run;
         run.started = j.at("started").get<std::string>();
         run.finished = j.value("finished", "");
+        run.wall_seconds = number_from(j.value("wall_seconds", json(0.0)));
         run.command = j.value("command", "");
         run.quality = j.value("quality", "");
-        for (const auto& js : j.at("scenes")) {
-            SceneRecord s;
-            s.name = js.at("name").get<std::string>();
-            s.file = js.at("file").get<std::string>();
-            s.topic = js.value("topic", "");
-            for (const auto& r : js.at("renders")) {
-                RenderRecord rr;
-                rr.method = r.at("method").get<std::string>();
-                rr.ok = r.at("ok").get<bool>();
-                rr.image_exr = r.value("image_exr", "");
-                s.renders.push_back(rr);
-            }
-            for (const auto& c : js.at("comparisons")) {
-                ComparisonRecord cr;
-                cr.method = c.at("method").get<std::string>();
-                cr.against = c.at("against").get<std::string>();
-                cr.kind = c.at("kind").get<std::string>();
-                cr.verdict = verdict_from(c.at("verdict").get<std::string>());
-                cr.value = number_from(c.at("value"));
-                s.comparisons.push_back(cr);
-            }
-            run.scenes.push_back(std::move(s));
-        }
+        run.host = j.value("host", "");
+        run.version = j.value("version", "");
+        for (const auto& js : j.at("scenes"))
+            run.scenes.push_back(scene_from_json(js));
         return run;
     } catch (const json::exception&) {
         return std::nullopt;

@@ -233,7 +233,8 @@ std::vector<StabilityRow> stability_rows(const RunRecord& run);
 nlohmann::json json_number(double v);
 
 nlohmann::json to_json(const RunRecord& run);
-/// Reads back what to_json wrote (for `crosslight accept`).
+/// Reads back what to_json wrote (for `crosslight accept` and `crosslight merge`): every record
+/// but the studies' outcomes and the break-point curves, whose verdicts are comparisons already.
 std::optional<RunRecord> run_from_json(const nlohmann::json& j);
 
 } // namespace cl

@@ -62,6 +62,85 @@ TEST(Results, JsonKeepsInfinityAndNanAsStringsAndRoundTrips) {
     EXPECT_TRUE(std::isnan(back->scenes[0].comparisons[1].value));
 }
 
+// `crosslight merge` rebuilds each shard's run from its results.json: everything but the
+// studies' outcomes and break-point curves must come back, so the merged report, JUnit and
+// history rows are the ones the unsharded run writes (its JSON written again is the same).
+TEST(Results, JsonReadsBackEveryRecordAMergeNeeds) {
+    RunRecord run = sample_run();
+    run.finished = "2026-01-01T00:01:00Z";
+    run.wall_seconds = 60.5;
+    run.command = "crosslight validate --shard 1/2";
+    run.quality = "ci";
+    run.host = "node1";
+    run.version = "1.2.3";
+    SceneRecord& s = run.scenes[0];
+    s.file = "scenes/s.toml";
+    s.plan_text = "raytrace: runs";
+    s.skipped["eevee"] = "no blender";
+    RenderRecord r;
+    r.method = "raytrace";
+    r.ok = true;
+    r.wall_seconds = 0.25;
+    r.cpu_seconds = 0.5;
+    r.counters["rays"] = 4096;
+    r.settings["spp"] = "4";
+    r.warnings = {"w"};
+    r.nan_values = 2;
+    r.inf_values = 1;
+    r.image_exr = "images/s/raytrace.exr";
+    r.command = "crosslight render";
+    s.renders.push_back(r);
+    ReferenceRecord f;
+    f.oracle = "povray";
+    f.error = "povray: exit 1";
+    f.exit_code = 3;
+    f.wall_seconds = 1.5;
+    f.tool = "povray";
+    f.version = "3.7";
+    f.settings["aa"] = "off";
+    f.samples = 16;
+    f.seed = 0xfffffffffull;
+    f.input_hash = "abc";
+    f.cache_hit = true;
+    f.log = "log";
+    f.image_exr = "images/s/povray.exr";
+    f.command = "crosslight reference";
+    s.references.push_back(f);
+    ComparisonRecord& c = s.comparisons[0];
+    c.reason = "ok";
+    c.metric = "max_rel";
+    c.value = 0.01;
+    c.limit = 0.02;
+    c.limit_is_min = true;
+    c.why = "because";
+    c.after_gain["rmse"] = 0.001;
+    c.gain = 0.98;
+    c.nonfinite_pixels = 3;
+    c.image_test = "t.png";
+    c.image_ref = "r.png";
+    c.image_diff = "d.png";
+    c.image_flip = "f.png";
+    c.wall_seconds = 0.25;
+    c.command = "crosslight compare";
+    c.flaky = true;
+    c.first_try = FirstTry{Verdict::fail, 2.5, "first", 7, 8};
+    ProbeRecord p;
+    p.method = "raytrace";
+    p.x = 3;
+    p.y = 4;
+    p.expected[0] = 0.5;
+    p.got[2] = NAN;
+    p.rel_tol = 1e-6;
+    p.abs_tol = 1e-9;
+    p.worst_rel = INFINITY;
+    p.why = "closed form";
+    s.probes.push_back(p);
+    const nlohmann::json j = to_json(run);
+    auto back = run_from_json(nlohmann::json::parse(j.dump()));
+    ASSERT_TRUE(back);
+    EXPECT_EQ(to_json(*back).dump(), j.dump());
+}
+
 // A method's warnings about its own answer (RenderResult::warnings, e.g. radiosity's energy
 // balance) reach results.json and the render cell of the HTML report.
 TEST(Results, RenderWarningsReachJsonAndHtml) {
