@@ -440,7 +440,24 @@ int cmd_validate(const Registry& registry, const CommandArgs& a) {
     o.jobs = a.jobs;
     o.progress = !a.no_progress;
     o.command_line = a.command_line;
+    if (!a.shard.empty()) {
+        Expected<ShardSpec> shard = parse_shard(a.shard);
+        if (!shard) return fail_with(shard.error());
+        o.shard = *shard;
+        o.balance_by_history = !a.history.empty();
+    }
     return run_validate(registry, o);
+}
+
+int cmd_merge(const CommandArgs& a) {
+    MergeOptions o;
+    for (const auto& i : a.inputs)
+        o.shards.emplace_back(i);
+    if (!a.out_dir.empty()) o.out = a.out_dir;
+    if (!a.junit.empty()) o.junit = a.junit;
+    if (!a.history.empty()) o.history = a.history;
+    o.command_line = a.command_line;
+    return run_merge(o);
 }
 
 namespace {

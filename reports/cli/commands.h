@@ -23,6 +23,7 @@ struct CommandArgs {
     int jobs = 0;
     int last = 10;            ///< history: runs shown
     std::string record_bench; ///< history: a cl_bench summary to append as a run
+    std::string shard;        ///< validate: "I/N", empty: the whole run
 };
 
 int cmd_render(const Registry& registry, const CommandArgs& a);
@@ -31,6 +32,8 @@ int cmd_compare(const CommandArgs& a);
 int cmd_plan(const Registry& registry, const CommandArgs& a);
 int cmd_export(const CommandArgs& a);
 int cmd_validate(const Registry& registry, const CommandArgs& a);
+/// `crosslight merge R1 .. RN [--out R] [--junit J] [--history H]`: the shards of one run.
+int cmd_merge(const CommandArgs& a);
 int cmd_study(const Registry& registry, const CommandArgs& a);
 int cmd_accept(const CommandArgs& a);
 /// `crosslight history [--history H] [--json] [--last N]`: each comparison's values over the

@@ -128,7 +128,22 @@ CLI::App* add_validate_command(CLI::App& app, cl::CommandArgs& a) {
         ->check(CLI::NonNegativeNumber);
     validate->add_flag("--no-progress", a.no_progress, "no progress bar");
     validate->add_flag("--refresh", a.refresh, "re-render references even when cached");
+    validate->add_option("--shard", a.shard,
+                         "I/N: only shard I of N (whole scenes, balanced by --history's run "
+                         "times when given); writes no history: `crosslight merge` does");
     return validate;
+}
+
+/// `merge`: the shard reports of one run as one report.
+CLI::App* add_merge_command(CLI::App& app, cl::CommandArgs& a) {
+    auto* merge = app.add_subcommand(
+        "merge",
+        "merge the reports of validate --shard 1/N .. N/N into one report and history run");
+    merge->add_option("shards", a.inputs, "the shards' report folders")->required();
+    merge->add_option("--out", a.out_dir, "report folder (default: report)");
+    merge->add_option("--junit", a.junit, "also write JUnit XML here");
+    merge->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
+    return merge;
 }
 
 /// `study`: a knob swept, error against run time.
@@ -214,6 +229,7 @@ int main(int argc, char** argv) {
     CLI::App* study = add_study_command(app, a);
     CLI::App* methods = add_methods_command(app, a);
     CLI::App* accept = add_accept_command(app, a);
+    CLI::App* merge = add_merge_command(app, a);
 
     auto* history = app.add_subcommand(
         "history", "each comparison's values over the last runs of the history (read only)");
@@ -256,6 +272,7 @@ int main(int argc, char** argv) {
     if (*plan) return cmd_plan(registry, a);
     if (*exp) return cmd_export(a);
     if (*validate) return cmd_validate(registry, a);
+    if (*merge) return cmd_merge(a);
     if (*study) return cmd_study(registry, a);
     if (*accept) return cmd_accept(a);
     if (*methods) return cmd_methods(registry, a);

@@ -1,6 +1,6 @@
 # The suite: the plan of scene x method x oracle cells, their verdicts, studies and metamorphic
 # relations, and the outputs a run writes (HTML, results.json, JUnit, the SQLite history).
-add_library(cl_suite results.cpp breakpoint.cpp evaluate.cpp metamorphic.cpp registry.cpp suite.cpp html.cpp junit.cpp
+add_library(cl_suite results.cpp shard.cpp breakpoint.cpp evaluate.cpp metamorphic.cpp registry.cpp suite.cpp html.cpp junit.cpp
                      outputs.cpp history.cpp study.cpp statistics.cpp convergence.cpp)
 target_link_libraries(cl_suite PRIVATE cl_fp_strict cl_warnings)
 target_compile_definitions(cl_suite PRIVATE CROSSLIGHT_VERSION="${PROJECT_VERSION}")

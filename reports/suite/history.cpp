@@ -539,4 +539,34 @@ std::vector<HistoryChange> changes_since_last(const HistoryTrends& before, const
     return out;
 }
 
+Expected<std::map<std::string, double>> scene_seconds(const std::filesystem::path& path,
+                                                      const std::string& quality) {
+    std::map<std::string, double> seconds;
+    auto db = open_db(path, SQLITE_OPEN_READONLY); // a read: never creates or locks out a writer
+    if (!db) return db.error();
+    if (Status s = check_schema(path, db->get()); !s) return s.error();
+    auto tables =
+        query_strings(path, db->get(), "SELECT name FROM sqlite_master WHERE name = 'results'");
+    if (!tables) return tables.error();
+    if (tables->empty()) return seconds;
+    // A method's render time is on each of its comparisons: the largest counts once a method.
+    sqlite3_stmt* raw = nullptr;
+    if (sqlite3_prepare_v2(db->get(),
+                           "SELECT r.scene, MAX(r.wall_seconds) FROM results r WHERE r.kind IS NOT "
+                           "? AND r.run_id = (SELECT MAX(x.run_id) FROM results x JOIN runs u ON "
+                           "u.id = x.run_id WHERE x.scene = r.scene AND u.quality = ?) "
+                           "GROUP BY r.scene, r.method",
+                           -1, &raw, nullptr) != SQLITE_OK)
+        return db_error(path, db->get(), "cannot read the run times");
+    Stmt st(raw);
+    sqlite3_bind_text(raw, 1, k_first_try_kind, -1, SQLITE_STATIC);
+    sqlite3_bind_text(raw, 2, quality.c_str(), -1, SQLITE_TRANSIENT);
+    int rc;
+    while ((rc = sqlite3_step(raw)) == SQLITE_ROW)
+        if (sqlite3_column_type(raw, 1) != SQLITE_NULL)
+            seconds[column_text(raw, 0)] += sqlite3_column_double(raw, 1);
+    if (rc != SQLITE_DONE) return db_error(path, db->get(), "cannot read the run times");
+    return seconds;
+}
+
 } // namespace cl

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -90,5 +91,11 @@ const char* change_kind_name(HistoryChange::Kind k);
 /// Compares `now` with the newest run of `before` (cells both hold). Drift is a comparison
 /// that passes in both but whose value left its measured noise: see history.cpp.
 std::vector<HistoryChange> changes_since_last(const HistoryTrends& before, const RunRecord& now);
+
+/// Seconds each scene took in the newest run of `quality` that holds it (the sum of its
+/// methods' render times and its calibrations' oracle times), read-only: what
+/// `validate --shard` balances by. A scene no such run holds is absent.
+Expected<std::map<std::string, double>> scene_seconds(const std::filesystem::path& db,
+                                                      const std::string& quality);
 
 } // namespace cl

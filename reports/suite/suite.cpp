@@ -23,11 +23,13 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <unistd.h>
 
 namespace cl {
@@ -368,9 +370,13 @@ ComparisonRecord study_verdict(const StudySpec& spec, const StudyRecord& rec) {
 }
 
 /// The run as results.json holds it: the record plus the id of its row in the history.
-std::string results_json(const RunRecord& run, int64_t history_run_id) {
+/// `extra` holds what a shard or a merge adds (shard.h); a shard has no history run (null).
+std::string results_json(const RunRecord& run, std::optional<int64_t> history_run_id,
+                         const nlohmann::json& extra) {
     nlohmann::json j = to_json(run);
-    j["history_run_id"] = history_run_id;
+    j["history_run_id"] = history_run_id ? nlohmann::json(*history_run_id) : nlohmann::json();
+    for (const auto& [k, v] : extra.items())
+        j[k] = v;
     return j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
@@ -382,7 +388,8 @@ Status check_run_outputs(const SuiteOptions& o, const std::vector<fs::path>& inp
     // The names a report of a crosslight older than the marker holds, and nothing else.
     const std::vector<std::string> legacy = {"results.json", "index.html", "junit.xml", "images"};
     if (Status s = check_output_folder(o.out, keep, "--out", legacy); !s) return s;
-    if (Status s = check_history(o.history); !s) return s;
+    if (!o.shard)
+        if (Status s = check_history(o.history); !s) return s;
     if (o.junit)
         if (Status s = check_output_file(*o.junit, keep, "--junit", {o.out}); !s) return s;
     return Ok{};
@@ -956,10 +963,10 @@ ReportHistory report_history(const fs::path& db, const RunRecord& run) {
 
 /// Phase 5: index.html and junit.xml into the staging folder and the --junit copy beside its
 /// target; then, with interrupts held off, the history first (one transaction, its run id goes
-/// into results.json), the report swap second, the --junit rename last. Any failure before the
-/// swap leaves the previous report and history as they were.
+/// into results.json; a shard has none), the report swap second, the --junit rename last. Any
+/// failure before the swap leaves the previous report and history as they were.
 Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<std::string>& notes,
-               StagedFolder& staging) {
+               StagedFolder& staging, const nlohmann::json& extra = nlohmann::json::object()) {
     const std::string junit_text = render_junit(run);
     const ReportHistory history = report_history(o.history, run);
     if (Status s =
@@ -973,12 +980,17 @@ Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<st
         if (Status s = write_text(junit->path(), junit_text); !s) return s;
     }
     const InterruptDeferral defer;
-    Expected<int64_t> id = append_history(o.history, run);
-    if (!id) return id.error();
-    Status s = write_text_atomic(staging.path() / "results.json", results_json(run, *id));
+    std::optional<int64_t> id;
+    if (!o.shard) {
+        Expected<int64_t> appended = append_history(o.history, run);
+        if (!appended) return appended.error();
+        id = *appended;
+    }
+    Status s = write_text_atomic(staging.path() / "results.json", results_json(run, id, extra));
     if (s) s = staging.commit();
     if (!s) {
         Diagnostic d = s.error();
+        if (!id) return d;
         if (Status undo = remove_history_run(o.history, *id); !undo)
             d.notes.push_back(fmt::format("the history keeps run {}, which no report shows: {}",
                                           *id, undo.error().format()));
@@ -996,12 +1008,69 @@ Status publish(const SuiteOptions& o, const RunRecord& run, const std::vector<st
     return Ok{};
 }
 
-void print_summary(const RunRecord& run, const SuiteOptions& options) {
+/// What a scene is expected to cost, for the shard balance: its recorded seconds, or its
+/// cells (renders and references) at the recorded seconds a cell (1 s without a record: the
+/// count alone then balances).
+std::vector<ShardItem> shard_items(const std::vector<SceneWork>& work,
+                                   const std::map<std::string, double>& seconds) {
+    double known_seconds = 0.0, known_cells = 0.0;
+    auto cells = [](const SceneWork& w) {
+        return double(w.record.renders.size() + w.record.references.size());
+    };
+    for (const SceneWork& w : work)
+        if (const auto it = seconds.find(w.scene.name); it != seconds.end()) {
+            known_seconds += it->second;
+            known_cells += cells(w);
+        }
+    const double per_cell =
+        known_cells > 0 && known_seconds > 0 ? known_seconds / known_cells : 1.0;
+    std::vector<ShardItem> items;
+    for (const SceneWork& w : work) {
+        const auto it = seconds.find(w.scene.name);
+        items.push_back({w.scene.name, it != seconds.end() ? it->second : cells(w) * per_cell});
+    }
+    return items;
+}
+
+/// --shard: keeps this shard's scenes in `work` and returns what results.json records of the
+/// shard (shard.h): its number, the whole run's scenes in order, and what balanced it.
+Expected<nlohmann::json> keep_shard(const SuiteOptions& o, std::vector<SceneWork>& work) {
+    std::map<std::string, double> seconds;
+    std::string basis = "cells per scene";
+    std::error_code ec;
+    if (o.balance_by_history && fs::exists(o.history, ec)) {
+        Expected<std::map<std::string, double>> s =
+            scene_seconds(o.history, quality_name(o.quality));
+        if (!s) return s.error();
+        seconds = std::move(*s);
+        basis = fmt::format("run times in {} ({} of {} scenes recorded)", o.history.string(),
+                            seconds.size(), work.size());
+    } else if (o.balance_by_history) {
+        basis = fmt::format("cells per scene ({} has no run yet)", o.history.string());
+    }
+    const std::vector<int> shard = assign_shards(shard_items(work, seconds), o.shard->count);
+    nlohmann::json names = nlohmann::json::array();
+    std::vector<SceneWork> kept;
+    for (size_t k = 0; k < work.size(); ++k) {
+        names.push_back(work[k].scene.name);
+        if (shard[k] == o.shard->index) kept.push_back(std::move(work[k]));
+    }
+    print_error(fmt::format("shard {}/{}: {} of {} scene(s), balanced by {}\n", o.shard->index + 1,
+                            o.shard->count, kept.size(), work.size(), basis));
+    work = std::move(kept);
+    return nlohmann::json{{"index", o.shard->index + 1},
+                          {"count", o.shard->count},
+                          {"scenes", names},
+                          {"balanced_by", basis}};
+}
+
+void print_summary(const RunRecord& run, const SuiteOptions& options,
+                   const char* verb = "validate") {
     const auto t = run.totals();
     std::fprintf(stderr,
-                 "crosslight validate: %zu scene(s), %d pass, %d warn, %d fail, %d n.a., %d error "
+                 "crosslight %s: %zu scene(s), %d pass, %d warn, %d fail, %d n.a., %d error "
                  "in %.1f s\n",
-                 run.scenes.size(), t.at("pass"), t.at("warn"), t.at("fail"), t.at("n.a."),
+                 verb, run.scenes.size(), t.at("pass"), t.at("warn"), t.at("fail"), t.at("n.a."),
                  t.at("error"), run.wall_seconds);
     for (const auto& s : run.scenes) {
         for (const auto& c : s.comparisons)
@@ -1017,7 +1086,8 @@ void print_summary(const RunRecord& run, const SuiteOptions& options) {
     }
     print_error(fmt::format("report: {}\nhistory: {}\n",
                             (fs::absolute(options.out) / "index.html").string(),
-                            fs::absolute(options.history).string()));
+                            options.shard ? std::string("none (crosslight merge appends the run)")
+                                          : fs::absolute(options.history).string()));
 }
 
 } // namespace
@@ -1078,6 +1148,13 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
     if (Status s = check_run_outputs(options, inputs); !s) return fail(s.error());
     std::optional<std::vector<SceneWork>> work = load_scenes(registry, *files);
     if (!work) return 2;
+    // Every shard loads and plans every scene: a bad scene stops each of them alike.
+    nlohmann::json extra = nlohmann::json::object();
+    if (options.shard) {
+        Expected<nlohmann::json> shard = keep_shard(options, *work);
+        if (!shard) return fail(shard.error());
+        extra["shard"] = std::move(*shard);
+    }
 
     // 2. Staging folder beside the output: swapped in only when complete, removed otherwise.
     auto staging = StagedFolder::create(options.out);
@@ -1104,13 +1181,201 @@ int run_validate(const Registry& registry, const SuiteOptions& options) {
             "are unchanged\n");
         return 2;
     }
-    distrust_uncalibrated_oracles(run);
+    // A shard sees only its scenes' calibrations: the merge distrusts over all of them.
+    if (!options.shard) distrust_uncalibrated_oracles(run);
     run.finished = utc_now();
     run.wall_seconds = total_time.wall_seconds();
+    if (options.shard) extra["notes"] = notes;
 
     // 5. Outputs: history, then the report swap, then the --junit copy.
-    if (Status s = publish(options, run, notes, **staging); !s) return fail(s.error());
+    if (Status s = publish(options, run, notes, **staging, extra); !s) return fail(s.error());
     print_summary(run, options);
+    return run.exit_code();
+}
+
+namespace {
+
+/// One shard's report folder as `crosslight merge` reads it.
+struct ShardReport {
+    fs::path dir;
+    RunRecord run;
+    int index = 0, count = 0;          ///< 1-based, as --shard I/N
+    std::vector<std::string> scenes;   ///< the whole run's, in order
+    std::vector<std::string> notes;    ///< the report notes of the shard
+    std::set<std::string> with_curves; ///< scenes whose study or break-point curves stay there
+};
+
+Diagnostic shard_error(const fs::path& dir, const std::string& message) {
+    return make_error(SourceLoc{(dir / "results.json").string(), 0, 0}, "merge: " + message);
+}
+
+/// The shard fields of results.json (keep_shard), and the scenes whose curves are not merged.
+Status read_shard_fields(const nlohmann::json& j, ShardReport& r) {
+    try {
+        const nlohmann::json& sh = j.at("shard");
+        r.index = sh.at("index").get<int>();
+        r.count = sh.at("count").get<int>();
+        r.scenes = sh.at("scenes").get<std::vector<std::string>>();
+        r.notes = j.value("notes", std::vector<std::string>{});
+        for (const auto& sc : j.at("scenes"))
+            if (!sc.value("studies", nlohmann::json::array()).empty())
+                r.with_curves.insert(sc.at("name").get<std::string>());
+        for (const auto& b : j.value("breakpoints", nlohmann::json::array()))
+            r.with_curves.insert(b.at("scene").get<std::string>());
+    } catch (const nlohmann::json::exception& e) {
+        return shard_error(r.dir, std::string("its shard record is malformed: ") + e.what());
+    }
+    return Ok{};
+}
+
+Expected<ShardReport> read_shard(const fs::path& dir) {
+    ShardReport r;
+    r.dir = dir;
+    const fs::path file = dir / "results.json";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        return make_error(SourceLoc{dir.string(), 0, 0}, "merge: no such shard report folder");
+    std::ifstream f(file);
+    if (!f)
+        return io_error(file.string(), std::string("merge: cannot read: ") + std::strerror(errno) +
+                                           " (did the shard finish?)");
+    nlohmann::json j;
+    try {
+        f >> j;
+    } catch (const nlohmann::json::exception& e) {
+        return io_error(file.string(), std::string("merge: not JSON: ") + e.what());
+    }
+    std::optional<RunRecord> run = run_from_json(j);
+    if (!run) return shard_error(dir, "not a crosslight results file");
+    if (!j.contains("shard"))
+        return shard_error(dir, "not a shard's report (validate --shard I/N makes those)");
+    r.run = std::move(*run);
+    if (Status s = read_shard_fields(j, r); !s) return s.error();
+    return r;
+}
+
+/// The shards are one run: the same count, scenes, quality and version; each of 1..N once; and
+/// every scene in exactly one of them (else they were balanced on different histories).
+Status check_shards(const std::vector<ShardReport>& shards) {
+    const ShardReport& first = shards.front();
+    std::map<int, const ShardReport*> by_index;
+    for (const ShardReport& r : shards) {
+        if (r.count != first.count || r.scenes != first.scenes ||
+            r.run.quality != first.run.quality || r.run.version != first.run.version)
+            return shard_error(
+                r.dir, fmt::format("shard {}/{} is not of the run of {} (shard {}/{}): "
+                                   "the scene set, quality or version differ",
+                                   r.index, r.count, first.dir.string(), first.index, first.count));
+        if (const auto seen = by_index.find(r.index); seen != by_index.end())
+            return shard_error(r.dir, fmt::format("shard {}/{} is given twice (also {})", r.index,
+                                                  r.count, seen->second->dir.string()));
+        by_index[r.index] = &r;
+    }
+    for (int i = 1; i <= first.count; ++i)
+        if (!by_index.count(i))
+            return make_error(SourceLoc{"<command line>", 0, 0},
+                              fmt::format("merge: shard {}/{} is missing", i, first.count));
+    std::map<std::string, const ShardReport*> owner;
+    for (const ShardReport& r : shards)
+        for (const SceneRecord& sc : r.run.scenes) {
+            const bool listed =
+                std::find(first.scenes.begin(), first.scenes.end(), sc.name) != first.scenes.end();
+            if (!listed || owner.count(sc.name))
+                return shard_error(
+                    r.dir, fmt::format("scene '{}' is {}: were the shards balanced on different "
+                                       "histories?",
+                                       sc.name, listed ? "in two shards" : "not in the run"));
+            owner[sc.name] = &r;
+        }
+    for (const std::string& name : first.scenes)
+        if (!owner.count(name))
+            return make_error(
+                SourceLoc{"<command line>", 0, 0},
+                fmt::format("merge: scene '{}' is in no shard: were the shards balanced on "
+                            "different histories?",
+                            name));
+    return Ok{};
+}
+
+/// Each shard's images of its scenes (REPORT/images/SCENE) into the staging folder.
+Status copy_shard_images(const std::vector<ShardReport>& shards, const fs::path& staging) {
+    for (const ShardReport& r : shards)
+        for (const SceneRecord& sc : r.run.scenes) {
+            const fs::path from = r.dir / "images" / sc.name;
+            std::error_code ec;
+            if (!fs::exists(from, ec)) continue; // a scene whose cells all failed has none
+            if (Status s = make_folders(staging / "images"); !s) return s;
+            fs::copy(from, staging / "images" / sc.name, fs::copy_options::recursive, ec);
+            if (ec)
+                return io_error(from.string(), "merge: cannot copy the images: " + ec.message());
+        }
+    return Ok{};
+}
+
+/// The shards as the one run they are: scenes in the run's order, the distrust of oracles that
+/// failed calibration applied over all of them, the longest shard's time as the run's.
+RunRecord merged_run(std::vector<ShardReport>& shards, const std::string& command_line,
+                     std::vector<std::string>& notes) {
+    RunRecord run;
+    const ShardReport& first = shards.front();
+    run.command = command_line;
+    run.quality = first.run.quality;
+    run.version = first.run.version;
+    run.started = first.run.started;
+    std::set<std::string> hosts;
+    std::map<std::string, SceneRecord> scenes;
+    for (ShardReport& r : shards) {
+        run.started = std::min(run.started, r.run.started); // ISO 8601 UTC sorts as text
+        run.finished = std::max(run.finished, r.run.finished);
+        run.wall_seconds = std::max(run.wall_seconds, r.run.wall_seconds);
+        hosts.insert(r.run.host);
+        notes.insert(notes.end(), r.notes.begin(), r.notes.end());
+        for (const std::string& name : r.with_curves)
+            notes.push_back(fmt::format("{}: its study and break-point curves are in the shard "
+                                        "report {} (the merge keeps their verdicts)",
+                                        name, (r.dir / "index.html").string()));
+        for (SceneRecord& sc : r.run.scenes)
+            scenes[sc.name] = std::move(sc);
+    }
+    run.host = fmt::format("{}", fmt::join(hosts, ","));
+    for (const std::string& name : first.scenes)
+        run.scenes.push_back(std::move(scenes.at(name)));
+    distrust_uncalibrated_oracles(run);
+    return run;
+}
+
+} // namespace
+
+int run_merge(const MergeOptions& options) {
+    auto fail = [](const Diagnostic& d) {
+        print_error(d.format());
+        return exit_code(d.kind);
+    };
+    if (options.shards.empty())
+        return fail(make_error(SourceLoc{"<command line>", 0, 0}, "merge: no shard reports given"));
+    std::vector<ShardReport> shards;
+    for (const fs::path& dir : options.shards) {
+        Expected<ShardReport> r = read_shard(dir);
+        if (!r) return fail(r.error());
+        shards.push_back(std::move(*r));
+    }
+    if (Status s = check_shards(shards); !s) return fail(s.error());
+    SuiteOptions o;
+    o.out = options.out;
+    o.junit = options.junit;
+    o.history = options.history;
+    if (Status s = check_run_outputs(o, options.shards); !s) return fail(s.error());
+    auto staging = StagedFolder::create(options.out);
+    if (!staging) return fail(staging.error());
+    if (Status s = copy_shard_images(shards, (*staging)->path()); !s) return fail(s.error());
+    std::vector<std::string> notes;
+    const RunRecord run = merged_run(shards, options.command_line, notes);
+    nlohmann::json from = nlohmann::json::array();
+    for (const fs::path& dir : options.shards)
+        from.push_back(dir.string());
+    if (Status s = publish(o, run, notes, **staging, {{"merged_from", from}}); !s)
+        return fail(s.error());
+    print_summary(run, o, "merge");
     return run.exit_code();
 }
 

@@ -20,3 +20,8 @@ add_dependencies(cl_cli_history_tests crosslight)
 cl_test(cl_cli_metamorphic_tests SOURCES cli_metamorphic_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_metamorphic_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_metamorphic_tests crosslight)
+
+# validate --shard and crosslight merge end to end: merged verdicts equal an unsharded run's.
+cl_test(cl_cli_shard_tests SOURCES cli_shard_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(cl_cli_shard_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
+add_dependencies(cl_cli_shard_tests crosslight)
