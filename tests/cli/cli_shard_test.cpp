@@ -4,6 +4,7 @@
 // against the closed form (and POV-Ray on two of them, rendered once into the folder's cache and
 // reused by every later run): a few seconds for the four runs of a test.
 
+#include "core/image/image_io.h"
 #include "reports/suite/history.h"
 #include "tests/cli/scratch.h"
 
@@ -176,4 +177,31 @@ TEST(Shard, MergeOfBadShardsIsBadInputAndKeepsTheEarlierReport) {
     EXPECT_EQ(s.crosslight("merge s1 s1 --out fresh --history fresh.sqlite").code, 2);
     EXPECT_FALSE(fs::exists(s / "fresh"));
     EXPECT_FALSE(fs::exists(s / "fresh.sqlite"));
+}
+
+// Shards on several nodes share one --cache: two processes that render the same POV-Ray
+// reference at once into a cold cache both succeed with the same image, and the cache holds one
+// good entry and no temporary (cache.cpp: each writer has its own temporary, renamed in whole).
+TEST(Shard, TwoProcessesRenderingOneReferenceIntoOneCacheLeaveOneGoodEntry) {
+    Scratch s(Scratch::Flags::given_flags);
+    put_scene(s / "sc", "lambert-point", "[\"povray\"]");
+    auto run = [&](const std::string& name) {
+        return "'" CL_CROSSLIGHT_BIN "' --cache shared reference sc/lambert-point.toml --oracle "
+               "povray -o " +
+               name + ".exr 2>" + name + ".err; echo $? >" + name + ".rc";
+    };
+    const std::string cmd =
+        "cd '" + s.dir().string() + "' && { (" + run("a") + ") & (" + run("b") + ") & wait; }";
+    ASSERT_EQ(std::system(("bash -c \"" + cmd + "\"").c_str()), 0);
+    EXPECT_EQ(slurp(s / "a.rc"), "0\n") << slurp(s / "a.err");
+    EXPECT_EQ(slurp(s / "b.rc"), "0\n") << slurp(s / "b.err");
+    const auto a = cl::read_image((s / "a.exr").string());
+    const auto b = cl::read_image((s / "b.exr").string());
+    ASSERT_TRUE(a && b);
+    EXPECT_TRUE(a->data() == b->data()); // EXR bytes differ by their time stamp
+    const Result v = s.crosslight("--cache shared cache verify");
+    EXPECT_EQ(v.code, 0) << v.err;
+    EXPECT_NE(v.err.find("1 entries, 1 good, 0 bad"), std::string::npos) << v.err;
+    for (const auto& e : fs::recursive_directory_iterator(s / "shared"))
+        EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
