@@ -30,6 +30,8 @@ packages=(
   # The browser test of the report (tests/browser): Debian's chromium, driven by playwright-core
   # (npm, below). Node 20 or later comes with the machine (Debian 12's nodejs is 18, too old).
   chromium
+  # The Slurm test (tests/slurm): a one-node cluster of its own runs tools/slurm/submit.sh.
+  slurm-wlm munge
 )
 
 missing_packages() {

@@ -18,6 +18,6 @@ function(cl_test name)
 endfunction()
 
 # One folder of tests per module.
-foreach(_dir base math image scene metrics shading raytrace raster shadows radiosity analytic oracles opengl reports cli bench fuzz docs browser)
+foreach(_dir base math image scene metrics shading raytrace raster shadows radiosity analytic oracles opengl reports cli bench fuzz docs browser slurm)
   add_subdirectory(${_dir})
 endforeach()
