@@ -7,6 +7,7 @@
 #include "oracles/common/process.h"
 #include "reports/cli/cache_command.h"
 #include "reports/cli/commands.h"
+#include "reports/suite/external.h"
 #include "reports/suite/outputs.h"
 #include "reports/suite/registry.h"
 
@@ -36,6 +37,7 @@ struct GlobalArgs {
     std::string cache_dir;
     bool no_cache = false;
     double timeout = 0.0;
+    std::string renderers;
 };
 
 void add_global_options(CLI::App& app, GlobalArgs& o) {
@@ -47,6 +49,9 @@ void add_global_options(CLI::App& app, GlobalArgs& o) {
     app.add_option("--timeout", o.timeout,
                    "seconds before an external tool is killed (default: per quality)")
         ->check(CLI::PositiveNumber & k_finite);
+    app.add_option("--renderers", o.renderers,
+                   "TOML file declaring external renderers as methods (README: external "
+                   "renderers)");
 }
 
 /// `render`: one of our methods on a scene.
@@ -197,6 +202,21 @@ CLI::App* add_accept_command(CLI::App& app, cl::CommandArgs& a) {
     return accept;
 }
 
+/// The renderers of a --renderers file as methods; a name that is already a method or an
+/// oracle is bad input at its table.
+cl::Status add_external_methods(cl::Registry& registry, const std::string& file) {
+    auto specs = cl::load_renderers(file);
+    if (!specs) return specs.error();
+    for (cl::ExternalRendererSpec& spec : *specs) {
+        if (registry.method(spec.name) || registry.oracle(spec.name))
+            return cl::make_error(spec.where, "renderer '" + spec.name +
+                                                  "' has the name of a method or oracle of "
+                                                  "crosslight: name it otherwise");
+        registry.methods.push_back(cl::make_external_method(std::move(spec), registry.config));
+    }
+    return cl::Ok{};
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -265,7 +285,9 @@ int main(int argc, char** argv) {
     config.refresh = a.refresh;
     config.timeout_seconds = g.timeout;
     if (std::optional<int> rc = run_cache_command(cache_args, config.cache_root)) return *rc;
-    const Registry registry = make_registry(config);
+    Registry registry = make_registry(config);
+    if (!g.renderers.empty())
+        if (Status s = add_external_methods(registry, g.renderers); !s) return fail_with(s.error());
     if (*render) return cmd_render(registry, a);
     if (*reference) return cmd_reference(registry, a);
     if (*compare) return cmd_compare(a);

@@ -25,3 +25,7 @@ add_dependencies(cl_cli_metamorphic_tests crosslight)
 cl_test(cl_cli_shard_tests SOURCES cli_shard_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_shard_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_shard_tests crosslight)
+# External renderers as methods (--renderers): the worked example of tools/renderers end to end.
+cl_test(cl_cli_external_tests SOURCES cli_external_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
+target_compile_definitions(cl_cli_external_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
+add_dependencies(cl_cli_external_tests crosslight)
