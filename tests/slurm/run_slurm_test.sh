@@ -37,7 +37,7 @@ cleanup() {
     kill -9 "$pid" 2>/dev/null || true
   done
   if [ "$rc" -ne 0 ] && [ "$rc" -ne 77 ]; then
-    for log in "$tmp"/*.log "$tmp"/work/*.log; do
+    for log in "$tmp"/*.log "$tmp"/jobs/*.log; do
       [ -f "$log" ] && { echo "--- $log" >&2; tail -n 30 "$log" >&2; }
     done
   fi
@@ -76,7 +76,7 @@ read -r ctld_port slurmd_port <<<"$ports"
 host="$(hostname -s)"
 cpus="$(slurmd -C | sed -n 's/.*CPUs=\([0-9]*\).*/\1/p' | head -1)"
 user="$(id -un)"
-mkdir -p "$tmp/state" "$tmp/spool" "$tmp/work"
+mkdir -p "$tmp/state" "$tmp/spool" "$tmp/jobs"
 export SLURM_CONF="$tmp/slurm.conf"
 cat >"$SLURM_CONF" <<CONF
 ClusterName=cltest
@@ -120,14 +120,14 @@ rc=0
   --no-progress 2>"$tmp/whole.log") || rc=$?
 [ "$rc" -eq 1 ] || { echo "cl_slurm_submit: the unsharded run exited $rc, expected 1" >&2; exit 1; }
 rc=0
-(cd "$tmp" && timeout 60 "$src/tools/slurm/submit.sh" --shards 2 --work "$tmp/work" \
+(cd "$tmp" && timeout 60 "$src/tools/slurm/submit.sh" --shards 2 --work "$tmp/jobs" \
   --cache "$tmp/cache" --crosslight "$crosslight" --sbatch --time=2 --wait scenes \
   2>"$tmp/submit.log") || rc=$?
 [ "$rc" -eq 1 ] || { echo "cl_slurm_submit: the merge exited $rc, expected 1" >&2; exit 1; }
 for i in 1 2; do
-  [ -f "$tmp/work/shard-$i/results.json" ] || { echo "cl_slurm_submit: shard $i wrote no report" >&2; exit 1; }
+  [ -f "$tmp/jobs/shard-$i/results.json" ] || { echo "cl_slurm_submit: shard $i wrote no report" >&2; exit 1; }
 done
-python3 - "$tmp/whole/results.json" "$tmp/work/report/results.json" <<'PY'
+python3 - "$tmp/whole/results.json" "$tmp/jobs/report/results.json" <<'PY'
 import json, sys
 def cells(path):
     j = json.load(open(path))
