@@ -49,8 +49,9 @@ while [ $# -gt 0 ]; do
     *) scenes+=("$1"); shift ;;
   esac
 done
-[[ "$shards" =~ ^[0-9]+$ ]] && [ "$shards" -ge 1 ] && [ "$shards" -le 1000 ] ||
+if ! [[ "$shards" =~ ^[0-9]{1,4}$ ]] || [ "$shards" -lt 1 ] || [ "$shards" -gt 1000 ]; then
   die "--shards must be a number in 1..1000 (crosslight's shard limit), got '$shards'"
+fi
 [ -n "$work" ] || die "--work DIR is required (shared storage for shard reports and logs)"
 [ ${#scenes[@]} -gt 0 ] || die "no scene files or folders given"
 case "$quality" in ci | full) ;; *) die "--quality must be ci or full, got '$quality'" ;; esac
