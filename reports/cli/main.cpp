@@ -7,6 +7,7 @@
 #include "oracles/common/process.h"
 #include "reports/cli/cache_command.h"
 #include "reports/cli/commands.h"
+#include "reports/suite/external.h"
 #include "reports/suite/outputs.h"
 #include "reports/suite/registry.h"
 
@@ -36,6 +37,7 @@ struct GlobalArgs {
     std::string cache_dir;
     bool no_cache = false;
     double timeout = 0.0;
+    std::string renderers;
 };
 
 void add_global_options(CLI::App& app, GlobalArgs& o) {
@@ -47,6 +49,9 @@ void add_global_options(CLI::App& app, GlobalArgs& o) {
     app.add_option("--timeout", o.timeout,
                    "seconds before an external tool is killed (default: per quality)")
         ->check(CLI::PositiveNumber & k_finite);
+    app.add_option("--renderers", o.renderers,
+                   "TOML file declaring external renderers as methods (README: external "
+                   "renderers)");
 }
 
 /// The options several verbs share, each defined once: the scene file, --json and --quality.
@@ -138,7 +143,22 @@ CLI::App* add_validate_command(CLI::App& app, cl::CommandArgs& a) {
         ->check(CLI::NonNegativeNumber);
     validate->add_flag("--no-progress", a.no_progress, "no progress bar");
     validate->add_flag("--refresh", a.refresh, "re-render references even when cached");
+    validate->add_option("--shard", a.shard,
+                         "I/N: only shard I of N (whole scenes, balanced by --history's run "
+                         "times when given); writes no history: `crosslight merge` does");
     return validate;
+}
+
+/// `merge`: the shard reports of one run as one report.
+CLI::App* add_merge_command(CLI::App& app, cl::CommandArgs& a) {
+    auto* merge = app.add_subcommand(
+        "merge",
+        "merge the reports of validate --shard 1/N .. N/N into one report and history run");
+    merge->add_option("shards", a.inputs, "the shards' report folders")->required();
+    merge->add_option("--out", a.out_dir, "report folder (default: report)");
+    merge->add_option("--junit", a.junit, "also write JUnit XML here");
+    merge->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
+    return merge;
 }
 
 /// `study`: a knob swept, error against run time.
@@ -189,6 +209,21 @@ CLI::App* add_accept_command(CLI::App& app, cl::CommandArgs& a) {
     return accept;
 }
 
+/// The renderers of a --renderers file as methods; a name that is already a method or an
+/// oracle is bad input at its table.
+cl::Status add_external_methods(cl::Registry& registry, const std::string& file) {
+    auto specs = cl::load_renderers(file);
+    if (!specs) return specs.error();
+    for (cl::ExternalRendererSpec& spec : *specs) {
+        if (registry.method(spec.name) || registry.oracle(spec.name))
+            return cl::make_error(spec.where, "renderer '" + spec.name +
+                                                  "' has the name of a method or oracle of "
+                                                  "crosslight: name it otherwise");
+        registry.methods.push_back(cl::make_external_method(std::move(spec), registry.config));
+    }
+    return cl::Ok{};
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -221,6 +256,7 @@ int main(int argc, char** argv) {
     CLI::App* study = add_study_command(app, a);
     CLI::App* methods = add_methods_command(app, a);
     CLI::App* accept = add_accept_command(app, a);
+    CLI::App* merge = add_merge_command(app, a);
 
     auto* history = app.add_subcommand(
         "history", "each comparison's values over the last runs of the history (read only)");
@@ -256,13 +292,16 @@ int main(int argc, char** argv) {
     config.refresh = a.refresh;
     config.timeout_seconds = g.timeout;
     if (std::optional<int> rc = run_cache_command(cache_args, config.cache_root)) return *rc;
-    const Registry registry = make_registry(config);
+    Registry registry = make_registry(config);
+    if (!g.renderers.empty())
+        if (Status s = add_external_methods(registry, g.renderers); !s) return fail_with(s.error());
     if (*render) return cmd_render(registry, a);
     if (*reference) return cmd_reference(registry, a);
     if (*compare) return cmd_compare(a);
     if (*plan) return cmd_plan(registry, a);
     if (*exp) return cmd_export(a);
     if (*validate) return cmd_validate(registry, a);
+    if (*merge) return cmd_merge(a);
     if (*study) return cmd_study(registry, a);
     if (*accept) return cmd_accept(a);
     if (*methods) return cmd_methods(registry, a);
