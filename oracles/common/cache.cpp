@@ -380,9 +380,18 @@ bool has_our_tag(const fs::path& root) {
            second.find("crosslight") != std::string::npos;
 }
 
+/// A name no other writer uses at the same time: host, process and thread. The host matters
+/// because shards on several nodes share one cache folder, where two nodes may reuse a pid.
+std::string writer_id() {
+    char host[256] = {};
+    if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+    return fmt::format("{}-{}-{}", host, ::getpid(),
+                       std::hash<std::thread::id>{}(std::this_thread::get_id()));
+}
+
 /// Tags the root (written whole under a temporary name: racing runs write the same text).
 void write_tag(const fs::path& root) {
-    const fs::path tmp = root / fmt::format(".{}.tmp{}", k_tag, ::getpid());
+    const fs::path tmp = root / fmt::format(".{}.tmp{}", k_tag, writer_id());
     {
         std::ofstream f(tmp);
         f << k_tag_text;
@@ -496,13 +505,12 @@ Status ReferenceCache::store(const std::string& oracle, const std::string& key,
                              const Reference& ref) const {
     const bool tag = !has_our_tag(m_root) && looks_like_cache();
     const fs::path final_dir = entry(oracle, key);
-    // Per process and thread: two runs (or two cells of one run) never share a temporary.
-    const std::string unique =
-        fmt::format("{}-{}", ::getpid(), std::hash<std::thread::id>{}(std::this_thread::get_id()));
+    // Per host, process and thread: two runs (or two cells of one run) never share a temporary.
+    const std::string unique = writer_id();
     const fs::path tmp = m_root / oracle / fmt::format(".{}.tmp{}", key, unique);
     const fs::path aside = m_root / oracle / fmt::format(".{}.tmp{}.old", key, unique);
     std::error_code ec;
-    fs::remove_all(tmp, ec); // left by a killed run of a process with our pid
+    fs::remove_all(tmp, ec); // left by a killed run of a process with our host and pid
     fs::create_directories(tmp, ec);
     if (ec) return io_error(tmp.string(), "cannot create a cache entry: " + ec.message());
     if (tag) write_tag(m_root);
