@@ -71,27 +71,31 @@ std::vector<std::string> oracle_names(const std::vector<OracleCandidate>& oracle
     return names;
 }
 
+/// The first name of `listed` that is not one of `known`, as "unknown KIND 'n' (KINDs: ...)".
+Status check_known_names(const std::optional<std::vector<std::string>>& listed,
+                         const std::vector<SourceLoc>& locs, const SourceLoc& fallback,
+                         const std::vector<std::string>& known, std::string_view kind) {
+    if (!listed) return Ok{};
+    for (size_t i = 0; i < listed->size(); ++i) {
+        const std::string& n = (*listed)[i];
+        if (std::find(known.begin(), known.end(), n) == known.end())
+            return make_error(
+                name_loc(locs, i, fallback),
+                fmt::format("unknown {} '{}' ({}s: {})", kind, n, kind, fmt::join(known, ", ")));
+    }
+    return Ok{};
+}
+
 /// Names the scene's [check] lists ask for must exist: a typo would silently drop a check
 /// otherwise.
 Status check_listed_names(const Check& check, const std::vector<const Method*>& methods,
                           const std::vector<OracleCandidate>& oracles) {
-    if (check.methods)
-        for (size_t i = 0; i < check.methods->size(); ++i) {
-            const std::string& n = (*check.methods)[i];
-            if (!find_method(methods, n))
-                return make_error(name_loc(check.method_locs, i, check.loc),
-                                  fmt::format("unknown method '{}' (methods: {})", n,
-                                              fmt::join(method_names(methods), ", ")));
-        }
-    if (check.oracles)
-        for (size_t i = 0; i < check.oracles->size(); ++i) {
-            const std::string& n = (*check.oracles)[i];
-            if (!find_oracle(oracles, n))
-                return make_error(name_loc(check.oracle_locs, i, check.loc),
-                                  fmt::format("unknown oracle '{}' (oracles: {})", n,
-                                              fmt::join(oracle_names(oracles), ", ")));
-        }
-    return Ok{};
+    if (Status s = check_known_names(check.methods, check.method_locs, check.loc,
+                                     method_names(methods), "method");
+        !s)
+        return s;
+    return check_known_names(check.oracles, check.oracle_locs, check.loc, oracle_names(oracles),
+                             "oracle");
 }
 
 /// [check.settings.NAME]: the method or the oracle NAME validates its own keys.
