@@ -19,3 +19,10 @@ add_test(NAME cl_bench_smoke
          COMMAND cl_bench --benchmark_min_time=0.01
                  "--benchmark_filter=^BM_EmbreeBare_Intersect16/|^BM_Raster/fill/64/|^BM_GL/fill/64/")
 set_tests_properties(cl_bench_smoke PROPERTIES LABELS "bench;smoke;oracle" TIMEOUT 120)
+
+# --ratios FILE: the seven ratio names as one JSON object (check_ratios.cmake says what it runs).
+add_test(NAME cl_bench_ratios
+         COMMAND ${CMAKE_COMMAND} -DCL_BENCH=$<TARGET_FILE:cl_bench>
+                 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cl_bench_ratios.json
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_ratios.cmake)
+set_tests_properties(cl_bench_ratios PROPERTIES LABELS "bench;smoke" TIMEOUT 120)

@@ -35,7 +35,12 @@
 ///   wall time (includes our BVH build and AOVs, so it is conservative for us); both the
 ///   minimum of 3 runs. Image agreement from reports/metrics/metrics.h compare_images(ours, pov).
 /// - BM_Raster / BM_GL: the raster method against llvmpipe (crosslight-gl), raster_bench.cpp.
+///
+/// `--ratios FILE` (before or among the benchmark flags) also writes the headline ratios as one
+/// JSON object of name -> number, for CI and the history (ratio_names below); a ratio whose
+/// cases were not run (a filter, a missing peer) is null, and the summary's last lines say why.
 
+#include "core/base/file_io.h"
 #include "core/base/parallel.h"
 #include "core/math/robust.h"
 #include "core/math/transform.h"
@@ -49,6 +54,7 @@
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -84,6 +90,7 @@ const Vec3 light_pos{3.0, 4.0, 3.0};
 std::map<std::string, double> g_rate;     ///< rays per wall second
 std::map<std::string, double> g_cpu_rate; ///< rays per process-CPU second
 std::map<std::string, std::string> g_note;
+std::optional<double> g_pov_speed_ratio; ///< POV trace time / our render time, once measured
 std::mutex g_mutex;
 int64_t g_triangles = 0, g_shadow_rays = 0; ///< of the mesh scene, once built
 
@@ -753,6 +760,7 @@ void BM_Povray_Whitted(benchmark::State& state) {
     state.counters["ours_s"] = ours_best;
     state.counters["pov_trace_s"] = pov_best;
     state.counters["speed_ratio"] = pov_best / ours_best;
+    g_pov_speed_ratio = pov_best / ours_best;
 }
 
 BENCHMARK(BM_EmbreeBare_Intersect1)
@@ -904,6 +912,79 @@ void print_summary() {
     cl::bench::print_raster_summary();
 }
 
+/// One headline ratio: > 1 when crosslight is faster (camera_packets_vs_bare: bounded by 1,
+/// our packets plus hit solving against bare Embree packets); null with the reason why.
+struct Ratio {
+    const char* name;
+    std::optional<double> value;
+    std::string why_null;
+};
+
+std::vector<Ratio> headline_ratios() {
+    auto rate_ratio = [](const char* num, const char* den) -> std::optional<double> {
+        const auto n = g_rate.find(num), d = g_rate.find(den);
+        if (n == g_rate.end() || d == g_rate.end() || !(d->second > 0)) return std::nullopt;
+        return n->second / d->second;
+    };
+    const char* not_run = "its cases were not run (filter) or were skipped";
+    // Not measured, never guessed: cl_bench has no Cycles case yet. Each of these needs Blender
+    // rendering the same scene to a series of sample counts (an error-against-time curve per
+    // side), minutes of Blender per run: not cheap enough to add beside the others for now.
+    const char* no_cycles = "not measured: cl_bench has no Cycles case (it would time Blender's "
+                            "error-against-time curve beside ours)";
+    const auto packets = rate_ratio("Ours_PrimaryRays16", "EmbreeBare_Intersect16");
+    // clang-format off
+    std::vector<Ratio> r = {
+        {"whitted_vs_povray",                 g_pov_speed_ratio,                                   not_run},
+        {"camera_packets_vs_bare",            packets,                                             not_run},
+        {"raster_fill_vs_llvmpipe",           bench::raster_fps_ratio("fill", 1024),               not_run},
+        {"raster_million_vs_llvmpipe",        bench::raster_fps_ratio("million", 1024),            not_run},
+        {"pathtrace_paths_vs_cycles",         std::nullopt,                                        no_cycles},
+        {"pathtrace_time_to_error_vs_cycles", std::nullopt,                                        no_cycles},
+        {"radiosity_time_to_error_vs_cycles", std::nullopt,                                        no_cycles},
+    };
+    // clang-format on
+    return r;
+}
+
+/// Writes the headline ratios to `path` (nulls where not measured) and lists them on stdout.
+bool write_ratios(const std::string& path) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
+    std::printf("headline ratios (--ratios %s):\n", path.c_str());
+    for (const Ratio& r : headline_ratios()) {
+        j[r.name] = r.value ? nlohmann::ordered_json(*r.value) : nlohmann::ordered_json(nullptr);
+        if (r.value)
+            std::printf("  %-36s %.3f\n", r.name, *r.value);
+        else
+            std::printf("  %-36s null: %s\n", r.name, r.why_null.c_str());
+    }
+    if (Status s = write_file(path, j.dump(2) + "\n"); !s) {
+        std::fprintf(stderr, "%s\n", s.error().format().c_str()); // names the file and OS error
+        return false;
+    }
+    return true;
+}
+
+/// Takes `--ratios FILE` / `--ratios=FILE` out of the arguments (Google Benchmark refuses
+/// flags it does not know). Returns false when FILE is missing.
+bool take_ratios_flag(std::vector<char*>& args, std::string& path) {
+    for (size_t i = 1; i < args.size(); ++i) {
+        const std::string a = args[i];
+        if (a == "--ratios") {
+            if (i + 1 >= args.size()) return false;
+            path = args[i + 1];
+            args.erase(args.begin() + long(i), args.begin() + long(i) + 2);
+            return true;
+        }
+        if (a.rfind("--ratios=", 0) == 0) {
+            path = a.substr(9);
+            args.erase(args.begin() + long(i));
+            return !path.empty();
+        }
+    }
+    return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -911,6 +992,11 @@ int main(int argc, char** argv) {
     // Repetitions of different cases interleaved in random order, so load from other processes
     // on the machine spreads over all cases instead of hitting one (unless the caller chose).
     std::vector<char*> args(argv, argv + argc);
+    std::string ratios_path;
+    if (!take_ratios_flag(args, ratios_path)) {
+        std::fprintf(stderr, "cl_bench: error: --ratios needs a file name\n");
+        return 2;
+    }
     static char interleave[] = "--benchmark_enable_random_interleaving=true";
     bool chosen = false;
     for (int i = 1; i < argc; ++i)
@@ -924,5 +1010,6 @@ int main(int argc, char** argv) {
     const size_t ran = benchmark::RunSpecifiedBenchmarks(&reporter);
     print_summary();
     benchmark::Shutdown();
+    if (!ratios_path.empty() && !write_ratios(ratios_path)) return 1;
     return ran > 0 ? 0 : 1; // a filter that matches nothing fails the smoke test
 }

@@ -342,6 +342,13 @@ BENCHMARK_CAPTURE(BM_GL, fill, Case::fill)
 
 } // namespace
 
+std::optional<double> raster_fps_ratio(const char* case_name, int size) {
+    const std::string k = fmt::format("{}/{}", case_name, size);
+    const auto o = g_ours.find(k), g = g_gl.find(k);
+    if (o == g_ours.end() || g == g_gl.end() || !(o->second.wall > 0)) return std::nullopt;
+    return g->second.wall / o->second.wall;
+}
+
 void print_raster_summary() {
     std::printf("raster vs llvmpipe (ours: %d threads, cl::set_thread_count; llvmpipe: "
                 "LP_NUM_THREADS=%d; tessellation excluded from both unless stated):\n",
