@@ -885,13 +885,19 @@ Expected<Counts> set_up_triangles(Frame& f, const Scene& scene) {
                         chunks[size_t(ch)]);
     });
     Counts totals;
-    size_t n_tris = 0;
+    size_t n_tris = 0, n_extra = 0;
     for (const ChunkOut& ch : chunks) {
         n_tris += ch.tris.size();
+        n_extra += ch.clip.size();
         for (int k = 0; k < counter_count; ++k)
             totals.n[k] += ch.counts.n[k];
     }
+    // One allocation each: growing the vertex arrays chunk by chunk reallocated and copied all
+    // of them (tens of MB on the 1M-triangle scene) and faulted in twice the pages.
     f.tris.reserve(n_tris);
+    f.clip.reserve(f.clip.size() + n_extra);
+    f.attr.reserve(f.attr.size() + n_extra * size_t(n_attr));
+    f.wins.reserve(f.wins.size() + n_extra);
     for (ChunkOut& ch : chunks) {
         const uint32_t base = uint32_t(f.clip.size());
         if (f.clip.size() + ch.clip.size() >= extra_bit)
@@ -1149,8 +1155,9 @@ Expected<RenderResult> RasterMethod::render(const Scene& scene, const Options& o
     if (!totals) return totals.error();
     const Bins bins = bin_triangles(f);
     const int W = f.width, H = f.height;
-    Target out{Image(W, H, 3), Image(W, H, 1), Image(W, H, 1),
-               std::vector<Image>(f.slots.size(), Image(W, H, 1))};
+    Target out{Image(W, H, 3), Image(W, H, 1), Image(W, H, 1), {}};
+    for (size_t s = 0; s < f.slots.size(); ++s) // no prototype image when there is no slot
+        out.shadow.emplace_back(W, H, 1);
     const Counts shaded = rasterize_and_shade(f, scene, bins, out);
     for (int k = 0; k < counter_count; ++k)
         totals->n[k] += shaded.n[k];
