@@ -17,7 +17,7 @@ build="$here/build/$preset"
 # Debian 12 packages the build and the tests need (README: dependency table).
 packages=(
   cmake ninja-build g++ pkg-config
-  libembree-dev libopenimageio-dev openimageio-tools libtbb-dev
+  libembree-dev libopenimageio-dev openimageio-tools libtbb-dev libhwy-dev
   libtomlplusplus-dev libtinyobjloader-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libeigen3-dev libsqlite3-dev libgtest-dev libbenchmark-dev
   povray blender bubblewrap

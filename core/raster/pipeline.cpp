@@ -135,25 +135,14 @@ int64_t edge_value(const EdgeSetup& e, int k, int x, int y) {
     return e.top_left[k] ? v : v - 1;
 }
 
-int cover_row(const EdgeSetup& e, int y, int xa, int xb, uint8_t* mask) {
-    int64_t e0 = edge_value(e, 0, xa, y), e1 = edge_value(e, 1, xa, y),
-            e2 = edge_value(e, 2, xa, y);
-    // dE/dx per sample: exact integer steps, so stepping equals direct evaluation bit for bit.
-    const int64_t s0 = -(e.fy[1] - e.fy[0]) * subpixel_one,
-                  s1 = -(e.fy[2] - e.fy[1]) * subpixel_one,
-                  s2 = -(e.fy[0] - e.fy[2]) * subpixel_one;
-    int count = 0;
-    const int n = xb - xa + 1;
-    // Branch-free: all three values >= 0 <=> their OR has no sign bit.
-    for (int i = 0; i < n; ++i) {
-        const uint8_t in = uint8_t((uint64_t(e0 | e1 | e2) >> 63) ^ 1u);
-        mask[i] = in;
-        count += in;
-        e0 += s0;
-        e1 += s1;
-        e2 += s2;
+DepthPlane depth_plane(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c) {
+    DepthPlane p{a.depth, a.x, a.y, 0, 0};
+    const double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+    if (area != 0.0) {
+        p.gx = ((b.depth - a.depth) * (c.y - a.y) - (c.depth - a.depth) * (b.y - a.y)) / area;
+        p.gy = ((c.depth - a.depth) * (b.x - a.x) - (b.depth - a.depth) * (c.x - a.x)) / area;
     }
-    return count;
+    return p;
 }
 
 bool screen_barycentrics(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c,

@@ -8,9 +8,10 @@
 ///   window    perspective divide + viewport; window depth (standard or reversed)
 ///   setup     8 sub-pixel bit fixed point, orientation, back-face and degenerate culling,
 ///             edge functions with the top-left rule, bounding box
-///   coverage  integer edge functions stepped per sample row, branch-free
+///   coverage  integer edge functions stepped per sample row, branch-free, several samples at
+///             once with the window depth (simd_rows.cpp, Highway)
 ///   interp    screen-space barycentrics from the unsnapped window positions (relative to a
-///             vertex), perspective-correct weights from 1/w
+///             vertex), perspective-correct weights from 1/w; a row of them at once (simd_rows)
 ///   lines     Bresenham lines for the wireframe AOV
 
 #include "core/math/mat.h"
@@ -100,8 +101,28 @@ EdgeSetup setup_edges(const WindowVertex& a, const WindowVertex& b, const Window
 int64_t edge_value(const EdgeSetup& e, int k, int x, int y);
 
 /// Covered samples of row y inside [xa, xb] (clipped to the bounding box): writes a 0/1 mask
-/// per sample into mask[0 .. xb - xa]. Returns the number covered.
+/// per sample into mask[0 .. xb - xa]. Returns the number covered. Several samples at once
+/// (simd_rows.cpp, Highway), equal to edge_value(...) >= 0 for all three edges, exactly.
 int cover_row(const EdgeSetup& e, int y, int xa, int xb, uint8_t* mask);
+
+/// The window-depth plane of a triangle from its unsnapped positions:
+/// d(px, py) = d0 + gx (px - x0) + gy (py - y0), (x0, y0, d0) = vertex a; gx = gy = 0 when the
+/// unsnapped area is 0.
+struct DepthPlane {
+    double d0 = 0, x0 = 0, y0 = 0, gx = 0, gy = 0;
+};
+DepthPlane depth_plane(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c);
+
+/// The float depth of sample (x, y): float((d0 + gx ((x + 0.5) - x0)) + gy ((y + 0.5) - y0)),
+/// in that order (the definition cover_depth_row's lanes follow bit for bit).
+inline float depth_at(const DepthPlane& p, int x, int y) {
+    return float(p.d0 + p.gx * (x + 0.5 - p.x0) + p.gy * (y + 0.5 - p.y0));
+}
+
+/// cover_row, and depth[i] = depth_at(plane, xa + i, y) for every sample of [xa, xb] (covered
+/// or not), several samples at once.
+int cover_depth_row(const EdgeSetup& e, const DepthPlane& plane, int y, int xa, int xb,
+                    uint8_t* mask, float* depth);
 
 /// Calls f(x, y) for every covered sample in the bounding box clipped to [cx0, cx1] x [cy0, cy1].
 template <class F>
@@ -135,6 +156,13 @@ bool screen_barycentrics(const WindowVertex& a, const WindowVertex& b, const Win
 /// (b_j / w_j) (Heckbert 1989). The interpolated attribute is sum_i w_i a_i. Returns false if
 /// the denominator is not positive and finite (a point beyond the plane's horizon).
 bool perspective_weights(const double bary[3], const double inv_w[3], double out[3]);
+
+/// For the samples xa .. xb of row y (centres x + 0.5, y + 0.5) of triangle a, b, c: w0[i],
+/// w1[i], w2[i] = screen_barycentrics then perspective_weights, bit for bit, or 1/3 each where
+/// either fails (zero area, a point beyond the horizon: the centroid stands in). Several samples
+/// at once (simd_rows.cpp).
+void interpolation_weights_row(const WindowVertex& a, const WindowVertex& b, const WindowVertex& c,
+                               int y, int xa, int xb, double* w0, double* w1, double* w2);
 
 /// Window depth interpolated in screen space (depth is affine in window x, y).
 inline double interpolate_depth(const double bary[3], const double depth[3]) {

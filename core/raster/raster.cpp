@@ -2,6 +2,10 @@
 /// space, triangles are clipped, culled and set up in fixed point in parallel chunks, binned to
 /// screen tiles, and each tile resolves visibility (z-buffer or painter) into a visibility
 /// buffer that is then shaded once per visible sample (deferred), and box-resolved to pixels.
+/// Tiles run in parallel on the one TBB pool (core/base/parallel.h), each tile's triangles in
+/// submission order, so the image is the same for any thread count; coverage, depth and the
+/// interpolation weights are computed a row segment at a time, several samples at once
+/// (simd_rows.cpp, bit-identical to the per-sample definitions of pipeline.h).
 /// Deferred shading gives the same image as GL's forward shading with an opaque depth test
 /// (the surviving fragment is the same), and shades each visible sample exactly once.
 /// The exact definitions shared with the OpenGL twin are at the top of shading.h.
@@ -54,6 +58,7 @@ namespace {
 using namespace cl::raster;
 
 constexpr int tile_pixels = 32;           // tile side in pixels (binning and parallel unit)
+constexpr int run_span = 64;              // samples of one triangle's run shaded together (stack)
 constexpr int64_t chunk_triangles = 8192; // triangles per parallel chunk of the setup stage
 constexpr int max_samples_knob = 256;     // 16 x 16 per pixel: beyond any useful supersampling
 constexpr uint32_t no_triangle = std::numeric_limits<uint32_t>::max();
@@ -300,17 +305,12 @@ Rgb flat_radiance(const Frame& f, const Material& mat, const Vec3 q[3], const Ve
     return L;
 }
 
-/// Shades the visible sample (x, y) of triangle t; vis[s] receives each slot's visibility.
-Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, Counts& c, double* vis) {
+/// Shades the visible sample (x, y) of triangle t, w its perspective-correct weights
+/// (interpolation_weights_row); vis[s] receives each slot's visibility.
+Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, const double w[3], Counts& c,
+                 double* vis) {
     const Scene& scene = *f.scene;
     const Material& mat = scene.materials[size_t(f.material[t.object])];
-    const WindowVertex &a = f.wins[t.v[0]], &b = f.wins[t.v[1]], &cc = f.wins[t.v[2]];
-    const double px = x + 0.5, py = y + 0.5;
-    double bary[3], w[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3};
-    const double inv_w[3] = {a.inv_w, b.inv_w, cc.inv_w};
-    // Snapped area != 0 but unsnapped 0 is not possible for a covered sample in practice; if it
-    // happens the centroid weights stand in (finite, documented here).
-    if (screen_barycentrics(a, b, cc, px, py, bary)) perspective_weights(bary, inv_w, w);
     auto attr = [&](int k) {
         return w[0] * f.at(t.v[0], k) + w[1] * f.at(t.v[1], k) + w[2] * f.at(t.v[2], k);
     };
@@ -964,58 +964,93 @@ struct TileRect {
     int tx = 0, ty = 0, sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
 };
 
-/// "rasterization" of one tile: every binned triangle's covered samples through the depth
-/// test (or painter's order) into zbuf and ids.
+/// One triangle's covered samples of the tile through the depth test (or painter's order) into
+/// zbuf and ids, a row segment at a time (coverage and depth several samples at once,
+/// simd_rows.cpp). Returns the number of covered samples.
+int64_t draw_triangle(const Frame& f, uint32_t ti, const TileRect& r, int tile_sx,
+                      TileBuffers& buf) {
+    const SetupTri& t = f.tris[ti];
+    const WindowVertex &va = f.wins[t.v[0]], &vb = f.wins[t.v[1]], &vc = f.wins[t.v[2]];
+    const DepthPlane plane = depth_plane(va, vb, vc);
+    const EdgeSetup e = setup_edges(va, vb, vc, f.sw, f.sh);
+    const int xa = std::max(e.x0, r.sx0), xb = std::min(e.x1, r.sx1);
+    const int ya = std::max(e.y0, r.sy0), yb = std::min(e.y1, r.sy1);
+    constexpr int span = 64; // samples per row segment (stack buffers, no allocation)
+    uint8_t mask[span];
+    float depth[span];
+    int64_t n = 0;
+    for (int y = ya; y <= yb; ++y)
+        for (int s0 = xa; s0 <= xb; s0 += span) {
+            const int s1 = std::min(xb, s0 + span - 1);
+            const int covered = cover_depth_row(e, plane, y, s0, s1, mask, depth);
+            if (covered == 0) continue;
+            n += covered;
+            const size_t k0 = size_t(y - r.sy0) * size_t(tile_sx) + size_t(s0 - r.sx0);
+            float* z = &buf.zbuf[k0];
+            uint32_t* id = &buf.ids[k0];
+            for (int i = 0; i <= s1 - s0; ++i)
+                if (mask[i] && (f.painter || depth_passes(depth[i], z[i], f.depth))) {
+                    z[i] = depth[i];
+                    id[i] = ti;
+                }
+        }
+    return n;
+}
+
+/// "rasterization" of one tile: every binned triangle, in draw order, into zbuf and ids.
 void rasterize_tile(const Frame& f, const std::vector<uint32_t>& bin, const TileRect& r,
                     int tile_sx, TileBuffers& buf, Counts& c) {
     std::fill(buf.zbuf.begin(), buf.zbuf.end(), depth_clear(f.depth));
     std::fill(buf.ids.begin(), buf.ids.end(), no_triangle);
-    for (uint32_t ti : bin) {
-        const SetupTri& t = f.tris[ti];
-        const WindowVertex &va = f.wins[t.v[0]], &vb = f.wins[t.v[1]], &vc = f.wins[t.v[2]];
-        // Depth plane d = d_a + gx (x - x_a) + gy (y - y_a), from the unsnapped positions.
-        const double area = (vb.x - va.x) * (vc.y - va.y) - (vb.y - va.y) * (vc.x - va.x);
-        double gx = 0, gy = 0;
-        if (area != 0.0) {
-            gx = ((vb.depth - va.depth) * (vc.y - va.y) - (vc.depth - va.depth) * (vb.y - va.y)) /
-                 area;
-            gy = ((vc.depth - va.depth) * (vb.x - va.x) - (vb.depth - va.depth) * (vc.x - va.x)) /
-                 area;
-        }
-        const EdgeSetup edges = setup_edges(va, vb, vc, f.sw, f.sh);
-        c.n[c_frag_raster] +=
-            for_each_covered(edges, r.sx0, r.sy0, r.sx1, r.sy1, [&](int x, int y) {
-                const size_t k = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x - r.sx0);
-                const float d = float(va.depth + gx * (x + 0.5 - va.x) + gy * (y + 0.5 - va.y));
-                if (f.painter || depth_passes(d, buf.zbuf[k], f.depth)) {
-                    buf.zbuf[k] = d;
-                    buf.ids[k] = ti;
-                }
-            });
+    for (uint32_t ti : bin)
+        c.n[c_frag_raster] += draw_triangle(f, ti, r, tile_sx, buf);
+}
+
+/// Shades the samples [x0, x1] of row y, all visible samples of triangle id (or background).
+void shade_run(const Frame& f, const Scene& scene, const TileRect& r, int tile_sx, int y, int x0,
+               int x1, uint32_t id, TileBuffers& buf, Counts& c) {
+    const size_t n_slots = f.slots.size();
+    const size_t k0 = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x0 - r.sx0);
+    if (id == no_triangle) {
+        std::fill(buf.colour.begin() + long(k0), buf.colour.begin() + long(k0) + (x1 - x0 + 1),
+                  scene.world.background);
+        // as the ray tracer's AOV
+        std::fill(buf.light_vis.begin() + long(k0 * n_slots),
+                  buf.light_vis.begin() + long((k0 + size_t(x1 - x0 + 1)) * n_slots), 0.0);
+        return;
+    }
+    const SetupTri& t = f.tris[id];
+    double w[3][run_span];
+    interpolation_weights_row(f.wins[t.v[0]], f.wins[t.v[1]], f.wins[t.v[2]], y, x0, x1, w[0], w[1],
+                              w[2]);
+    for (int x = x0; x <= x1; ++x) {
+        const size_t k = k0 + size_t(x - x0);
+        const double wx[3] = {w[0][x - x0], w[1][x - x0], w[2][x - x0]};
+        const Rgb L = shade_sample(f, t, x, y, wx, c, buf.light_vis.data() + k * n_slots);
+        ++c.n[c_frag_shaded];
+        if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
+            ++c.n[c_nan];
+        else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
+            ++c.n[c_inf];
+        buf.colour[k] = L; // never clamped: a NaN sample makes a NaN pixel
     }
 }
 
-/// Deferred shading of the tile's visible samples (background where nothing is drawn).
+/// Deferred shading of the tile's visible samples (background where nothing is drawn), a run of
+/// one triangle's samples at a time so that its weights are interpolated several at once.
 void shade_tile(const Frame& f, const Scene& scene, const TileRect& r, int tile_sx,
                 TileBuffers& buf, Counts& c) {
-    const size_t n_slots = f.slots.size();
-    for (int y = r.sy0; y <= r.sy1; ++y)
-        for (int x = r.sx0; x <= r.sx1; ++x) {
-            const size_t k = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x - r.sx0);
-            double* vis = buf.light_vis.data() + k * n_slots;
-            if (buf.ids[k] == no_triangle) {
-                buf.colour[k] = scene.world.background;
-                std::fill(vis, vis + n_slots, 0.0); // as the ray tracer's AOV
-                continue;
-            }
-            const Rgb L = shade_sample(f, f.tris[buf.ids[k]], x, y, c, vis);
-            ++c.n[c_frag_shaded];
-            if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
-                ++c.n[c_nan];
-            else if (std::isinf(L.x) || std::isinf(L.y) || std::isinf(L.z))
-                ++c.n[c_inf];
-            buf.colour[k] = L; // never clamped: a NaN sample makes a NaN pixel
+    for (int y = r.sy0; y <= r.sy1; ++y) {
+        const uint32_t* ids = &buf.ids[size_t(y - r.sy0) * size_t(tile_sx)];
+        for (int x = r.sx0; x <= r.sx1;) {
+            const uint32_t id = ids[x - r.sx0];
+            int end = x;
+            while (end < r.sx1 && end - x + 1 < run_span && ids[end + 1 - r.sx0] == id)
+                ++end;
+            shade_run(f, scene, r, tile_sx, y, x, end, id, buf, c);
+            x = end + 1;
         }
+    }
 }
 
 /// "anti-aliasing": the box resolve of the tile's nx x ny samples per pixel into the outputs.

@@ -1,12 +1,16 @@
 // Perspective-correct interpolation (RZ-3), window depth and z-buffer resolution standard vs
-// reversed (RZ-4), and the viewport mapping of the window stage.
+// reversed (RZ-4), the viewport mapping of the window stage, and the vectorised weights of a row
+// (simd_rows.cpp) against the per-sample definitions, bit for bit.
 
 #include "core/math/transform.h"
 #include "core/raster/pipeline.h"
 
+#include "core/base/rng.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 namespace cl::raster {
 namespace {
@@ -19,6 +23,42 @@ constexpr double interp_rounding = 1e-12;
 WindowVertex project(const Vec3& view, double near, double far, DepthMode m = DepthMode::standard) {
     const Vec4 c = perspective(90.0, 1.0, near, far) * Vec4(view, 1.0);
     return to_window(c, viewport(2, 2), m);
+}
+
+TEST(Interpolation, RowWeightsEqualThePerSampleDefinitionsBitForBit) {
+    // Random triangles (some far from the origin, some with a vertex behind the horizon:
+    // inv_w < 0 makes the weights' sum fail for part of the row, some of zero area) and rows of
+    // every length 1 .. 64: interpolation_weights_row against screen_barycentrics then
+    // perspective_weights per sample, 1/3 each where they fail. ~0.3M samples, milliseconds.
+    int64_t checked = 0, fallbacks = 0;
+    for (uint32_t k = 0; k < 160; ++k) {
+        Rng r = Rng::for_sample(k, 0, 0, 13);
+        const double off = k % 4 == 0 ? 5000.0 : 0.0;
+        WindowVertex v[3];
+        for (WindowVertex& w : v) {
+            w.x = off + r.next_double() * 50.0;
+            w.y = off + r.next_double() * 50.0;
+            w.inv_w = k % 3 == 0 ? r.next_double() * 2.0 - 0.5 : 0.1 + r.next_double();
+        }
+        if (k % 10 == 0) v[2] = v[1]; // zero area: every sample falls back
+        const double inv_w[3] = {v[0].inv_w, v[1].inv_w, v[2].inv_w};
+        double w0[64], w1[64], w2[64];
+        for (int n = 1; n <= 64; ++n) {
+            const int y = int(off) + int(r.next_u32() % 50), xa = int(off) + int(r.next_u32() % 40);
+            interpolation_weights_row(v[0], v[1], v[2], y, xa, xa + n - 1, w0, w1, w2);
+            for (int i = 0; i < n; ++i) {
+                double bary[3], want[3] = {1.0 / 3, 1.0 / 3, 1.0 / 3};
+                if (!screen_barycentrics(v[0], v[1], v[2], xa + i + 0.5, y + 0.5, bary) ||
+                    !perspective_weights(bary, inv_w, want))
+                    ++fallbacks;
+                const double got[3] = {w0[i], w1[i], w2[i]};
+                ASSERT_EQ(std::memcmp(got, want, sizeof got), 0) << k << " " << n << " " << i;
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 100000);
+    EXPECT_GT(fallbacks, 1000); // the fallback lanes were exercised
 }
 
 TEST(Interpolation, RZ3PerspectiveCorrectAlongADeepSpan) {

@@ -1,5 +1,6 @@
 // Triangle setup and coverage (pipeline.h): 8-bit fixed point, the top-left rule (RZ-5),
-// slivers at large coordinates (RZ-6), degenerate triangles (RZ-7), Bresenham lines.
+// slivers at large coordinates (RZ-6), degenerate triangles (RZ-7), Bresenham lines; the
+// vectorised rows (simd_rows.cpp) against the per-sample definitions, bit for bit.
 
 #include "core/base/rng.h"
 #include "core/raster/pipeline.h"
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 namespace cl::raster {
@@ -204,6 +206,49 @@ TEST(Setup, RZ7DegenerateTrianglesProduceNoFragments) {
     for (int v : n)
         total += v;
     EXPECT_EQ(total, 0);
+}
+
+TEST(Setup, VectorRowsEqualThePerSampleDefinitionsBitForBit) {
+    // Random triangles (large, slivers, far from the origin) and depths: every row segment of
+    // every length 1 .. 64 from every start in the box, against edge_value and depth_at one
+    // sample at a time. Covers the scalar short rows, full vectors and every tail length of
+    // any vector width. 120 triangles x <= 8 rows x 64 lengths: ~2M samples, ~0.1 s.
+    int64_t checked = 0;
+    for (uint32_t k = 0; k < 120; ++k) {
+        Rng r = Rng::for_sample(k, 0, 0, 11);
+        const double scale = k % 3 == 0 ? 4.0 : 60.0, off = k % 5 == 0 ? 3000.0 : 0.0;
+        WindowVertex v[3];
+        for (WindowVertex& w : v) {
+            w = wv(off + r.next_double() * scale, off + r.next_double() * scale);
+            w.depth = r.next_double();
+        }
+        if (fixed_area2(v[0], v[1], v[2]) == 0) continue;
+        if (fixed_area2(v[0], v[1], v[2]) < 0) std::swap(v[1], v[2]);
+        const EdgeSetup e = setup_edges(v[0], v[1], v[2], 4096, 4096);
+        const DepthPlane p = depth_plane(v[0], v[1], v[2]);
+        uint8_t mask[64], mask2[64];
+        float depth[64];
+        for (int y = e.y0; y <= std::min(e.y1, e.y0 + 7); ++y)
+            for (int n = 1; n <= 64; ++n) {
+                const int xa = e.x0 + int(r.next_u32() % 8);
+                const int covered = cover_depth_row(e, p, y, xa, xa + n - 1, mask, depth);
+                ASSERT_EQ(cover_row(e, y, xa, xa + n - 1, mask2), covered);
+                int want = 0;
+                for (int i = 0; i < n; ++i) {
+                    const int x = xa + i;
+                    const bool in = edge_value(e, 0, x, y) >= 0 && edge_value(e, 1, x, y) >= 0 &&
+                                    edge_value(e, 2, x, y) >= 0;
+                    want += in;
+                    ASSERT_EQ(mask[i], in ? 1 : 0) << k << " " << x << " " << y;
+                    ASSERT_EQ(mask2[i], mask[i]);
+                    const float d = depth_at(p, x, y);
+                    ASSERT_EQ(std::memcmp(&depth[i], &d, sizeof d), 0) << k << " " << x << " " << y;
+                    ++checked;
+                }
+                ASSERT_EQ(covered, want);
+            }
+    }
+    EXPECT_GT(checked, 100000);
 }
 
 TEST(Setup, BoundingBoxIsClippedToTheRaster) {
