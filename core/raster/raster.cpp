@@ -305,29 +305,45 @@ Rgb flat_radiance(const Frame& f, const Material& mat, const Vec3 q[3], const Ve
     return L;
 }
 
-/// Shades the visible sample (x, y) of triangle t, w its perspective-correct weights
-/// (interpolation_weights_row); vis[s] receives each slot's visibility.
-Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, const double w[3], Counts& c,
-                 double* vis) {
+/// What shading needs of a drawn triangle's source triangle, the same for all its samples (made
+/// once per run of samples): its material and texture, and its world corners and geometric
+/// normal (flat shading, the shadow lookups' receiver normal, Gouraud's per-light weights).
+struct SourceTri {
+    const Material* mat = nullptr;
+    const Texture* texture = nullptr;
+    const TriangleMesh* mesh = nullptr;
+    Vec3 q[3];
+    Vec3 ng; ///< facing the viewer's side (gl_FrontFacing)
+};
+
+SourceTri source_triangle(const Frame& f, const SetupTri& t) {
+    SourceTri s;
+    s.mat = &f.scene->materials[size_t(f.material[t.object])];
+    s.texture = f.texture[size_t(f.material[t.object])];
+    s.mesh = &f.meshes[t.object];
+    for (int k = 0; k < 3; ++k)
+        s.q[k] = Vec3(s.mesh->positions[s.mesh->indices[3 * t.source + size_t(k)]]);
+    s.ng = normalize(cross(s.q[1] - s.q[0], s.q[2] - s.q[0]));
+    if (!t.front) s.ng = -s.ng;
+    return s;
+}
+
+/// Shades the visible sample (x, y) of triangle t (source src), w its perspective-correct
+/// weights (interpolation_weights_row); vis[s] receives each slot's visibility.
+Rgb shade_sample(const Frame& f, const SetupTri& t, const SourceTri& src, int x, int y,
+                 const double w[3], Counts& c, double* vis) {
     const Scene& scene = *f.scene;
-    const Material& mat = scene.materials[size_t(f.material[t.object])];
+    const Material& mat = *src.mat;
     auto attr = [&](int k) {
         return w[0] * f.at(t.v[0], k) + w[1] * f.at(t.v[1], k) + w[2] * f.at(t.v[2], k);
     };
     const Vec3 p(attr(a_pos), attr(a_pos + 1), attr(a_pos + 2));
 
     Rgb tex(1.0);
-    const Texture* texture = f.texture[size_t(f.material[t.object])];
+    const Texture* texture = src.texture;
     if (texture) tex = texel_at(f, t, mat, *texture, Vec2(attr(a_uv), attr(a_uv + 1)), x, y, c);
-
-    // The source triangle (flat shading, the shadow lookups' receiver normal, Gouraud's
-    // per-light weights).
-    const TriangleMesh& mesh = f.meshes[t.object];
-    Vec3 q[3];
-    for (int k = 0; k < 3; ++k)
-        q[k] = Vec3(mesh.positions[mesh.indices[3 * t.source + size_t(k)]]);
-    Vec3 ng = normalize(cross(q[1] - q[0], q[2] - q[0]));
-    if (!t.front) ng = -ng;
+    const Vec3* q = src.q;
+    const Vec3& ng = src.ng;
     for (size_t s = 0; s < f.slots.size(); ++s)
         vis[s] = slot_visibility(f, f.slots[s], t, x, y, p, ng);
     const std::vector<uint8_t>& skip = f.shadow_light;
@@ -336,7 +352,9 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, const double w
     if (f.shading == ShadingMode::phong) {
         Vec3 n(attr(a_nrm), attr(a_nrm + 1), attr(a_nrm + 2));
         n = normalize(t.front ? n : -n);
-        const MaterialModel m = texture ? with_albedo_scaled(mat.model, tex) : mat.model;
+        MaterialModel scaled; // only a textured material is copied (its albedo scaled)
+        if (texture) scaled = with_albedo_scaled(mat.model, tex);
+        const MaterialModel& m = texture ? scaled : mat.model;
         const Vec3 wo = view_direction(f, p);
         L = local_radiance_without(m, scene, p, n, wo, skip);
         for (size_t s = 0; s < f.slots.size(); ++s)
@@ -345,7 +363,7 @@ Rgb shade_sample(const Frame& f, const SetupTri& t, int x, int y, const double w
     } else if (f.shading == ShadingMode::gouraud) {
         const int o = a_gouraud + (t.front ? 0 : 6);
         Rgb D(attr(o), attr(o + 1), attr(o + 2)), S(attr(o + 3), attr(o + 4), attr(o + 5));
-        if (!f.slots.empty()) add_gouraud_slots(f, t, mesh, q, p, vis, D, S);
+        if (!f.slots.empty()) add_gouraud_slots(f, t, *src.mesh, q, p, vis, D, S);
         L = tex * D + S;
     } else {
         L = flat_radiance(f, mat, q, ng, texture, tex, vis);
@@ -1020,13 +1038,14 @@ void shade_run(const Frame& f, const Scene& scene, const TileRect& r, int tile_s
         return;
     }
     const SetupTri& t = f.tris[id];
+    const SourceTri src = source_triangle(f, t);
     double w[3][run_span];
     interpolation_weights_row(f.wins[t.v[0]], f.wins[t.v[1]], f.wins[t.v[2]], y, x0, x1, w[0], w[1],
                               w[2]);
     for (int x = x0; x <= x1; ++x) {
         const size_t k = k0 + size_t(x - x0);
         const double wx[3] = {w[0][x - x0], w[1][x - x0], w[2][x - x0]};
-        const Rgb L = shade_sample(f, t, x, y, wx, c, buf.light_vis.data() + k * n_slots);
+        const Rgb L = shade_sample(f, t, src, x, y, wx, c, buf.light_vis.data() + k * n_slots);
         ++c.n[c_frag_shaded];
         if (std::isnan(L.x) || std::isnan(L.y) || std::isnan(L.z))
             ++c.n[c_nan];

@@ -1,14 +1,17 @@
 // The scenes of scenes/raster load, are supported by raster, and show what each is for
-// (derivations in the scene files' headers).
+// (derivations in the scene files' headers); a scene file renders the same bits on any number
+// of threads.
 
 #include "tests/raster/raster_test_scene.h"
 
+#include "core/base/parallel.h"
 #include "core/raytrace/whitted.h"
 #include "core/scene/loader.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <numbers>
 #include <vector>
@@ -36,6 +39,28 @@ TEST(RasterScenes, AllLoadAndAreSupported) {
         EXPECT_TRUE(why.empty()) << e.path() << ": " << (why.empty() ? "" : why[0]);
     }
     EXPECT_EQ(n, 7);
+}
+
+TEST(RasterScenes, SphereHighlightIsBitIdenticalOnOneTwoAndThreeThreads) {
+    // 128 x 128 x 4 samples: 16 tiles shared out among the threads, ~20 ms a render. Tiles
+    // draw their triangles in submission order and nothing is summed across tiles, so the image,
+    // every AOV and the counters are the same bits whatever thread runs which tile.
+    const Scene s = load("sphere-highlight.toml");
+    auto same = [](const Image& a, const Image& b) {
+        return a.same_shape(b) &&
+               std::memcmp(a.data().data(), b.data().data(), a.data().size() * sizeof(float)) == 0;
+    };
+    set_thread_count(1);
+    const RenderResult one = render(s);
+    for (int threads : {2, 3}) {
+        set_thread_count(threads);
+        const RenderResult r = render(s);
+        EXPECT_TRUE(same(one.image, r.image)) << threads;
+        for (const auto& [name, aov] : one.aovs)
+            EXPECT_TRUE(same(aov, r.aovs.at(name))) << name << " " << threads;
+        EXPECT_EQ(one.counters, r.counters);
+    }
+    set_thread_count(0);
 }
 
 TEST(RasterScenes, MillionTriangleSphereHasAMillionTriangles) {
