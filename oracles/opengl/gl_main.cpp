@@ -11,7 +11,7 @@
 /// range [-1,1] -> [0,1], GL_LESS, clear 1. reversed: glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE),
 /// projection R P with z' = (w - z)/2 (near -> 1, far -> 0), GL_GREATER, clear 0 | | filter |
 /// scene, nearest, bilinear, trilinear | GL_NEAREST, GL_LINEAR (level 0), GL_LINEAR_MIPMAP_LINEAR +
-/// GL_LINEAR mag; the mip chain is core/image/texture.h's, uploaded level by level | | grid_x,
+/// GL_LINEAR mag; level 0 uploaded, the mip chain GL's own (glGenerateMipmap) | | grid_x,
 /// grid_y  | nx, ny (1, 1)                       | supersampling: the frame is drawn at nx W x ny H
 /// with the same projection and nx x ny blocks are box-averaged (in double): sample (a, b) of pixel
 /// (i, j) sits at (i + (a + 1/2)/nx, j + (b + 1/2)/ny), an ordered grid (core/raster/shading.h).
@@ -19,15 +19,16 @@
 /// image store in the fragment shader turns off early depth testing, so it costs speed | | frames
 /// | N (1)                               | draws of the same frame, each timed (the first includes
 /// llvmpipe's shader JIT) | | shadow_knobs | raster's shadows, map_size, bias, pcf, soft,
-/// volume_mode as text | parsed with raster's declarations, raster_knobs() (ShadowPlan below) | |
+/// volume_mode as text | every one resolved by the parent; read by read_shadow_knobs below | |
 /// shadow_lookup | twin, hardware (twin) | texelFetch + shadow_visibility in double, or GL's
 /// compare sampler with GL_LINEAR |
 ///
-/// Geometry: core/scene/tessellate.h tessellate(object) in world space (model matrix = I);
-/// view = core/math/transform.h look_at, projection = perspective / orthographic of the scene
-/// camera, both converted to float once and multiplied in the vertex shader as P (V p).
-/// Culling: back faces (CCW front) are culled for the objects core/raster culls_back_faces
-/// picks (closed shapes, sphere and box, wholly beyond the near plane: shading.h "Culling");
+/// Geometry: the parent's tessellation of every object in world space (model matrix = I; the
+/// one input shared with the raster method); view = gl_geometry.h look_at, projection =
+/// perspective / orthographic of the scene camera (GL's definitions, computed here), both
+/// converted to float once and multiplied in the vertex shader as P (V p).
+/// Culling: back faces (CCW front) are culled for closed shapes (sphere, box) wholly beyond the
+/// near plane (shading.h "Culling", decided here: gl_geometry.h culls_back_faces);
 /// every other object is drawn two-sided. Pixel (i, j), j = 0 the top row: GL's window row 0 is the
 /// bottom, so rows are flipped when read back; fragment centres are at (i + 1/2, j + 1/2) in both.
 /// Outputs (per pixel, averaged over the nx x ny samples): color = radiance (background where
@@ -42,17 +43,8 @@
 #include "core/base/overloaded.h"
 #include "core/base/timing.h"
 #include "core/image/image_io.h"
-#include "core/image/texture.h"
-#include "core/math/transform.h"
-#include "core/raster/raster.h"
-#include "core/raster/shading.h"
-#include "core/scene/loader.h"
-#include "core/scene/tessellate.h"
-#include "core/shading/optics.h"
-#include "core/shadows/planar.h"
-#include "core/shadows/shadow_volume.h"
-#include "core/shadows/shadows.h"
 #include "oracles/common/scene_json.h"
+#include "oracles/opengl/gl_geometry.h"
 #include "oracles/opengl/gl_protocol.h"
 #include "oracles/opengl/gl_shaders.h"
 
@@ -152,7 +144,8 @@ namespace fs = std::filesystem;
     X(ClearBufferiv)                                                                               \
     X(DeleteBuffers)                                                                               \
     X(DeleteVertexArrays)                                                                          \
-    X(DeleteFramebuffers)
+    X(DeleteFramebuffers)                                                                          \
+    X(GenerateMipmap)
 
 struct GlApi {
 #define CL_GL_MEMBER(name) decltype(&::gl##name) name = nullptr;
@@ -379,7 +372,9 @@ void set_material(const Uniforms& u, const Material& m) {
                 u.v3("u_albedo", c.albedo);
                 u.v3("u_specular", c.specular);
                 u.f("u_alpha", c.roughness * c.roughness);
-                u.f("u_f0", schlick_f0(c.ior));
+                // Schlick's F0 = ((n - 1) / (n + 1))^2 at normal incidence from air.
+                const double r = (c.ior - 1.0) / (c.ior + 1.0);
+                u.f("u_f0", r * r);
             },
             [&](const OrenNayar& o) {
                 // Oren-Nayar 1994 eq. 30, the constants of core/shading/brdf.cpp.
@@ -437,57 +432,89 @@ void set_lights(const Uniforms& u, const Scene& scene, const std::vector<int>& s
 
 // ---- shadows (core/raster/shadow_pass.h FIXED DEFINITIONS) -----------------------------------
 
+enum class Technique { none, map, volume, planar };
+enum class BiasModel { constant, slope, normal, receiver };
+
 /// One shadow-casting light: its technique after the raster method's fallbacks, and for maps
-/// the light view, bias and filter of core/shadows.
+/// the light frustum, bias constant and filter width, computed here (gl_geometry.h).
 struct ShadowSlot {
     int light = -1;
-    shadows::Technique technique = shadows::Technique::map;
+    Technique technique = Technique::map;
     std::string fallback;
-    Vec4 light_h;
-    std::optional<shadows::LightView> view;
-    shadows::BiasSettings bias;
-    shadows::FilterSettings filter;
+    Vec4 light_h; ///< the light as a homogeneous point (gl_geometry.h homogeneous_light)
+    std::optional<glo::MapFrustum> view;
+    double bias_constant = 0; ///< 2^-20 of the frustum's far depth (every bias model)
 };
 
+/// The shadow knobs (already resolved by the parent, gl_protocol.h Settings::shadow_knobs).
 struct ShadowPlan {
-    shadows::ShadowSettings settings;
+    Technique technique = Technique::none;
+    int map_size = 2048;
+    BiasModel bias = BiasModel::slope;
+    int pcf = 1; ///< box width in texels; 1 = the nearest texel
     bool zpass = false;
     std::vector<ShadowSlot> slots;
     std::vector<int> slot_of_light; ///< per scene light, -1 without a slot
 };
 
-/// Parses the raster knobs and decides each shadow-casting light's technique as raster does.
-ShadowPlan plan_shadows(const Scene& scene, const gl::Settings& st) {
-    Options options;
-    for (const auto& [k, v] : st.shadow_knobs)
-        options.values[k] = SettingValue{v, SourceLoc{}};
-    // Raster's own declarations: the same names, ranges and defaults as the method.
-    const Expected<KnobValues> k = parse_knobs("raster", raster_knobs(), options);
-    if (!k) fail(gl::exit_bad_input, k.error().format());
+/// The resolved knob `name`, or a bad-input failure naming what is missing.
+const std::string& shadow_knob(const gl::Settings& st, const std::string& name) {
+    const auto k = st.shadow_knobs.find(name);
+    if (k == st.shadow_knobs.end())
+        fail(gl::exit_bad_input, "bad settings: no shadow knob " + name);
+    return k->second;
+}
+
+/// A positive integer knob; map_size and pcf are bounded by raster's declarations (8192, 64).
+int positive_knob(const gl::Settings& st, const std::string& name, int max) {
+    const std::string& text = shadow_knob(st, name);
+    char* end = nullptr;
+    const long v = std::strtol(text.c_str(), &end, 10);
+    if (end == text.c_str() || *end != '\0' || v < 1 || v > max)
+        fail(gl::exit_bad_input, fmt::format("bad settings: {} = '{}'", name, text));
+    return int(v);
+}
+
+ShadowPlan read_shadow_knobs(const gl::Settings& st) {
     ShadowPlan plan;
-    plan.settings = shadows::shadow_settings_from(*k);
-    plan.zpass = k->choice("volume_mode") == "zpass";
+    const std::string& tech = shadow_knob(st, "shadows");
+    const std::string& bias = shadow_knob(st, "bias");
+    plan.technique = tech == "map"      ? Technique::map
+                     : tech == "volume" ? Technique::volume
+                     : tech == "planar" ? Technique::planar
+                                        : Technique::none;
+    plan.bias = bias == "constant"   ? BiasModel::constant
+                : bias == "normal"   ? BiasModel::normal
+                : bias == "receiver" ? BiasModel::receiver
+                                     : BiasModel::slope;
+    if ((plan.technique == Technique::none && tech != "none") ||
+        (plan.bias == BiasModel::slope && bias != "slope"))
+        fail(gl::exit_bad_input, "bad settings: shadows = '" + tech + "', bias = '" + bias + "'");
+    plan.map_size = positive_knob(st, "map_size", 8192); // raster's limits (core/shadows)
+    plan.pcf = positive_knob(st, "pcf", 64);
+    plan.zpass = shadow_knob(st, "volume_mode") == "zpass";
+    return plan;
+}
+
+/// Decides each shadow-casting light's technique as raster does (shadow_pass.h): volume with
+/// an orthographic camera falls back to map; spot lights are point lights at their position.
+ShadowPlan plan_shadows(const Scene& scene, const gl::Settings& st) {
+    ShadowPlan plan = read_shadow_knobs(st);
     plan.slot_of_light.assign(scene.lights.size(), -1);
-    if (plan.settings.technique == shadows::Technique::none) return plan;
+    if (plan.technique == Technique::none) return plan;
     for (size_t i = 0; i < scene.lights.size(); ++i) {
         const Light& light = scene.lights[i];
         if (!light.shadows) continue;
+        if (std::holds_alternative<AreaLight>(light.shape))
+            fail(gl::exit_bad_input, "area light: not drawable");
         ShadowSlot slot;
         slot.light = int(i);
-        slot.technique = plan.settings.technique;
-        if (slot.technique == shadows::Technique::volume &&
-            scene.camera.type == CameraType::orthographic) {
-            slot.technique = shadows::Technique::map;
+        slot.technique = plan.technique;
+        if (slot.technique == Technique::volume && scene.camera.type == CameraType::orthographic) {
+            slot.technique = Technique::map;
             slot.fallback = "volume: an orthographic camera has no infinite far plane";
         }
-        if (const auto* d = std::get_if<DirectionalLight>(&light.shape))
-            slot.light_h = shadows::directional_light_h(d->direction);
-        else if (const auto* p = std::get_if<PointLight>(&light.shape))
-            slot.light_h = shadows::point_light_h(p->position);
-        else if (const auto* sp = std::get_if<SpotLight>(&light.shape))
-            slot.light_h = shadows::point_light_h(sp->position); // a point light at its position
-        else
-            fail(gl::exit_bad_input, "area light: not drawable");
+        slot.light_h = glo::homogeneous_light(light);
         plan.slot_of_light[i] = int(plan.slots.size());
         plan.slots.push_back(std::move(slot));
     }
@@ -500,18 +527,10 @@ ShadowPlan plan_shadows(const Scene& scene, const gl::Settings& st) {
 struct DrawItem {
     GLuint vao = 0;
     GLsizei index_count = 0;
-    bool cull = false; ///< back faces culled (core/raster culls_back_faces)
+    bool cull = false; ///< back faces culled (gl_geometry.h culls_back_faces)
     int material = -1;
     GLuint texture = 0;
 };
-
-/// R: z' = (w - z) / 2, the reversed-depth row for GL_ZERO_TO_ONE (core/raster/shading.h).
-Mat4 reversal() {
-    Mat4 r = Mat4::identity();
-    r(2, 2) = -0.5;
-    r(2, 3) = 0.5;
-    return r;
-}
 
 /// GL objects and counters of the shadow passes.
 struct ShadowTargets {
@@ -570,23 +589,19 @@ void check_framebuffer(const char* what) {
         fail(gl::exit_gl_failure, fmt::format("the {} framebuffer is incomplete", what));
 }
 
-/// Every map slot's light view (over the bounds of all meshes), bias and filter; whether any
-/// slot is a map and whether any needs a cube.
+/// Every map slot's light frustum (fitted to the bounds of all meshes) and bias constant;
+/// whether any slot is a map and whether any needs a cube.
 void set_up_map_slots(const Scene& scene, ShadowPlan& plan, const std::vector<TriangleMesh>& meshes,
                       bool& any_map, bool& any_cube) {
-    const shadows::Bounds3 bounds = shadows::bounds_of(meshes);
+    const glo::Box3 bounds = glo::bounds_of(meshes);
     for (ShadowSlot& slot : plan.slots) {
-        if (slot.technique != shadows::Technique::map) continue;
-        Expected<shadows::LightView> v =
-            shadows::light_view_for(scene.lights[size_t(slot.light)], bounds);
-        if (!v) fail(gl::exit_bad_input, v.error().format());
-        slot.view = std::move(*v);
-        // bias_for / filter_for read only the view's far plane and the light: a 1-texel map
-        // stands in for the real one (which lives in GL).
-        const shadows::ShadowMap probe(*slot.view, 1);
-        slot.bias = shadows::bias_for(probe, plan.settings);
-        slot.filter =
-            shadows::filter_for(scene, shadows::LightShadowMap{slot.light, probe}, plan.settings);
+        if (slot.technique != Technique::map) continue;
+        slot.view = glo::map_frustum(scene.lights[size_t(slot.light)], bounds);
+        if (!slot.view)
+            fail(gl::exit_bad_input, fmt::format("shadow map of light '{}': the scene has no "
+                                                 "geometry to cover",
+                                                 light_label(scene, size_t(slot.light))));
+        slot.bias_constant = glo::constant_bias(*slot.view);
         any_map = true;
         any_cube = any_cube || slot.view->cube;
     }
@@ -618,7 +633,7 @@ GLuint map_view(GLuint maps, int layers, GLenum view_target, bool compare) {
 /// array (6 layers per slot) when a point light needs a cube, else a 2D array (1 per slot).
 void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawItem>& items,
                  const std::vector<TriangleMesh>& meshes, ShadowTargets& t) {
-    const int n = plan.settings.map_size;
+    const int n = plan.map_size;
     bool any_map = false, any_cube = false;
     set_up_map_slots(scene, plan, meshes, any_map, any_cube);
     t.base.assign(plan.slots.size(), 0);
@@ -656,7 +671,7 @@ void render_maps(const Scene& scene, ShadowPlan& plan, const std::vector<DrawIte
                                        t.base[s] + int(f));
             check_framebuffer("shadow-map");
             gl.ClearBufferfv(GL_DEPTH, 0, &clear_reversed);
-            u.m4("u_view_proj", reversal() * slot.view->faces[f].view_proj);
+            u.m4("u_view_proj", glo::reversal() * slot.view->faces[f].view_proj);
             draw_items(items, false);
             ++t.map_faces;
         }
@@ -711,8 +726,8 @@ struct StencilTarget {
 };
 
 /// shadows = volume: P_inf scene depth (STANDARD, LESS, clear 1, no culling), then per slot the
-/// closed volumes of every object (build_adjacency + build_shadow_volume, else per-triangle
-/// volumes), depth test LESS on d_v + 2^-20, no depth writes, two-sided stencil with
+/// closed volumes of every object (gl_geometry.h shadow_volume: silhouettes of a closed mesh,
+/// else per-triangle volumes), depth test LESS on d_v + 2^-20, no depth writes, two-sided stencil with
 /// INCR_WRAP / DECR_WRAP (z-fail: depth-fail ops; z-pass: depth-pass ops), then the samples
 /// with stencil != 0 become 1 in the slot's mask layer (shadow_pass.h).
 void render_volumes(const Scene& scene, const ShadowPlan& plan, const std::vector<DrawItem>& items,
@@ -720,8 +735,8 @@ void render_volumes(const Scene& scene, const ShadowPlan& plan, const std::vecto
                     ShadowTargets& t, StencilTarget& st) {
     const Camera& cam = scene.camera;
     const Mat4 view_proj_inf =
-        shadows::infinite_perspective(cam.fov, double(scene.image.width) / scene.image.height,
-                                      cam.near) *
+        glo::infinite_perspective(cam.fov, double(scene.image.width) / scene.image.height,
+                                  cam.near) *
         view;
     gl.BindFramebuffer(GL_FRAMEBUFFER, st.fbo);
     gl.Viewport(0, 0, fw, fh);
@@ -738,21 +753,15 @@ void render_volumes(const Scene& scene, const ShadowPlan& plan, const std::vecto
 
     for (size_t s = 0; s < plan.slots.size(); ++s) {
         const ShadowSlot& slot = plan.slots[s];
-        if (slot.technique != shadows::Technique::volume) continue;
+        if (slot.technique != Technique::volume) continue;
         std::vector<float> hv;
         for (const TriangleMesh& mesh : meshes) {
-            shadows::ShadowVolume vol;
-            if (auto adj = shadows::build_adjacency(mesh, SourceLoc{})) {
-                vol = shadows::build_shadow_volume(*adj, slot.light_h);
-            } else {
-                vol = shadows::build_triangle_volumes(mesh, slot.light_h);
-                ++t.open_meshes;
+            const glo::Volume vol = glo::shadow_volume(mesh, slot.light_h);
+            t.open_meshes += vol.closed ? 0 : 1;
+            for (const Vec4& v : vol.vertices) {
+                const float c[4] = {float(v.x), float(v.y), float(v.z), float(v.w)};
+                hv.insert(hv.end(), c, c + 4);
             }
-            for (const shadows::HTriangle& h : vol.all())
-                for (const Vec4& v : h.v) {
-                    const float c[4] = {float(v.x), float(v.y), float(v.z), float(v.w)};
-                    hv.insert(hv.end(), c, c + 4);
-                }
         }
         const FloatBuffer volume(hv, 4);
         t.volume_triangles += volume.count / 3;
@@ -836,17 +845,16 @@ void render_planar(const Scene& scene, const ShadowPlan& plan, const std::vector
     um.m4("u_proj", proj);
     for (size_t s = 0; s < plan.slots.size(); ++s) {
         const ShadowSlot& slot = plan.slots[s];
-        if (slot.technique != shadows::Technique::planar) continue;
+        if (slot.technique != Technique::planar) continue;
         st.begin_mask(t, int(s));
         for (size_t r = 0; r < receivers.size(); ++r) {
             // The receiver's plane from its first tessellated triangle, turned to the light.
             const TriangleMesh& rm = meshes[size_t(receivers[r])];
             const Vec3 r0(rm.positions[rm.indices[0]]), r1(rm.positions[rm.indices[1]]),
                 r2(rm.positions[rm.indices[2]]);
-            const shadows::Plane plane =
-                shadows::plane_through(r0, normalize(cross(r1 - r0, r2 - r0)));
-            shadows::Plane lit = plane;
-            if (lit.eval(slot.light_h) < 0) lit = {-plane.n, -plane.d};
+            const Vec3 n = normalize(cross(r1 - r0, r2 - r0));
+            glo::Plane lit{n, -dot(n, r0)};
+            if (lit.at(slot.light_h) < 0) lit = {-lit.n, -lit.d};
             std::vector<float> tv;
             for (size_t o = 0; o < meshes.size(); ++o) {
                 if (int(o) == receivers[r]) continue;
@@ -855,8 +863,7 @@ void render_planar(const Scene& scene, const ShadowPlan& plan, const std::vector
                     std::array<Vec3, 3> tri;
                     for (int c = 0; c < 3; ++c)
                         tri[size_t(c)] = Vec3(m.positions[m.indices[3 * k + size_t(c)]]);
-                    const std::vector<Vec3> poly =
-                        shadows::planar_shadow_polygon(tri, lit, slot.light_h, true);
+                    const std::vector<Vec3> poly = glo::planar_shadow(tri, lit, slot.light_h);
                     for (size_t c = 1; c + 1 < poly.size(); ++c)
                         for (const Vec3& q : {poly[0], poly[c], poly[c + 1]}) {
                             const float f3[3] = {float(q.x), float(q.y), float(q.z)};
@@ -879,12 +886,8 @@ void render_planar(const Scene& scene, const ShadowPlan& plan, const std::vector
 /// The main program's shadow uniforms (gl_shaders.h glsl_shadow_lookup).
 void set_shadow_uniforms(const Uniforms& u, const Scene& scene, const ShadowPlan& plan,
                          const ShadowTargets& t, bool hardware) {
-    const shadows::BiasModel model = plan.settings.bias.model;
-    u.i("u_sm_bias_model", model == shadows::BiasModel::constant ? 0
-                           : model == shadows::BiasModel::slope  ? 1
-                           : model == shadows::BiasModel::normal ? 2
-                                                                 : 3);
-    u.i("u_sm_size", plan.settings.map_size);
+    u.i("u_sm_bias_model", int(plan.bias)); // constant 0, slope 1, normal 2, receiver 3
+    u.i("u_sm_size", plan.map_size);
     u.i("u_sm_hardware", hardware ? 1 : 0);
     u.i("u_sm_depth", 1);
     u.i("u_sm_hw2d", 2);
@@ -893,7 +896,7 @@ void set_shadow_uniforms(const Uniforms& u, const Scene& scene, const ShadowPlan
     for (size_t s = 0; s < plan.slots.size(); ++s) {
         const ShadowSlot& slot = plan.slots[s];
         const std::string k = fmt::format("[{}]", s);
-        const bool map = slot.technique == shadows::Technique::map;
+        const bool map = slot.technique == Technique::map;
         u.i("u_slot_technique" + k, map ? 0 : 1);
         const Light& light = scene.lights[size_t(slot.light)];
         if (const auto* d = std::get_if<DirectionalLight>(&light.shape)) {
@@ -904,19 +907,18 @@ void set_shadow_uniforms(const Uniforms& u, const Scene& scene, const ShadowPlan
             u.dv3("u_slot_light" + k, slot.light_h.xyz());
         }
         if (!map) continue;
-        const shadows::BiasSettings& b = slot.bias;
         // Every slot shares the knobs; the constant is per light (2^-20 of its far depth).
-        u.d("u_sm_slope_scale", b.slope_scale);
-        u.d("u_sm_slope_clamp", std::isfinite(b.slope_clamp) ? b.slope_clamp : 1e300);
-        u.d("u_sm_normal_texels", b.normal_texels);
-        u.d("u_sm_bias" + k, b.constant);
-        u.i("u_sm_pcf" + k, slot.filter.kind == shadows::FilterKind::pcf ? 1 : 0);
-        u.d("u_sm_width" + k, slot.filter.width);
+        u.d("u_sm_slope_scale", glo::slope_scale(plan.pcf));
+        u.d("u_sm_slope_clamp", 1e300); // no clamp (shadow_pass.h: b = C + k max slope)
+        u.d("u_sm_normal_texels", 1.0); // normal offset: 1 texel world size (Holbert 2011)
+        u.d("u_sm_bias" + k, slot.bias_constant);
+        u.i("u_sm_pcf" + k, plan.pcf > 1 ? 1 : 0);
+        u.d("u_sm_width" + k, double(plan.pcf));
         u.i("u_sm_cube" + k, slot.view->cube ? 1 : 0);
         u.i("u_sm_base" + k, t.base[s]);
         u.dv3("u_sm_pos" + k, slot.view->position);
         for (size_t f = 0; f < slot.view->faces.size(); ++f) {
-            const shadows::LightFace& face = slot.view->faces[f];
+            const glo::MapFace& face = slot.view->faces[f];
             const std::string kf = fmt::format("[{}]", 6 * s + f);
             u.dv3("u_sm_eye" + kf, face.eye);
             u.dv3("u_sm_right" + kf, face.right);
@@ -925,25 +927,21 @@ void set_shadow_uniforms(const Uniforms& u, const Scene& scene, const ShadowPlan
             u.d("u_sm_half" + kf, face.half_width);
             u.d("u_sm_near" + kf, face.near);
             u.d("u_sm_far" + kf, face.far);
-            u.i("u_sm_persp" + kf,
-                face.projection == shadows::LightProjection::perspective ? 1 : 0);
+            u.i("u_sm_persp" + kf, face.perspective ? 1 : 0);
         }
     }
 }
 
-/// Uploads the texture's own mip chain (core/image/texture.h), level by level, rows bottom-up.
-GLuint upload_texture(const Texture& t, TextureFilter filter, TextureWrap wrap) {
+/// Uploads level 0 (RGB float, rows bottom-up: GL's first row is t = 0) and lets GL build the
+/// mip chain (glGenerateMipmap: Mesa's box filter, not core/image/texture.h's chain).
+GLuint upload_texture(const Image& level0, TextureFilter filter, TextureWrap wrap) {
     GLuint id = 0;
     gl.GenTextures(1, &id);
     gl.BindTexture(GL_TEXTURE_2D, id);
     gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    for (int l = 0; l < t.levels(); ++l) {
-        const Image& lv = t.level(l);
-        gl.TexImage2D(GL_TEXTURE_2D, l, GL_RGB32F, lv.width(), lv.height(), 0, GL_RGB, GL_FLOAT,
-                      lv.data().data());
-    }
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_BASE_LEVEL, 0);
-    gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, t.levels() - 1);
+    gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, level0.width(), level0.height(), 0, GL_RGB, GL_FLOAT,
+                  level0.data().data());
+    gl.GenerateMipmap(GL_TEXTURE_2D);
     const GLint min = filter == TextureFilter::nearest    ? GL_NEAREST
                       : filter == TextureFilter::bilinear ? GL_LINEAR
                                                           : GL_LINEAR_MIPMAP_LINEAR;
@@ -993,31 +991,39 @@ int print_version() {
     return 0;
 }
 
-/// The scene and the settings the parent gave, checked: the scene must be the one the cache key
-/// names (the parent's export of its scene), the settings well formed.
-std::pair<Scene, gl::Settings> load_inputs(const fs::path& scene_file,
-                                           const fs::path& settings_file,
-                                           const fs::path& scene_json_file) {
-    Expected<Scene> loaded = load_scene(scene_file);
-    if (!loaded) fail(gl::exit_bad_input, loaded.error().format());
-    // "-" skips the check: for runs by hand (benchmarks), never used by the oracle.
-    if (scene_json_file != "-" &&
-        scene_to_json(*loaded).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) !=
-            nlohmann::json::parse(read_file(scene_json_file))
-                .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
-        fail(gl::exit_bad_input,
-             "the scene file no longer matches the scene the oracle was given (edited "
-             "since it was loaded, or changed in memory)");
+/// What the parent gave (gl_protocol.h): the scene's parameters, its tessellation (one mesh per
+/// object, world space) and the drawing settings, each checked before anything reaches GL.
+struct Inputs {
+    Scene scene;
+    std::vector<TriangleMesh> meshes;
     gl::Settings st;
+};
+
+Inputs load_inputs(const fs::path& scene_json_file, const fs::path& geometry_file,
+                   const fs::path& settings_file) {
+    Inputs in;
     try {
-        st = gl::settings_from_json(nlohmann::json::parse(read_file(settings_file)));
+        Expected<Scene> scene = scene_from_json(nlohmann::json::parse(read_file(scene_json_file)));
+        if (!scene) fail(gl::exit_bad_input, scene.error().format());
+        in.scene = std::move(*scene);
+        in.st = gl::settings_from_json(nlohmann::json::parse(read_file(settings_file)));
     } catch (const nlohmann::json::exception& e) {
-        fail(gl::exit_bad_input, std::string("bad settings JSON: ") + e.what());
+        fail(gl::exit_bad_input, std::string("bad scene or settings JSON: ") + e.what());
     }
+    std::string why;
+    auto meshes = gl::read_geometry(geometry_file, why);
+    if (!meshes) fail(gl::exit_bad_input, why);
+    in.meshes = std::move(*meshes);
+    if (in.meshes.size() != in.scene.objects.size())
+        fail(gl::exit_bad_input,
+             fmt::format("{} meshes for {} objects", in.meshes.size(), in.scene.objects.size()));
+    if (in.scene.image.width < 1 || in.scene.image.height < 1)
+        fail(gl::exit_bad_input, "the scene's image has no pixels");
+    const gl::Settings& st = in.st;
     if (st.grid_x < 1 || st.grid_y < 1 || st.grid_x * st.grid_y != st.samples || st.frames < 1)
         fail(gl::exit_bad_input,
              "bad settings: samples must be grid_x * grid_y, grids >= 1, frames >= 1");
-    return {std::move(*loaded), st};
+    return in;
 }
 
 /// The main pass's framebuffer: radiance + coverage alpha, distance, 32-bit float depth, the
@@ -1097,7 +1103,7 @@ GLuint build_programs(const gl::Settings& st, int slots) {
     return program;
 }
 
-/// The camera's matrices, the same as every method's (core/math/transform.h), in float.
+/// The camera's matrices (gl_geometry.h, GL's definitions), in float.
 struct ViewSetup {
     Mat4 view, proj;
     bool reversed = false; ///< depth = reversed: proj carries reversal(), GL_ZERO_TO_ONE
@@ -1109,15 +1115,15 @@ ViewSetup set_camera(const Uniforms& u, const Scene& scene, const gl::Settings& 
     const Camera& cam = scene.camera;
     const double aspect = double(scene.image.width) / double(scene.image.height);
     ViewSetup v;
-    v.view = look_at(cam.position, cam.look_at, cam.up);
+    v.view = glo::look_at(cam.position, cam.look_at, cam.up);
     v.proj = cam.type == CameraType::orthographic
-                 ? orthographic(cam.height, aspect, cam.near, cam.far)
-                 : perspective(cam.fov, aspect, cam.near, cam.far);
+                 ? glo::orthographic(cam.height, aspect, cam.near, cam.far)
+                 : glo::perspective(cam.fov, aspect, cam.near, cam.far);
     v.reversed = st.depth == "reversed";
     if (v.reversed) {
         // NDC depth -1 (near) -> 1, +1 (far) -> 0, for GL_ZERO_TO_ONE; the clip volume
         // 0 <= z' <= w is the same as -w <= z <= w.
-        v.proj = reversal() * v.proj;
+        v.proj = glo::reversal() * v.proj;
         gl.ClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
         gl.DepthFunc(GL_GREATER);
     } else {
@@ -1129,7 +1135,7 @@ ViewSetup set_camera(const Uniforms& u, const Scene& scene, const gl::Settings& 
     u.m4("u_view", v.view);
     u.m4("u_proj", v.proj);
     u.v3("u_eye", cam.position);
-    u.v3("u_forward", camera_frame(cam.position, cam.look_at, cam.up).forward);
+    u.v3("u_forward", glo::view_forward(cam.position, cam.look_at));
     u.i("u_ortho", cam.type == CameraType::orthographic ? 1 : 0);
     u.i("u_texture", 0);
     set_lights(u, scene, plan.slot_of_light, !plan.slots.empty());
@@ -1175,34 +1181,44 @@ DrawItem upload_mesh(const TriangleMesh& mesh) {
 /// world-space meshes (the shadow passes' input).
 struct Geometry {
     std::vector<DrawItem> items;
-    std::vector<TriangleMesh> meshes;
+    const std::vector<TriangleMesh>* meshes = nullptr; ///< the parent's, one per object
     int64_t triangles = 0;
 };
 
-Geometry upload_geometry(const Scene& scene, const gl::Settings& st) {
+/// Material k's texture level 0, written by the parent as texture_<k>.exr in the output folder.
+Image read_texture(const fs::path& out, int material) {
+    const fs::path file = out / fmt::format("texture_{}.exr", material);
+    Expected<Image> img = read_image(file.string());
+    if (!img) fail(gl::exit_bad_input, img.error().format());
+    if (img->channels() != 3 || img->width() < 1 || img->height() < 1)
+        fail(gl::exit_bad_input, file.string() + " is not an RGB texture");
+    return std::move(*img);
+}
+
+Geometry upload_geometry(const Inputs& in, const fs::path& out) {
+    const Scene& scene = in.scene;
     Geometry g;
+    g.meshes = &in.meshes;
     std::map<int, GLuint> textures;
-    for (const Object& o : scene.objects) {
-        Expected<TriangleMesh> mesh = tessellate(o);
-        if (!mesh) fail(gl::exit_bad_input, mesh.error().format());
-        DrawItem item = upload_mesh(*mesh);
-        item.cull = raster::culls_back_faces(scene, o, *mesh);
-        item.material = scene.material_index_of(o);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const Object& o = scene.objects[i];
+        const TriangleMesh& mesh = in.meshes[i];
+        DrawItem item = upload_mesh(mesh);
+        item.cull = glo::culls_back_faces(scene.camera, o.shape, mesh);
+        item.material = o.material_index;
         if (item.material < 0) fail(gl::exit_bad_input, "unknown material '" + o.material + "'");
         const Material& m = scene.materials[size_t(item.material)];
         if (m.texture) {
             auto it = textures.find(item.material);
-            if (it == textures.end()) {
-                auto t = texture_of(*m.texture); // the loader's decoded copy
-                if (!t) fail(gl::exit_bad_input, t.error().format());
-                it = textures.emplace(item.material, upload_texture(**t, filter_for(st, m), m.wrap))
+            if (it == textures.end())
+                it = textures
+                         .emplace(item.material, upload_texture(read_texture(out, item.material),
+                                                                filter_for(in.st, m), m.wrap))
                          .first;
-            }
             item.texture = it->second;
         }
-        g.triangles += int64_t(mesh->triangle_count());
+        g.triangles += int64_t(mesh.triangle_count());
         g.items.push_back(item);
-        g.meshes.push_back(std::move(*mesh));
         check_gl("uploading geometry");
     }
     gl.Finish();
@@ -1216,18 +1232,18 @@ ShadowTargets shadow_passes(const Scene& scene, ShadowPlan& plan, const Geometry
                             const Uniforms& u, const gl::Settings& st) {
     ShadowTargets shadow;
     const int slots = int(plan.slots.size());
-    render_maps(scene, plan, g.items, g.meshes, shadow);
+    render_maps(scene, plan, g.items, *g.meshes, shadow);
     StencilTarget stencil;
     bool masks = false;
     for (const ShadowSlot& slot : plan.slots)
-        masks = masks || slot.technique != shadows::Technique::map;
+        masks = masks || slot.technique != Technique::map;
     if (masks) {
         stencil.make(target.FW, target.FH, shadow, slots);
-        if (plan.settings.technique == shadows::Technique::volume)
-            render_volumes(scene, plan, g.items, g.meshes, v.view, target.FW, target.FH, shadow,
+        if (plan.technique == Technique::volume)
+            render_volumes(scene, plan, g.items, *g.meshes, v.view, target.FW, target.FH, shadow,
                            stencil);
         else
-            render_planar(scene, plan, g.items, g.meshes, v.view, v.proj, v.reversed, target.FW,
+            render_planar(scene, plan, g.items, *g.meshes, v.view, v.proj, v.reversed, target.FW,
                           target.FH, shadow, stencil);
     }
     gl.Finish();
@@ -1384,21 +1400,23 @@ nlohmann::json write_shadow_outputs(const Scene& scene, const ShadowPlan& plan, 
         const ShadowSlot& slot = plan.slots[size_t(s)];
         const std::string file = fmt::format("aov_shadow_{}.exr", s);
         write(out / file, aov);
-        const shadows::Technique tq = slot.technique;
+        const Technique tq = slot.technique;
         shadow_info.push_back({{"aov", "shadow:" + light_label(scene, size_t(slot.light))},
                                {"file", file},
-                               {"technique", tq == shadows::Technique::map      ? "map"
-                                             : tq == shadows::Technique::volume ? "volume"
-                                                                                : "planar"},
+                               {"technique", tq == Technique::map      ? "map"
+                                             : tq == Technique::volume ? "volume"
+                                                                       : "planar"},
                                {"fallback", slot.fallback}});
     }
     return shadow_info;
 }
 
-int render(const fs::path& scene_file, const fs::path& settings_file,
-           const fs::path& scene_json_file, const fs::path& out) {
+int render(const fs::path& scene_json_file, const fs::path& geometry_file,
+           const fs::path& settings_file, const fs::path& out) {
     Stopwatch total;
-    const auto [scene, st] = load_inputs(scene_file, settings_file, scene_json_file);
+    const Inputs in = load_inputs(scene_json_file, geometry_file, settings_file);
+    const Scene& scene = in.scene;
+    const gl::Settings& st = in.st;
     Context c;
     create_context(c);
     const int W = scene.image.width, H = scene.image.height;
@@ -1415,7 +1433,7 @@ int render(const fs::path& scene_file, const fs::path& settings_file,
     const ViewSetup view = set_camera(u, scene, st, plan);
 
     Stopwatch upload; // the upload is timed apart from the frames
-    const Geometry geometry = upload_geometry(scene, st);
+    const Geometry geometry = upload_geometry(in, out);
     const double upload_seconds = upload.wall_seconds();
     Stopwatch shadow_clock;
     const ShadowTargets shadow =
@@ -1459,8 +1477,8 @@ int main(int argc, char** argv) {
         if (args.size() == 1 && args[0] == "--version") return print_version();
         if (args.size() == 5 && args[0] == "render")
             return render(args[1], args[2], args[3], args[4]);
-        std::fprintf(stderr, "usage: crosslight-gl --version | render SCENE.toml SETTINGS.json "
-                             "SCENE.json OUT_DIR\n");
+        std::fprintf(stderr, "usage: crosslight-gl --version | render SCENE.json GEOMETRY "
+                             "SETTINGS.json OUT_DIR\n");
         return gl::exit_bad_input;
     } catch (const Failure& f) {
         std::fprintf(stderr, "crosslight-gl: error: %s\n", f.message.c_str());

@@ -3,7 +3,9 @@
 
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
+#include "core/image/texture.h"
 #include "core/raster/raster.h"
+#include "core/scene/tessellate.h"
 #include "core/shading/lights.h"
 #include "core/shadows/shadows.h"
 #include "oracles/common/cache.h"
@@ -86,10 +88,10 @@ Expected<gl::Settings> resolve_settings(const Scene& scene) {
     s.filter = knobs->choice("filter");
     // Raster's range (1..256) also keeps a frame within GL_MAX_TEXTURE_SIZE.
     const int64_t n = knobs->is_word("samples") ? scene.image.samples : knobs->integer("samples");
-    // Shadow knobs: validated above with raster's declarations, passed on as given for the
-    // child to parse the same way (and for the cache key).
+    // Shadow knobs: parsed above with raster's declarations, every one passed on resolved
+    // (defaults filled in), so the child reads values and parses no knob of raster's.
     for (const auto& [knob, v] : knobs->all())
-        if (v.given && is_shadow_knob(knob)) s.shadow_knobs[knob] = drawn.at(knob).text;
+        if (is_shadow_knob(knob)) s.shadow_knobs[knob] = knobs->text(knob);
     if (auto m = scene.check.settings.find(oracle_name); m != scene.check.settings.end())
         if (auto k = m->second.find(shadow_lookup_key); k != m->second.end())
             s.shadow_lookup = k->second.text;
@@ -258,7 +260,8 @@ std::map<std::string, std::string> key_settings(const Scene& scene, const gl::Se
         {"LP_NUM_THREADS", std::to_string(lp_num_threads)},
         {"framebuffer", "RGBA32F + DEPTH_COMPONENT32F"},
         {"count_fragments", st.count_fragments ? "true" : "false"},
-        {"shadow_lookup", st.shadow_lookup}};
+        {"shadow_lookup", st.shadow_lookup},
+        {"mipmaps", "glGenerateMipmap (of the level 0 the parent sends)"}};
     for (const auto& [k, v] : st.shadow_knobs)
         settings["raster." + k] = v;
     for (const Material& m : scene.materials)
@@ -270,12 +273,22 @@ std::map<std::string, std::string> key_settings(const Scene& scene, const gl::Se
     return settings;
 }
 
-/// Runs crosslight-gl on the scene's file in `work_dir` (gl_protocol.h): its settings and the
-/// exported scene written there first. A refused scene is bad input, any other failure the
-/// tool's.
-Expected<ProcessResult> run_helper(const fs::path& helper, const Scene& scene,
-                                   const gl::Settings& st, const std::string& exported,
-                                   const fs::path& work_dir, double timeout) {
+/// The tessellation of every object in world space, in object order: the one input the
+/// drawing shares with the raster method (gl_protocol.h GEOMETRY).
+Expected<std::string> tessellated_geometry(const Scene& scene) {
+    std::vector<TriangleMesh> meshes;
+    for (const Object& o : scene.objects) {
+        Expected<TriangleMesh> mesh = tessellate(o);
+        if (!mesh) return mesh.error();
+        meshes.push_back(std::move(*mesh));
+    }
+    return gl::geometry_bytes(meshes);
+}
+
+/// Writes the helper's inputs into `work_dir` (gl_protocol.h): the exported scene, its
+/// geometry, the settings and each textured material's level 0 (the loader's decoded copy).
+Status write_inputs(const Scene& scene, const gl::Settings& st, const std::string& exported,
+                    const std::string& geometry, const fs::path& work_dir) {
     std::error_code ec;
     fs::create_directories(work_dir, ec);
     {
@@ -283,11 +296,27 @@ Expected<ProcessResult> run_helper(const fs::path& helper, const Scene& scene,
         f << gl::to_json(st).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
         std::ofstream g(work_dir / "scene.json");
         g << exported << "\n";
-        if (!f || !g) return io_error(work_dir.string(), "cannot write the oracle's inputs");
+        std::ofstream h(work_dir / "geometry.bin", std::ios::binary);
+        h << geometry;
+        if (!f || !g || !h) return io_error(work_dir.string(), "cannot write the oracle's inputs");
     }
+    for (size_t k = 0; k < scene.materials.size(); ++k) {
+        const Material& m = scene.materials[k];
+        if (!m.texture) continue;
+        Expected<std::shared_ptr<const Texture>> t = texture_of(*m.texture);
+        if (!t) return t.error();
+        const fs::path file = work_dir / fmt::format("texture_{}.exr", k);
+        if (Status w = write_image(file.string(), (*t)->level(0)); !w) return w.error();
+    }
+    return Ok{};
+}
+
+/// Runs crosslight-gl on the inputs write_inputs put in `work_dir`. A refused scene is bad
+/// input, any other failure the tool's.
+Expected<ProcessResult> run_helper(const fs::path& helper, const Scene& scene,
+                                   const fs::path& work_dir, double timeout) {
     ProcessSpec spec;
-    spec.argv = {helper.string(), "render",     fs::absolute(scene.file).string(),
-                 "settings.json", "scene.json", "."};
+    spec.argv = {helper.string(), "render", "scene.json", "geometry.bin", "settings.json", "."};
     spec.work_dir = work_dir;
     spec.timeout_seconds = timeout;
     spec.env = {fmt::format("LP_NUM_THREADS={}", lp_num_threads), "GALLIUM_DRIVER=llvmpipe"};
@@ -377,12 +406,6 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
                           "the opengl oracle cannot draw this scene: " + why.front());
     Expected<gl::Settings> st = resolve_settings(scene);
     if (!st) return st.error();
-    std::error_code ec;
-    if (scene.file.empty() || !fs::exists(scene.file, ec))
-        return make_error(
-            SourceLoc{scene.file.string(), 0, 0},
-            "the opengl oracle draws the scene from its file, and this scene has none on disk",
-            ErrorKind::io);
     const double timeout =
         m_config.timeout_seconds > 0
             ? m_config.timeout_seconds
@@ -394,12 +417,19 @@ Expected<Reference> OpenglOracle::render(const Scene& scene, Quality quality,
 
     const std::string exported =
         scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    const std::map<std::string, std::string> settings = key_settings(scene, *st);
+    // The scene is given as data (a scene changed in memory draws as well as a file): its
+    // export and its tessellation, whose hash joins the key (a mesh's triangles are not in
+    // the export, only its file name).
+    Expected<std::string> geometry = tessellated_geometry(scene);
+    if (!geometry) return geometry.error();
+    std::map<std::string, std::string> settings = key_settings(scene, *st);
+    settings["geometry"] = sha256_hex(*geometry);
     const std::string key = reference_key(exported, *version, settings);
     const std::optional<ReferenceCache> cache = oracle_cache(m_config);
     if (auto hit = cached_reference(cache, m_config, name(), key)) return std::move(*hit);
 
-    Expected<ProcessResult> run = run_helper(*helper, scene, *st, exported, work_dir, timeout);
+    if (Status w = write_inputs(scene, *st, exported, *geometry, work_dir); !w) return w.error();
+    Expected<ProcessResult> run = run_helper(*helper, scene, work_dir, timeout);
     if (!run) return run.error();
     Reference ref;
     std::string shadow_techniques;
@@ -437,6 +467,18 @@ Status OpenglOracle::check_settings(const std::map<std::string, SettingValue>& s
     // A raster knob given here is checked with raster's declarations (range, type), at its place.
     if (Expected<KnobValues> k = parse_raster_settings(raster_overrides); !k) return k.error();
     return Ok{};
+}
+
+Expected<gl::Settings> opengl_settings(const Scene& scene) {
+    return resolve_settings(scene);
+}
+
+Status write_opengl_inputs(const Scene& scene, const gl::Settings& settings, const fs::path& dir) {
+    Expected<std::string> geometry = tessellated_geometry(scene);
+    if (!geometry) return geometry.error();
+    const std::string exported =
+        scene_to_json(scene).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    return write_inputs(scene, settings, exported, *geometry, dir);
 }
 
 std::unique_ptr<Oracle> make_opengl_oracle(const OracleConfig& config) {

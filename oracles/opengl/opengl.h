@@ -59,6 +59,10 @@
 
 namespace cl {
 
+namespace gl {
+struct Settings; // gl_protocol.h
+}
+
 class OpenglOracle final : public Oracle {
   public:
     explicit OpenglOracle(OracleConfig config) : m_config(std::move(config)) {}
@@ -80,6 +84,18 @@ std::unique_ptr<Oracle> make_opengl_oracle(const OracleConfig& config);
 
 /// Where crosslight-gl is (see above), or a tool Diagnostic saying where it looked.
 Expected<std::filesystem::path> opengl_helper();
+
+/// The drawing settings the oracle uses for `scene`: raster's knobs ([check.settings.raster]
+/// overlaid by [check.settings.opengl]) resolved with raster's declarations; bad_input at the
+/// knob's place.
+Expected<gl::Settings> opengl_settings(const Scene& scene);
+
+/// Writes crosslight-gl's inputs for `scene` into `dir` (gl_protocol.h): scene.json (the
+/// parameters), geometry.bin (the tessellation), settings.json and texture_<k>.exr; then
+/// `crosslight-gl render DIR/scene.json DIR/geometry.bin DIR/settings.json DIR` draws it (the
+/// scene needs no file: one changed in memory draws as well).
+Status write_opengl_inputs(const Scene& scene, const gl::Settings& settings,
+                           const std::filesystem::path& dir);
 
 /// "GL_VERSION | GL_RENDERER" of the helper (asked once per helper path and remembered), or a
 /// tool Diagnostic when it cannot create a context.

@@ -14,13 +14,13 @@
 /// - ours: RasterMethod::render() with Options{} (the scene's knobs: phong, reversed depth),
 ///   one warm-up render, then the median over the iterations of the wall time and of the
 ///   process CPU time (all threads) around render(). render() tessellates every object itself;
-///   crosslight-gl tessellates while uploading, outside its timed frames. So tessellation is
+///   crosslight-gl is given the tessellation (write_opengl_inputs), outside its timed frames. So tessellation is
 ///   EXCLUDED from both: its cost for the same scene (core/scene/tessellate.h tessellate() of
 ///   every object, the fastest of 3 runs, wall and CPU) is subtracted from our render time. The
 ///   summary also prints the ratio with tessellation INCLUDED in both: our whole render() against
-///   llvmpipe's frame + that same tessellation cost (crosslight-gl calls the same tessellate();
+///   llvmpipe's frame + that same tessellation cost (the oracle sends the same tessellate();
 ///   its upload_seconds also holds vertex packing and the buffer copy, so it is printed apart).
-/// - llvmpipe: one `crosslight-gl render scene.toml settings.json - outdir` process with
+/// - llvmpipe: one `crosslight-gl render scene.json geometry.bin settings.json outdir` process with
 ///   LP_NUM_THREADS=2 and settings frames = N (the same frame drawn N times, each one timed from
 ///   clear to glFinish in info.json frame_seconds / frame_cpu_seconds); frame 1 carries
 ///   llvmpipe's shader JIT and is dropped, the median of the others is the steady frame time.
@@ -231,22 +231,24 @@ void BM_GL(benchmark::State& state, Case c) {
     fs::remove_all(work);
     fs::create_directories(work / "out");
     {
-        std::ofstream(work / "scene.toml") << *text;
-        gl::Settings st;
-        st.samples = scene->image.samples;
-        const StrataGrid grid = strata_grid(st.samples);
-        st.grid_x = grid.nx;
-        st.grid_y = grid.ny;
-        st.count_fragments = false;
-        st.frames = frames;
-        std::ofstream(work / "settings.json") << gl::to_json(st).dump(2);
+        Expected<gl::Settings> st = opengl_settings(*scene);
+        if (!st) {
+            state.SkipWithError(("settings: " + st.error().format()).c_str());
+            return;
+        }
+        st->count_fragments = false;
+        st->frames = frames;
+        if (Status w = write_opengl_inputs(*scene, *st, work / "out"); !w) {
+            state.SkipWithError(("inputs: " + w.error().format()).c_str());
+            return;
+        }
     }
     ProcessSpec spec;
     spec.argv = {helper->string(),
                  "render",
-                 (work / "scene.toml").string(),
-                 (work / "settings.json").string(),
-                 "-",
+                 (work / "out" / "scene.json").string(),
+                 (work / "out" / "geometry.bin").string(),
+                 (work / "out" / "settings.json").string(),
                  (work / "out").string()};
     spec.work_dir = work;
     spec.timeout_seconds = 600;
