@@ -727,6 +727,16 @@ Expected<std::unique_ptr<Solver>> recognise(const Scene& s, std::vector<std::str
 
 } // namespace
 
+std::string AnalyticOracle::covers() const {
+    return "the whole image of the few scenes with a closed form: camera mapping, light "
+           "falloff, BRDF normalisation, mirror and glass transport, the furnace sum";
+}
+
+std::string AnalyticOracle::shares() const {
+    return "the scene's parameters only: the formulas are derived here from the scene format, "
+           "no renderer code";
+}
+
 std::string AnalyticOracle::description() const {
     return "closed forms: Lambertian plane under point/spot/directional lights and parallel "
            "rectangular area lights, mirror in front "

@@ -13,6 +13,8 @@ class AnalyticOracle final : public Oracle {
   public:
     std::string name() const override { return "analytic"; }
     std::string description() const override;
+    std::string covers() const override;
+    std::string shares() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;

@@ -160,6 +160,24 @@ std::string BlenderOracle::name() const {
     return engine_name(m_engine);
 }
 
+std::string BlenderOracle::covers() const {
+    switch (m_engine) {
+    case BlenderEngine::cycles:
+        return "global illumination, area lights, mirror and glass, shadows: the light "
+               "transport of the path tracer and radiosity";
+    case BlenderEngine::eevee:
+        return "direct lighting and shadow maps of an independent rasterizer";
+    case BlenderEngine::workbench:
+        return "coverage and material assignment (flat colour, no lighting)";
+    }
+    return {};
+}
+
+std::string BlenderOracle::shares() const {
+    return "our tessellated triangles (and their uv) and the scene's parameters (the "
+           "description JSON); not covered: tessellation. Its own BVH, sampling and shading";
+}
+
 std::string BlenderOracle::description() const {
     switch (m_engine) {
     case BlenderEngine::cycles:

@@ -37,6 +37,8 @@ class BlenderOracle final : public Oracle {
         : m_engine(engine), m_config(std::move(config)) {}
     std::string name() const override;
     std::string description() const override;
+    std::string covers() const override;
+    std::string shares() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;

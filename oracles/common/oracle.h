@@ -71,6 +71,11 @@ class Oracle {
     /// algorithm (opengl draws what raster draws: the same tessellation) says so here, so the
     /// planner does not compare it with methods that render exact shapes.
     virtual std::vector<std::string> reference_for() const { return {}; }
+    /// What a comparison against this oracle checks (issue 14), and what the two sides share
+    /// (inputs, or code: a shared algorithm is not checked by the comparison). Shown with every
+    /// comparison against it in the report and results.json; empty: not stated.
+    virtual std::string covers() const { return {}; }
+    virtual std::string shares() const { return {}; }
     /// Renders in `work_dir` (created by the caller, private to this call).
     virtual Expected<Reference> render(const Scene& scene, Quality quality,
                                        const std::filesystem::path& work_dir) const = 0;

@@ -188,6 +188,22 @@ std::string OpenglOracle::description() const {
            "stencil volumes (z-pass, z-fail, wrap ops), planar projection";
 }
 
+std::string OpenglOracle::covers() const {
+    return "raster's camera matrices, clipping, rasterization rules (coverage exactly), depth "
+           "test, back-face culling, every local lighting model in float GLSL, texture filtering "
+           "and GL's own mipmaps (glGenerateMipmap), and the shadow techniques: light frusta, "
+           "bias, map lookups, stencil-volume silhouettes and caps, planar projection";
+}
+
+std::string OpenglOracle::shares() const {
+    return "inputs only: the tessellated triangles (cl_scene tessellate), the scene's "
+           "parameters (scene_to_json), texture level 0 and the written definitions "
+           "(core/raster/shading.h, shadow_pass.h); crosslight-gl links none of cl_raster, "
+           "cl_shadows, cl_shading (its matrices, culling, frusta, bias, volumes and planar "
+           "projection are oracles/opengl/gl_geometry.cpp), so it does not share their bugs. "
+           "Not covered: tessellation (both draw the same triangles)";
+}
+
 std::vector<std::string> OpenglOracle::unsupported(const Scene& scene) const {
     std::vector<std::string> why;
     std::vector<bool> reported(scene.materials.size(), false);

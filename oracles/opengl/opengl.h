@@ -71,6 +71,8 @@ class OpenglOracle final : public Oracle {
     std::vector<std::string> unsupported(const Scene& scene) const override;
     /// The rasterizer's twin: the same tessellation, so it is a reference for raster only.
     std::vector<std::string> reference_for() const override { return {"raster"}; }
+    std::string covers() const override;
+    std::string shares() const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
     /// [check.settings.opengl]: shadow_lookup = twin (default) | hardware.

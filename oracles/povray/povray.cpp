@@ -71,6 +71,16 @@ std::vector<std::string> povray_command(const fs::path& work_dir,
     return argv;
 }
 
+std::string PovrayOracle::covers() const {
+    return "camera, exact shapes (no tessellation), lights, local shading, mirror and glass "
+           "recursion, shadows by ray casting";
+}
+
+std::string PovrayOracle::shares() const {
+    return "the scene's parameters only (written as SDL; its own parser, intersection and "
+           "shading), and OBJ meshes as our loader triangulates them";
+}
+
 std::string PovrayOracle::description() const {
     return "POV-Ray 3.7 ray tracer: exact camera, fade-based inverse-square lights, "
            "Lambert/phong/specular "

@@ -32,6 +32,8 @@ class PovrayOracle final : public Oracle {
     explicit PovrayOracle(OracleConfig config) : m_config(std::move(config)) {}
     std::string name() const override { return "povray"; }
     std::string description() const override;
+    std::string covers() const override;
+    std::string shares() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;

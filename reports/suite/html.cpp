@@ -194,6 +194,9 @@ std::string comparison_card(const SceneRecord& s, const ComparisonRecord& c) {
     if (!c.metric.empty())
         h += fmt::format("<p>tolerance: <b>{} {} {}</b> — {}</p>", esc(c.metric),
                          c.limit_is_min ? "≥" : "≤", num(c.limit), esc(c.why));
+    if (!c.covers.empty() || !c.shares.empty())
+        h += fmt::format("<p class=scope>covers: {} — shares with {}: {}</p>", esc(c.covers),
+                         esc(c.method), esc(c.shares));
     h += fmt::format("<p>render time of {}: {} s</p>", esc(c.method), num(c.wall_seconds));
     if (!c.image_test.empty()) {
         h += "<div class=imgs>";

@@ -223,6 +223,8 @@ json to_json(const RunRecord& run) {
                              {"limit", json_number(c.limit)},
                              {"limit_is_min", c.limit_is_min},
                              {"why", c.why},
+                             {"covers", c.covers},
+                             {"shares", c.shares},
                              {"metrics", numbers(c.metrics)},
                              {"after_gain", numbers(c.after_gain)},
                              {"gain", json_number(c.gain)},

@@ -53,6 +53,7 @@ struct ReferenceRecord {
     std::string log;
     std::string image_exr, image_png;
     std::string command;
+    std::string covers, shares; ///< the oracle's own statement (Oracle::covers, shares)
 };
 
 /// The first try of a stochastic comparison that failed and was judged again on a render with a
@@ -73,8 +74,9 @@ struct ComparisonRecord {
     std::string metric; ///< the metric the tolerance is on
     double value = 0.0;
     double limit = 0.0;
-    bool limit_is_min = false; ///< higher-is-better metric (psnr, ssim)
-    std::string why;           ///< the tolerance's reason
+    bool limit_is_min = false;  ///< higher-is-better metric (psnr, ssim)
+    std::string why;            ///< the tolerance's reason
+    std::string covers, shares; ///< against an oracle: what it checks, what both sides share
     std::map<std::string, double> metrics;
     std::map<std::string, double> after_gain;
     double gain = 1.0;

@@ -485,6 +485,7 @@ bool run_reference_cell(const Registry& registry, SceneWork& w, size_t index, co
     ReferenceRecord& r = w.record.references[index];
     label = w.scene.name + " " + r.oracle;
     const Oracle* o = registry.oracle(r.oracle);
+    if (o) r.covers = o->covers(), r.shares = o->shares();
     r.command =
         fmt::format("crosslight reference {} --oracle {} --quality {} -o {}.{}.exr",
                     shell_quote(w.record.file), r.oracle, run.quality, w.scene.name, r.oracle);
@@ -597,6 +598,7 @@ ComparisonRecord compare_planned(const SceneWork& w, const PlannedComparison& pc
             std::find_if(w.record.references.begin(), w.record.references.end(),
                          [&](const ReferenceRecord& r) { return r.oracle == pc.against; });
         const size_t fix = size_t(fi - w.record.references.begin());
+        if (fi != w.record.references.end()) c.covers = fi->covers, c.shares = fi->shares;
         c.command = fmt::format("crosslight compare {}.{}.exr {}.{}.exr", w.scene.name, pc.method,
                                 w.scene.name, pc.against);
         if (!fi->ok) {
