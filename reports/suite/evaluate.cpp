@@ -71,8 +71,8 @@ std::optional<ToleranceSpec> default_tolerance(const std::string& against) {
             1e-3,
             false,
             0.01,
-            "opengl default: the same geometry, matrices, rasterization rules and formulas, shaded "
-            "in "
+            "opengl default: the same triangles and the same definitions (matrices, culling, "
+            "rasterization rules, formulas), each side computing them itself, shaded in "
             "float32 GLSL against our double: ~50 float operations give ~3e-6 relative (measured "
             "3.2e-6 "
             "and 4.0e-6 on the phong/blinn calibration planes), and a highlight of exponent h "
