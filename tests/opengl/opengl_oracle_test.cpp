@@ -1057,7 +1057,8 @@ TEST(OpenglTexture, BilinearAndTrilinearMatchCoreTexture) {
     // Bilinear, magnified 2x: Texture::sample_bilinear at the pixel centre's uv. Trilinear,
     // minified 4x (8 pixels over 32 texels, orthographic: lambda = log2(4) = 2 exactly): level 2
     // is 8 x 8 and the pixel centres are its texel centres, so the result is the level-2 texel
-    // of core/image/texture.h's mip chain (the chain GL was given, level by level).
+    // of core/image/texture.h's mip chain (GL builds its own with glGenerateMipmap: on a
+    // power-of-two texture both are the 2 x 2 box, so the level is the same).
     // Tolerance: float rounding (8 eps relative) plus the texture's change for a uv error of
     // 32 eps (interpolation, as k_interp_ulps for positions) and, for trilinear, a LOD off by
     // at most 2^-8 (llvmpipe may keep the mip weight in 8 bits): 2^-8 |T(level 2) - T(level 3)|.
@@ -1101,4 +1102,44 @@ TEST(OpenglTexture, BilinearAndTrilinearMatchCoreTexture) {
         EXPECT_LE(worst, 1.0) << filter;
         std::printf("[ measured ] %s texture: worst error / tolerance = %.3g\n", filter, worst);
     }
+}
+
+// Issue 14: GL builds its own mipmaps (glGenerateMipmap from level 0), no longer ours. On a
+// power-of-two texture both are the 2 x 2 box (the test above: level 2 exact); on a 30 x 30
+// texture level 2 (7 x 7 from 15 x 15) is where the definitions can part: ours weights each
+// finer texel by its exact overlap (core/image/texture.h), Mesa filters its own way. Measured
+// here and printed, the figure oracles/CONVENTIONS.md cites; 7 pixels over 30 texels
+// (orthographic, lambda = log2(30 / 7) = 2.1: levels 2 and 3). 7 x 7 pixels: one cheap draw.
+TEST(OpenglTexture, NonPowerOfTwoMipmapsAreGlsOwn) {
+    Scratch s;
+    constexpr int k_side = 30, k_px = 7;
+    Image t(k_side, k_side, 3);
+    for (int y = 0; y < k_side; ++y)
+        for (int x = 0; x < k_side; ++x)
+            t.set_rgb(x, y,
+                      Vec3f(((x + y) % 2) ? 0.9f : 0.1f, float(x) / k_side, float(y) / k_side));
+    ASSERT_TRUE(write_image((s.dir() / "tex.exr").string(), t).has_value());
+    Expected<Texture> tex = Texture::load(s.dir() / "tex.exr");
+    ASSERT_TRUE(tex.has_value());
+    const Scene scene = s.scene(texture_scene(k_px, "trilinear"), "npot");
+    Expected<Reference> ref = s.draw(scene, {}, "npot");
+    ASSERT_TRUE(ref.has_value()) << ref.error().format();
+    double worst = 0.0, sum = 0.0;
+    for (int j = 0; j < k_px; ++j)
+        for (int i = 0; i < k_px; ++i) {
+            const Vec3f ours =
+                tex->sample(texture_uv(i, j, k_px), Vec2(1.0 / k_px, 0), Vec2(0, 1.0 / k_px),
+                            TextureFilter::trilinear, TextureWrap::repeat);
+            for (int c = 0; c < 3; ++c) {
+                const double d = std::abs(double(ref->image.rgb(i, j)[c]) - ours[c]);
+                worst = std::max(worst, d);
+                sum += d;
+            }
+        }
+    std::printf("[ measured ] 30 x 30 trilinear at lambda 2.1: GL's mipmaps vs ours: worst |d| "
+                "%.3g, mean %.3g\n",
+                worst, sum / (3.0 * k_px * k_px));
+    // Both average the same texels (a checker of 0.1 / 0.9 around 0.5): far from a wrong level
+    // (0.4 off) or a flipped texture, whatever the weights.
+    EXPECT_LT(worst, 0.1);
 }
