@@ -348,3 +348,13 @@ material = "m"
     const ProcessResult good = run_with(bytes);
     EXPECT_EQ(good.exit_code, 0) << good.log;
 }
+
+// Every comparison against the oracle carries its own statement of scope into the report:
+// what raster-vs-opengl checks, and that the sides share only inputs (issue 14).
+TEST(OpenglIndependence, OracleSaysWhatItCoversAndShares) {
+    const auto oracle = make_opengl_oracle({});
+    EXPECT_NE(oracle->covers().find("light frusta"), std::string::npos) << oracle->covers();
+    const std::string shares = oracle->shares();
+    for (const char* word : {"tessellated triangles", "cl_raster", "cl_shadows", "Not covered"})
+        EXPECT_NE(shares.find(word), std::string::npos) << word << " in: " << shares;
+}
