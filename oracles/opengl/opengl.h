@@ -28,14 +28,15 @@
 /// shadows (map), map_size (2048), bias (slope), pcf (1), soft (off), volume_mode (zfail):
 ///   map     depth-only pass per light face into a GL depth texture (reversed float depth,
 ///           no culling; a cube-map array of 6 faces per light when a point light is present,
-///           else a 2D array), light-space matrices and bias from core/shadows; lookup in
-///           double in the fragment shader (shadow_visibility transcribed: nearest or box PCF,
+///           else a 2D array), light frusta and bias computed by crosslight-gl itself
+///           (gl_geometry.h, from the definitions; it links no cl_shadows); lookup in
+///           double in the fragment shader (the lookup definition in GLSL: nearest or box PCF,
 ///           cube-face continuation, four bias models). [check.settings.opengl] shadow_lookup =
 ///           hardware instead uses sampler2DArrayShadow / samplerCubeArrayShadow with
 ///           GL_COMPARE_REF_TO_TEXTURE + GL_LINEAR (GL's 2x2 bilinear PCF; receiver bias falls
 ///           back to the receiver's own depth there).
-///   volume  P_inf scene depth, closed volumes (silhouette extrusion to w = 0, or one per
-///           triangle for open meshes), glStencilOpSeparate with INCR_WRAP / DECR_WRAP, z-fail
+///   volume  P_inf scene depth, closed volumes (gl_geometry.h's own silhouette extrusion to
+///           w = 0, or one per triangle for open meshes), glStencilOpSeparate with INCR_WRAP / DECR_WRAP, z-fail
 ///           (depth-fail ops) or z-pass (depth-pass ops), 8-bit stencil; an orthographic camera
 ///           falls back to map as raster does.
 ///   planar  receiver ids in the stencil, Blinn polygons (guarded) drawn with stencil EQUAL.
@@ -49,7 +50,8 @@
 /// shadow:<light name, or index when unnamed> per shadow-casting light (V, 1 lit, 0 shadowed,
 /// box-averaged over samples, 0 where nothing is drawn: the raster and raytrace AOVs).
 /// The definitions the drawing follows are core/raster/shading.h's FIXED DEFINITIONS.
-/// Cache key: scene_to_json + settings + "GL_VERSION | GL_RENDERER" of crosslight-gl --version.
+/// Cache key: scene_to_json + settings (with the sha256 of the tessellation: a mesh's triangles are
+/// not in the export) + "GL_VERSION | GL_RENDERER" of crosslight-gl --version.
 
 #include "oracles/common/oracle.h"
 
