@@ -28,14 +28,15 @@
 /// shadows (map), map_size (2048), bias (slope), pcf (1), soft (off), volume_mode (zfail):
 ///   map     depth-only pass per light face into a GL depth texture (reversed float depth,
 ///           no culling; a cube-map array of 6 faces per light when a point light is present,
-///           else a 2D array), light-space matrices and bias from core/shadows; lookup in
-///           double in the fragment shader (shadow_visibility transcribed: nearest or box PCF,
+///           else a 2D array), light frusta and bias computed by crosslight-gl itself
+///           (gl_geometry.h, from the definitions; it links no cl_shadows); lookup in
+///           double in the fragment shader (the lookup definition in GLSL: nearest or box PCF,
 ///           cube-face continuation, four bias models). [check.settings.opengl] shadow_lookup =
 ///           hardware instead uses sampler2DArrayShadow / samplerCubeArrayShadow with
 ///           GL_COMPARE_REF_TO_TEXTURE + GL_LINEAR (GL's 2x2 bilinear PCF; receiver bias falls
 ///           back to the receiver's own depth there).
-///   volume  P_inf scene depth, closed volumes (silhouette extrusion to w = 0, or one per
-///           triangle for open meshes), glStencilOpSeparate with INCR_WRAP / DECR_WRAP, z-fail
+///   volume  P_inf scene depth, closed volumes (gl_geometry.h's own silhouette extrusion to
+///           w = 0, or one per triangle for open meshes), glStencilOpSeparate with INCR_WRAP / DECR_WRAP, z-fail
 ///           (depth-fail ops) or z-pass (depth-pass ops), 8-bit stencil; an orthographic camera
 ///           falls back to map as raster does.
 ///   planar  receiver ids in the stencil, Blinn polygons (guarded) drawn with stencil EQUAL.
@@ -49,7 +50,8 @@
 /// shadow:<light name, or index when unnamed> per shadow-casting light (V, 1 lit, 0 shadowed,
 /// box-averaged over samples, 0 where nothing is drawn: the raster and raytrace AOVs).
 /// The definitions the drawing follows are core/raster/shading.h's FIXED DEFINITIONS.
-/// Cache key: scene_to_json + settings + "GL_VERSION | GL_RENDERER" of crosslight-gl --version.
+/// Cache key: scene_to_json + settings (with the sha256 of the tessellation: a mesh's triangles are
+/// not in the export) + "GL_VERSION | GL_RENDERER" of crosslight-gl --version.
 
 #include "oracles/common/oracle.h"
 
@@ -59,6 +61,10 @@
 
 namespace cl {
 
+namespace gl {
+struct Settings; // gl_protocol.h
+}
+
 class OpenglOracle final : public Oracle {
   public:
     explicit OpenglOracle(OracleConfig config) : m_config(std::move(config)) {}
@@ -67,6 +73,8 @@ class OpenglOracle final : public Oracle {
     std::vector<std::string> unsupported(const Scene& scene) const override;
     /// The rasterizer's twin: the same tessellation, so it is a reference for raster only.
     std::vector<std::string> reference_for() const override { return {"raster"}; }
+    std::string covers() const override;
+    std::string shares() const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
     /// [check.settings.opengl]: shadow_lookup = twin (default) | hardware.
@@ -80,6 +88,18 @@ std::unique_ptr<Oracle> make_opengl_oracle(const OracleConfig& config);
 
 /// Where crosslight-gl is (see above), or a tool Diagnostic saying where it looked.
 Expected<std::filesystem::path> opengl_helper();
+
+/// The drawing settings the oracle uses for `scene`: raster's knobs ([check.settings.raster]
+/// overlaid by [check.settings.opengl]) resolved with raster's declarations; bad_input at the
+/// knob's place.
+Expected<gl::Settings> opengl_settings(const Scene& scene);
+
+/// Writes crosslight-gl's inputs for `scene` into `dir` (gl_protocol.h): scene.json (the
+/// parameters), geometry.bin (the tessellation), settings.json and texture_<k>.exr; then
+/// `crosslight-gl render DIR/scene.json DIR/geometry.bin DIR/settings.json DIR` draws it (the
+/// scene needs no file: one changed in memory draws as well).
+Status write_opengl_inputs(const Scene& scene, const gl::Settings& settings,
+                           const std::filesystem::path& dir);
 
 /// "GL_VERSION | GL_RENDERER" of the helper (asked once per helper path and remembered), or a
 /// tool Diagnostic when it cannot create a context.
