@@ -26,6 +26,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -767,7 +768,13 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
         for (const std::string& name : spec.oracles) {
             const Oracle* o = registry.oracle(name);
             const Reference* base = oracle_cell(w, name);
-            if (!o || !base) continue;
+            if (!o) continue;
+            if (!base) {
+                notes.push_back(fmt::format("{}: [[check.metamorphic]] {}: {} has no reference on "
+                                            "this scene (see its reference row): not checked",
+                                            w.scene.name, spec.relation, name));
+                continue;
+            }
             auto render = [&](const Scene& s) {
                 return render_derived(*o, s, quality, images, w.scene.name, name + "-metamorphic");
             };
@@ -844,6 +851,19 @@ void rerun_with_fresh_seed(const Registry& registry, SceneWork& w, const Planned
     c = std::move(second);
 }
 
+/// The curve of an oracle that has no base on this scene (n.a., or its render failed: its
+/// reference row says why): shown as not measured at every value, never left out.
+BreakpointCurve unswept_curve(const BreakpointSpec& spec, const std::string& oracle) {
+    BreakpointCurve c;
+    c.subject = oracle;
+    c.is_oracle = true;
+    c.errors.assign(spec.values.size(), std::numeric_limits<double>::quiet_NaN());
+    c.notes.assign(spec.values.size(),
+                   oracle + " has no reference on this scene (see its reference row): not swept");
+    if (!spec.values.empty()) c.failed_render = 0;
+    return c;
+}
+
 /// [[check.breakpoint]]: every sweep at this quality, for every method that rendered the scene
 /// (or those listed) and each oracle listed, then the verdict of each expect_break entry.
 void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
@@ -862,7 +882,11 @@ void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
         for (const std::string& name : spec.oracles) {
             const Oracle* o = registry.oracle(name);
             const Reference* base = oracle_cell(w, name);
-            if (!o || !base) continue;
+            if (!o) continue;
+            if (!base) {
+                rec.curves.push_back(unswept_curve(spec, name));
+                continue;
+            }
             rec.curves.push_back(
                 sweep_curve(w.scene, spec, name, true, base->image, [&](const Scene& s) {
                     return render_derived(*o, s, quality, images, w.scene.name,
