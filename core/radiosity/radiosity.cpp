@@ -988,8 +988,7 @@ radiosity::SolveResult solve_pass(const radiosity::System& sys, const radiosity:
     for (int64_t m = 0; m < bounce_cap; ++m) {
         parallel_for(int64_t(n), 16, [&](int64_t b, int64_t e) {
             for (int64_t i = b; i < e; ++i)
-                next[size_t(i)] =
-                    sys.emission[size_t(i)] + sys.rho[size_t(i)] * row_product(sys, int(i), cur);
+                next[size_t(i)] = radiosity::updated(sys, int(i), cur);
         });
         if (m + 1 == bounce_cap) feed = cur;
         std::swap(cur, next);
@@ -1020,6 +1019,7 @@ struct RadiositySettings {
     double tolerance = 0.0, threshold = 0.0;
     int64_t max_iterations = 0, bounce_cap = 0;
     bool gouraud = false, subdivide = false, gather = false;
+    Precision precision = Precision::f64; ///< the solver's (solver.h)
 };
 
 RadiositySettings read_settings(const KnobValues& knob) {
@@ -1046,6 +1046,7 @@ RadiositySettings read_settings(const KnobValues& knob) {
     s.gather = knob.choice("direct") == "gather";
     s.light_samples = knob.integer("light_samples");
     s.bounce_cap = knob.is_word("bounces") ? all_bounces : knob.integer("bounces");
+    s.precision = precision_from(knob.choice("precision"));
     return s;
 }
 
@@ -1620,6 +1621,7 @@ std::vector<Knob> RadiosityMethod::knobs() const {
             "all: the converged solution; k: direct + exactly k indirect bounces (0: direct only)")
             .or_word("all")
             .costly(),
+        precision_knob("the solver: products with F, the updates of B, the direct LU"),
     };
 }
 
@@ -1710,6 +1712,7 @@ Expected<RenderResult> RadiosityMethod::render(const Scene& scene, const Options
     FormFactorResult ffr = form_factors(model, scene, rt, visible, form_factor_setup(s));
     radiosity::System sys;
     sys.n = int(model.patches.size());
+    sys.precision = s.precision;
     sys.F = std::move(ffr.F);
     tally.ff_seconds = ff_clock.wall_seconds();
     for (int64_t r : ffr.row_rays)

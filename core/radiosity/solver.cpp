@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 namespace cl::radiosity {
 
@@ -27,10 +28,17 @@ constexpr int64_t rate_warmup = 8;
 constexpr double stall_margin = 1e-9;
 // Below this relative residual double rounding dominates (N products of 1e-16 each, N up
 // to 1e4, with B/E up to 1e3): a stall there is the rounding floor, not a singular system.
+// Under precision float the same count of float32 roundings: times u_float / u_double = 2^29.
 constexpr double rounding_floor = 1e-11;
+double rounding_floor_of(Precision p) {
+    return p == Precision::f32 ? std::ldexp(rounding_floor, 29) : rounding_floor;
+}
 // Direct solve: a reciprocal condition number below 1e-12 gives a relative error bound
-// cond * 2^-53 >= 1e-4, worse than any tolerance the knob is for: treat as singular.
+// cond * 2^-53 >= 1e-4, worse than any tolerance the knob is for: treat as singular. In float
+// the same bound, cond * 2^-24 >= 1e-4, is reached 2^29 times sooner.
 constexpr double min_rcond = 1e-12;
+template <class T>
+constexpr double min_rcond_of = std::is_same_v<T, float> ? min_rcond* double(1 << 29) : min_rcond;
 // Power-iteration products when the norm bound is >= 1 (stop_contraction): 30 products of a
 // nonnegative matrix bring the estimate within ~(lambda_2 / lambda_1)^30 of the radius, and
 // cost 30 of the ~hundreds of products a stiff solve needs.
@@ -43,6 +51,15 @@ double max_abs_emission(const System& s) {
     return m;
 }
 
+/// Southwell's shot into receiver i: add = rho_i F_ik dB_k onto B_i and the unshot dB_i, in T.
+/// Each value is an operation's result in T, never a bare double-to-float-to-double round trip:
+/// GCC 12.2's SLP vectoriser drops that round trip for two of three lanes at -O2 (measured).
+template <class T> void shoot_into(const Rgb& rho, const Rgb& shot, double f, Rgb& b, Rgb& unshot) {
+    const Vec3T<T> add = Vec3T<T>(rho) * Vec3T<T>(shot) * T(f);
+    b = Rgb(Vec3T<T>(b) + add);
+    unshot = Rgb(Vec3T<T>(unshot) + add);
+}
+
 bool all_finite(const std::vector<Rgb>& B) {
     for (const Rgb& b : B)
         if (!is_finite(b)) return false;
@@ -51,7 +68,8 @@ bool all_finite(const std::vector<Rgb>& B) {
 
 /// Checks the observed rate every window; returns true to stop (status set in r).
 bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
-                    const std::vector<double>& monitored, double target, SolveResult& r) {
+                    const std::vector<double>& monitored, double target, double floor,
+                    SolveResult& r) {
     if (k < window + rate_warmup || (k - rate_warmup) % window != 0) return false;
     const double now = monitored[size_t(k)], then = monitored[size_t(k - window)];
     if (!(then > 0.0)) return false;
@@ -59,8 +77,8 @@ bool rate_says_stop(const SolveOptions& o, int64_t window, int64_t k,
     r.rate = q;
     if (q >= 1.0 - stall_margin) {
         r.status = SolveStatus::singular;
-        r.message = now < rounding_floor
-                        ? fmt::format("residual stalled at {:.3g}, the double rounding floor: "
+        r.message = now < floor
+                        ? fmt::format("residual stalled at {:.3g}, the rounding floor: "
                                       "tolerance {:.3g} (residual {:.3g}) cannot be reached",
                                       now, o.tolerance, target)
                         : fmt::format("residual does not decrease (ratio {:.12f} per iteration "
@@ -121,7 +139,7 @@ void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, doub
     for (int64_t k = 0;; ++k) {
         double res = 0.0;
         for (int i = 0; i < s.n; ++i) {
-            next[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, r.B);
+            next[size_t(i)] = updated(s, i, r.B);
             res = std::max(res, max_component(vabs(next[size_t(i)] - r.B[size_t(i)])));
         }
         res /= e_max;
@@ -136,7 +154,8 @@ void iterate_jacobi(const System& s, const SolveOptions& o, SolveResult& r, doub
                 fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
             return;
         }
-        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res), r))
+        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res),
+                           rounding_floor_of(s.precision), r))
             return;
         r.B.swap(next);
     }
@@ -157,10 +176,11 @@ void iterate_gauss_seidel(const System& s, const SolveOptions& o, SolveResult& r
                 fmt::format("max_iterations = {} reached, residual {:.3g}", o.max_iterations, res);
             return;
         }
-        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res), r))
+        if (rate_says_stop(o, rate_window, k, r.history, predicted_target(o, target, res),
+                           rounding_floor_of(s.precision), r))
             return;
         for (int i = 0; i < s.n; ++i)
-            r.B[size_t(i)] = s.emission[size_t(i)] + s.rho[size_t(i)] * row_product(s, i, r.B);
+            r.B[size_t(i)] = updated(s, i, r.B);
         r.history.push_back(relative_residual(s, r.B));
     }
 }
@@ -207,7 +227,8 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
             break;
         }
         // The power sum is relative to its start: its target is the residual's, relative.
-        if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0], r))
+        if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0],
+                           rounding_floor_of(s.precision), r))
             break;
         // The shooter: most unshot power (sum over channels of A |dB|).
         size_t shooter = 0;
@@ -227,9 +248,10 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
         for (size_t i = 0; i < n; ++i) {
             const double f = s.F[i * n + shooter];
             if (f == 0.0) continue;
-            const Rgb add = s.rho[i] * shot * f;
-            r.B[i] += add;
-            unshot[i] += add;
+            if (s.precision == Precision::f32)
+                shoot_into<float>(s.rho[i], shot, f, r.B[i], unshot[i]);
+            else
+                shoot_into<double>(s.rho[i], shot, f, r.B[i], unshot[i]);
         }
         r.history.push_back(residual_now());
         power.push_back(power_now() / power0);
@@ -247,43 +269,64 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
     }
 }
 
-void solve_direct(const System& s, SolveResult& r) {
+/// The LU solve in T (double, or float under precision float).
+template <class T> void solve_direct(const System& s, SolveResult& r) {
+    using Matrix = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
+    using Vector = Eigen::Matrix<T, Eigen::Dynamic, 1>;
     const int n = s.n;
     r.B.assign(size_t(n), Rgb(0.0));
     for (int c = 0; c < 3; ++c) {
-        Eigen::MatrixXd K(n, n);
-        Eigen::VectorXd e(n);
+        Matrix K(n, n);
+        Vector e(n);
         for (int i = 0; i < n; ++i) {
-            const double rho = s.rho[size_t(i)][c];
+            const T rho = T(s.rho[size_t(i)][c]);
             for (int j = 0; j < n; ++j)
-                K(i, j) = (i == j ? 1.0 : 0.0) - rho * s.F[size_t(i) * size_t(n) + size_t(j)];
-            e(i) = s.emission[size_t(i)][c];
+                K(i, j) = T(i == j ? 1.0 : 0.0) - rho * T(s.F[size_t(i) * size_t(n) + size_t(j)]);
+            e(i) = T(s.emission[size_t(i)][c]);
         }
-        const Eigen::PartialPivLU<Eigen::MatrixXd> lu(K);
-        const double rcond = lu.rcond();
-        if (!(rcond >= min_rcond)) {
+        const Eigen::PartialPivLU<Matrix> lu(K);
+        const double rcond = double(lu.rcond());
+        if (!(rcond >= min_rcond_of<T>)) {
             r.status = SolveStatus::singular;
             r.message = fmt::format("I - rho F is singular in channel {} (reciprocal condition "
                                     "{:.3g} < {:.0e}): albedo 1 in a closed enclosure has no "
                                     "unique finite solution",
-                                    c, rcond, min_rcond);
+                                    c, rcond, min_rcond_of<T>);
             return;
         }
-        const Eigen::VectorXd b = lu.solve(e);
+        const Vector b = lu.solve(e);
         for (int i = 0; i < n; ++i)
-            r.B[size_t(i)][c] = b(i);
+            r.B[size_t(i)][c] = double(b(i));
     }
     r.iterations = 1;
 }
 
 } // namespace
 
-Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
+namespace {
+
+template <class T> Rgb row_product_in(const System& s, int i, const std::vector<Rgb>& B) {
     const double* row = &s.F[size_t(i) * size_t(s.n)];
-    Rgb acc(0.0);
+    Vec3T<T> acc(T(0));
     for (int j = 0; j < s.n; ++j)
-        acc += B[size_t(j)] * row[j];
-    return acc;
+        acc += Vec3T<T>(B[size_t(j)]) * T(row[j]);
+    return Rgb(acc);
+}
+
+template <class T> Rgb updated_in(const System& s, int i, const std::vector<Rgb>& B) {
+    return Rgb(Vec3T<T>(s.emission[size_t(i)]) +
+               Vec3T<T>(s.rho[size_t(i)]) * Vec3T<T>(row_product_in<T>(s, i, B)));
+}
+
+} // namespace
+
+Rgb row_product(const System& s, int i, const std::vector<Rgb>& B) {
+    return s.precision == Precision::f32 ? row_product_in<float>(s, i, B)
+                                         : row_product_in<double>(s, i, B);
+}
+
+Rgb updated(const System& s, int i, const std::vector<Rgb>& B) {
+    return s.precision == Precision::f32 ? updated_in<float>(s, i, B) : updated_in<double>(s, i, B);
 }
 
 double relative_residual(const System& s, const std::vector<Rgb>& B) {
@@ -378,7 +421,10 @@ SolveResult solve(const System& s, const SolveOptions& o) {
         iterate_southwell(s, o, r, e_max, r.contraction);
         break;
     case SolverKind::direct:
-        solve_direct(s, r);
+        if (s.precision == Precision::f32)
+            solve_direct<float>(s, r);
+        else
+            solve_direct<double>(s, r);
         break;
     }
     if (r.status == SolveStatus::converged && !r.history.empty() && r.history.size() > 8) {

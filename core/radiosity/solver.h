@@ -44,8 +44,12 @@
 /// q >= 1 - stall_margin means the residual does not decrease (spectral radius >= 1: rho = 1
 /// in a closed enclosure is singular) -> singular; a predicted total k + ln(tol/r_k)/ln q
 /// beyond max_iterations -> max_iterations (stopped early, the prediction reported); any
-/// non-finite B -> non_finite. Accumulation is in double throughout.
+/// non-finite B -> non_finite. Accumulation is in double throughout, unless the system's
+/// `precision` is float (the radiosity knob, core/math/precision.h): then every product with F,
+/// every update of B and the direct solver's LU run in float32, B is held in float32, and only
+/// the stopping test's bookkeeping (residual norms, error bound) stays in double.
 
+#include "core/math/precision.h"
 #include "core/math/vec.h"
 
 #include <cstdint>
@@ -61,7 +65,8 @@ struct System {
     std::vector<double> F; ///< n x n, row-major, F[i*n + j]
     std::vector<double> area;
     std::vector<Rgb> rho;
-    std::vector<Rgb> emission; ///< exitance E, W/m^2
+    std::vector<Rgb> emission;            ///< exitance E, W/m^2
+    Precision precision = Precision::f64; ///< of the products with F and the updates of B
 };
 
 struct SolveOptions {
@@ -86,8 +91,11 @@ struct SolveResult {
     std::string message;               ///< why it did not converge, in words
 };
 
-/// (F B)_i: row i of the form factors applied to B, summed in j order.
+/// (F B)_i: row i of the form factors applied to B, summed in j order (in sys.precision).
 Rgb row_product(const System& sys, int i, const std::vector<Rgb>& B);
+
+/// E_i + rho_i (F B)_i: patch i's update (Jacobi, Gauss-Seidel, bounce k), in sys.precision.
+Rgb updated(const System& sys, int i, const std::vector<Rgb>& B);
 
 /// The relative residual r(B) defined above (0 when E = 0 and B = 0).
 double relative_residual(const System& sys, const std::vector<Rgb>& B);

@@ -29,6 +29,7 @@
 #include "core/base/parallel.h"
 #include "core/base/timing.h"
 #include "core/image/texture.h"
+#include "core/math/precision.h"
 #include "core/math/transform.h"
 #include "core/raster/pipeline.h"
 #include "core/raster/shading.h"
@@ -142,6 +143,7 @@ struct Frame {
     ShadingMode shading = ShadingMode::phong;
     bool painter = false;
     DepthMode depth = DepthMode::reversed;
+    Precision precision = Precision::f64; ///< the vertex transform and the depth plane
     std::optional<TextureFilter> filter_override;
     int nx = 1, ny = 1, sw = 1, sh = 1; ///< samples per pixel per axis, sample raster size
     bool ortho = false;
@@ -491,6 +493,7 @@ std::vector<Knob> raster_knobs() {
             .with_unit("samples per pixel"),
         Knob::boolean("wireframe", false,
                       "on: add the wireframe AOV (Bresenham lines of every drawn triangle)"),
+        precision_knob("the vertex transform (world to clip) and the depth plane"),
     };
     for (Knob& s : shadows::shadow_knobs())
         k.push_back(std::move(s));
@@ -597,6 +600,7 @@ void decode_knobs(Frame& f, const KnobValues& k, const Scene& scene) {
                                        : ShadingMode::phong;
     f.painter = k.choice("visibility") == "painter";
     f.depth = k.choice("depth") == "standard" ? DepthMode::standard : DepthMode::reversed;
+    f.precision = precision_from(k.choice("precision"));
     const std::string& filter = k.choice("filter");
     if (filter == "nearest") f.filter_override = TextureFilter::nearest;
     if (filter == "bilinear") f.filter_override = TextureFilter::bilinear;
@@ -822,7 +826,7 @@ void transform_vertices(Frame& f, const Scene& scene) {
                 const Vec3 p(mesh.positions[size_t(i)]);
                 const Vec3 n = mesh.normals.empty() ? Vec3(0, 0, 1) : Vec3(mesh.normals[size_t(i)]);
                 const Vec2 uv = mesh.uvs.empty() ? Vec2(0, 0) : Vec2(mesh.uvs[size_t(i)]);
-                f.clip[vi] = view_proj * Vec4(p, 1.0);
+                f.clip[vi] = transform_in(f.precision, view_proj, Vec4(p, 1.0));
                 for (int k = 0; k < 3; ++k) {
                     attr[a_pos + k] = p[k];
                     attr[a_nrm + k] = n[k];
@@ -958,6 +962,11 @@ struct TileRect {
     int tx = 0, ty = 0, sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
 };
 
+/// The depth plane d_a + gx (x + 1/2 - x_a) + gy (y + 1/2 - y_a) at sample (x, y), in T.
+template <class T> float plane_depth(const WindowVertex& a, double gx, double gy, int x, int y) {
+    return float(T(a.depth) + T(gx) * (T(x) + T(0.5) - T(a.x)) + T(gy) * (T(y) + T(0.5) - T(a.y)));
+}
+
 /// "rasterization" of one tile: every binned triangle's covered samples through the depth
 /// test (or painter's order) into zbuf and ids.
 void rasterize_tile(const Frame& f, const std::vector<uint32_t>& bin, const TileRect& r,
@@ -980,7 +989,9 @@ void rasterize_tile(const Frame& f, const std::vector<uint32_t>& bin, const Tile
         c.n[c_frag_raster] +=
             for_each_covered(edges, r.sx0, r.sy0, r.sx1, r.sy1, [&](int x, int y) {
                 const size_t k = size_t(y - r.sy0) * size_t(tile_sx) + size_t(x - r.sx0);
-                const float d = float(va.depth + gx * (x + 0.5 - va.x) + gy * (y + 0.5 - va.y));
+                const float d = f.precision == Precision::f32
+                                    ? plane_depth<float>(va, gx, gy, x, y)
+                                    : plane_depth<double>(va, gx, gy, x, y);
                 if (f.painter || depth_passes(d, buf.zbuf[k], f.depth)) {
                     buf.zbuf[k] = d;
                     buf.ids[k] = ti;

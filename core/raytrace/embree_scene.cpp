@@ -629,6 +629,15 @@ void EmbreeScene::occluded16(const RtRay* rays, int count, bool* blocked, bool c
 }
 
 SurfaceHit EmbreeScene::surface(const Vec3& o, const Vec3& d, const RtHit& hit) const {
+    SurfaceHit s = solve_surface(o, d, hit);
+    if (m_precision == Precision::f32) {
+        s.p = ray_point_in<float>(o, d, hit.t);
+        s.t = hit.t;
+    }
+    return s;
+}
+
+SurfaceHit EmbreeScene::solve_surface(const Vec3& o, const Vec3& d, const RtHit& hit) const {
     const size_t oi = size_t(hit.object);
     if (const auto& a = m_impl->analytic[oi]) return a->surface(o, d, hit);
     const MeshData& m = *m_impl->meshes[oi];

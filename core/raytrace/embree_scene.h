@@ -29,6 +29,7 @@
 /// object (never prints); build() and check_errors() turn the list into a Diagnostic.
 
 #include "core/base/diagnostics.h"
+#include "core/math/precision.h"
 #include "core/math/robust.h"
 #include "core/math/vec.h"
 #include "core/scene/scene.h"
@@ -110,7 +111,9 @@ class EmbreeScene {
     void intersect16(const RtRay* rays, int count, RtHit* hits, bool coherent) const;
     void occluded16(const RtRay* rays, int count, bool* blocked, bool coherent) const;
     /// The hit point and normals in double, solved on the double ray (o, d) whose float
-    /// rounding Embree traced (see the precision model above).
+    /// rounding Embree traced (see the precision model above). Under precision() float the
+    /// re-solve is left out: the hit point is o + t d in float32 with Embree's t, as a float32
+    /// ray tracer has it (the `precision` knob, core/math/precision.h).
     SurfaceHit surface(const Vec3& o, const Vec3& d, const RtHit& hit) const;
     /// Same, for a ray that only exists in float (tests).
     SurfaceHit surface(const RtRay& ray, const RtHit& hit) const {
@@ -126,6 +129,9 @@ class EmbreeScene {
     /// largest side of the bounds of every object (Embree's scene bounds), so every secondary
     /// ray of every method on it moves by amounts that follow the scene's size.
     const RayOffsetScale& ray_offset() const { return m_offset; }
+    /// The arithmetic of surface()'s hit point (the methods' `precision` knob); double unless set.
+    void set_precision(Precision p) { m_precision = p; }
+    Precision precision() const { return m_precision; }
     /// Errors Embree reported since the last call (as one Diagnostic), or Ok.
     Status check_errors() const;
 
@@ -133,9 +139,12 @@ class EmbreeScene {
 
   private:
     EmbreeScene();
+    /// surface() in double: the re-solve on the double ray.
+    SurfaceHit solve_surface(const Vec3& o, const Vec3& d, const RtHit& hit) const;
     std::unique_ptr<Impl> m_impl;
     int64_t m_triangles = 0;
     RayOffsetScale m_offset;
+    Precision m_precision = Precision::f64;
 };
 
 } // namespace cl

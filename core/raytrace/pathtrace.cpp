@@ -455,6 +455,7 @@ std::vector<Knob> PathtraceMethod::knobs() const {
         Knob::integer("depth", 0, max_depth_knob, fmt::format("{}", default_depth),
                       "max specular bounces (mirror/glass) along a path; not counted in bounces")
             .costly(),
+        precision_knob("the hit point (Embree's float32 t re-solved in double, or not)"),
     };
 }
 
@@ -571,6 +572,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
 
     auto rt = EmbreeScene::build(scene);
     if (!rt) return rt.error();
+    (*rt)->set_precision(precision_from(knob->choice("precision")));
     auto textures = rt::SceneTextures::load(scene);
     if (!textures) return textures.error();
     const Tracer tracer(scene, **rt, *textures, int(*bounces), int(*depth));

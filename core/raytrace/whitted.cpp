@@ -316,6 +316,7 @@ std::vector<Knob> RaytraceMethod::knobs() const {
                       "points per area light per shading point (stratified grid)")
             .costly()
             .with_unit("points per area light"),
+        precision_knob("the hit point (Embree's float32 t re-solved in double, or not)"),
     };
 }
 
@@ -510,6 +511,7 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
 
     auto rt = EmbreeScene::build(scene);
     if (!rt) return rt.error();
+    (*rt)->set_precision(precision_from(knobs->choice("precision")));
     auto textures = rt::SceneTextures::load(scene);
     if (!textures) return textures.error();
     const Tracer tracer(scene, **rt, *textures, int(depth), int(light_samples));

@@ -66,6 +66,12 @@ Knob Knob::per_pixel() const {
     return k;
 }
 
+Knob precision_knob(const std::string& what) {
+    return Knob::choice("precision", {"double", "float"}, "double",
+                        "arithmetic of " + what +
+                            ": double, or float to measure what double buys (issue 12)");
+}
+
 namespace {
 
 /// What a value of the knob must look like, for messages and help.

@@ -126,6 +126,11 @@ Expected<KnobValues> knob_values(const Method& method, const Options& options);
 /// Fills settings[name] with each knob's canonical text (legacy `text` knobs as given).
 void echo_knobs(const KnobValues& values, std::map<std::string, std::string>& settings);
 
+/// The `precision` knob every method with a float32 switch declares (core/math/precision.h):
+/// "double" (the default, the arithmetic the goldens were accepted with) or "float". `what` says
+/// which of the method's steps it changes.
+Knob precision_knob(const std::string& what);
+
 /// The declaration named `name` in `knobs`, or nullptr.
 const Knob* find_knob(const std::vector<Knob>& knobs, const std::string& name);
 

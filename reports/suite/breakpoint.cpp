@@ -1,6 +1,7 @@
 #include "reports/suite/breakpoint.h"
 
 #include "core/base/overloaded.h"
+#include "core/scene/method.h"
 #include "oracles/common/scene_scale.h"
 #include "reports/metrics/metrics.h"
 #include "reports/suite/evaluate.h"
@@ -68,17 +69,10 @@ Scene changed_scene(const Scene& scene, const BreakpointSpec& spec, double v) {
     return s;
 }
 
-/// The error of one image of the sweep at value `index` (NaN, with the reason in `note`, when it
+/// The sweep's image metric of `image` against `base` (NaN, with the reason in `note`, when it
 /// cannot be measured).
-double point_error(const Scene& variant, const BreakpointSpec& spec, const std::string& subject,
-                   const Image& image, const Image& base, std::string& note) {
-    if (!spec.invariance()) {
-        double worst = 0.0;
-        for (const ProbeRecord& p : check_probes(variant, subject, image))
-            worst = std::isnan(p.worst_rel) ? p.worst_rel : std::max(worst, p.worst_rel);
-        if (std::isnan(worst)) note = "a probe pixel is NaN";
-        return worst;
-    }
+double image_difference(const BreakpointSpec& spec, const Image& image, const Image& base,
+                        std::string& note) {
     CompareOptions o;
     o.maps = false;
     o.threshold = spec.tolerance.threshold;
@@ -98,6 +92,55 @@ double point_error(const Scene& variant, const BreakpointSpec& spec, const std::
         return NAN;
     }
     return m->second;
+}
+
+/// max over channels of |a - b| / |expected| at the probe's pixel (absolute where expected is
+/// 0, as check_probes' relative error); NaN when a pixel is NaN or outside an image.
+double probe_difference(const Probe& p, const Image& a, const Image& b) {
+    const auto at = [&](const Image& im, int c) {
+        return p.x < im.width() && p.y < im.height() ? double(im.rgb(p.x, p.y)[c]) : NAN;
+    };
+    double worst = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        const double d = std::abs(at(a, c) - at(b, c));
+        const double rel = p.value[c] != 0.0 ? d / std::abs(p.value[c]) : d;
+        worst = std::isnan(rel) ? rel : std::max(worst, rel);
+    }
+    return worst;
+}
+
+/// The worst probe_difference over the scene's probes, noted when NaN.
+double probes_difference(const Scene& variant, const Image& a, const Image& b, std::string& note) {
+    double worst = 0.0;
+    for (const Probe& p : variant.check.probes) {
+        const double d = probe_difference(p, a, b);
+        worst = std::isnan(d) ? d : std::max(worst, d);
+    }
+    if (std::isnan(worst)) note = "a probe pixel is NaN";
+    return worst;
+}
+
+/// The error of one image of the sweep at value `index` (NaN, with the reason in `note`, when it
+/// cannot be measured).
+double point_error(const Scene& variant, const BreakpointSpec& spec, const std::string& subject,
+                   const Image& image, const Image& base, std::string& note) {
+    if (spec.invariance()) return image_difference(spec, image, base, note);
+    double worst = 0.0;
+    for (const ProbeRecord& p : check_probes(variant, subject, image))
+        worst = std::isnan(p.worst_rel) ? p.worst_rel : std::max(worst, p.worst_rel);
+    if (std::isnan(worst)) note = "a probe pixel is NaN";
+    return worst;
+}
+
+/// The float - double difference of one value: the float image against the double one.
+double float_difference(const Scene& variant, const BreakpointSpec& spec, const Image& dbl,
+                        const Expected<Image>& flt, std::string& note) {
+    if (!flt) {
+        note = "float did not render: " + flt.error().format();
+        return NAN;
+    }
+    return spec.invariance() ? image_difference(spec, *flt, dbl, note)
+                             : probes_difference(variant, *flt, dbl, note);
 }
 
 std::string num(double v) {
@@ -175,25 +218,58 @@ BreakpointRecord breakpoint_record(const BreakpointSpec& spec) {
 
 BreakpointCurve sweep_curve(const Scene& scene, const BreakpointSpec& spec,
                             const std::string& subject, bool is_oracle, const Image& base,
-                            const SweepRender& render) {
+                            const SweepRender& render, const SweepRender* render_float) {
     BreakpointCurve c;
     c.subject = subject;
     c.is_oracle = is_oracle;
     for (size_t i = 0; i < spec.values.size(); ++i) {
         const Scene variant = breakpoint_scene(scene, spec, i);
-        std::string note;
-        double error = NAN;
+        std::string note, float_note = "double did not render";
+        double error = NAN, diff = NAN;
         if (Expected<Image> im = render(variant); !im) {
             note = "did not render: " + im.error().format();
             if (!c.failed_render) c.failed_render = i;
         } else {
             error = point_error(variant, spec, subject, *im, base, note);
+            if (render_float) {
+                float_note.clear();
+                diff = float_difference(variant, spec, *im, (*render_float)(variant), float_note);
+            }
         }
         c.errors.push_back(error);
         c.notes.push_back(std::move(note));
+        if (!render_float) continue;
+        c.float_minus_double.push_back(diff);
+        c.float_notes.push_back(std::move(float_note));
     }
     c.break_index = break_index(c.errors, spec.tolerance.max, spec.tolerance.is_min);
+    if (render_float)
+        c.float_break_index =
+            break_index(c.float_minus_double, spec.tolerance.max, spec.tolerance.is_min);
     return c;
+}
+
+bool has_precision_knob(const Method& method) {
+    return find_knob(method.knobs(), "precision") != nullptr;
+}
+
+Scene at_float(const Scene& scene, const std::string& method) {
+    Scene s = scene;
+    s.check.settings[method]["precision"] = SettingValue{"float", SourceLoc{}};
+    return s;
+}
+
+void set_float_differences(const Scene& scene, const Image& double_image,
+                           const Expected<Image>& float_image, std::vector<ProbeRecord>& probes) {
+    for (size_t i = 0; i < probes.size() && i < scene.check.probes.size(); ++i) {
+        ProbeRecord& r = probes[i];
+        if (!float_image) {
+            r.float_note = "float did not render: " + float_image.error().format();
+            continue;
+        }
+        r.float_minus_double = probe_difference(scene.check.probes[i], *float_image, double_image);
+        if (std::isnan(r.float_minus_double)) r.float_note = "a pixel is NaN";
+    }
 }
 
 ComparisonRecord expect_break_verdict(const BreakpointRecord& r, const BreakpointCurve* curve,
@@ -326,27 +402,47 @@ std::string legend(const BreakpointRecord& r) {
                "error exactly 0; missing points: not measured (see the table)";
 }
 
+/// One cell of the errors table: the number, red when over the tolerance, and its note.
+std::string error_cell(const BreakpointRecord& r, double error, const std::string& note) {
+    const bool over = exceeds(error, r.tolerance, r.tolerance_is_min);
+    return fmt::format("<td class=num>{}{}{}{}</td>", over ? "<b style='color:#c62828'>" : "",
+                       num(error), over ? "</b>" : "",
+                       note.empty() ? "" : "<br><small>" + xml_escape(note) + "</small>");
+}
+
+/// The break text of a curve's float - double column.
+std::string float_break_text(const BreakpointRecord& r, const BreakpointCurve& c) {
+    BreakpointCurve f;
+    f.errors = c.float_minus_double;
+    f.break_index = c.float_break_index;
+    return break_text(r, f);
+}
+
 std::string errors_table(const BreakpointRecord& r) {
     std::string h = "<table><tr><th>value</th><th>expected</th>";
-    for (const BreakpointCurve& c : r.curves)
+    for (const BreakpointCurve& c : r.curves) {
         h += fmt::format("<th>{}</th>", xml_escape(c.subject));
+        if (!c.float_minus_double.empty())
+            h += fmt::format("<th>{} float &minus; double</th>", xml_escape(c.subject));
+    }
     h += "</tr>";
     for (size_t i = 0; i < r.values.size(); ++i) {
         h += fmt::format("<tr><td class=num>{}</td><td><small>{}</small></td>", num(r.values[i]),
                          xml_escape(r.expects[i]));
         for (const BreakpointCurve& c : r.curves) {
-            const bool over = exceeds(c.errors[i], r.tolerance, r.tolerance_is_min);
-            h += fmt::format(
-                "<td class=num>{}{}{}{}</td>", over ? "<b style='color:#c62828'>" : "",
-                num(c.errors[i]), over ? "</b>" : "",
-                c.notes[i].empty() ? "" : "<br><small>" + xml_escape(c.notes[i]) + "</small>");
+            h += error_cell(r, c.errors[i], c.notes[i]);
+            if (!c.float_minus_double.empty())
+                h += error_cell(r, c.float_minus_double[i], c.float_notes[i]);
         }
         h += "</tr>";
     }
-    h += "</table><table><tr><th>method / oracle</th><th>break point (error there)</th></tr>";
+    h += "</table><table><tr><th>method / oracle</th><th>break point (error there)</th><th>float "
+         "&minus; double exceeds the tolerance from</th></tr>";
     for (const BreakpointCurve& c : r.curves)
-        h += fmt::format("<tr><td>{}</td><td>{}</td></tr>", xml_escape(c.subject),
-                         xml_escape(break_text(r, c)));
+        h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td></tr>", xml_escape(c.subject),
+                         xml_escape(break_text(r, c)),
+                         c.float_minus_double.empty() ? "no float switch"
+                                                      : xml_escape(float_break_text(r, c)));
     return h + "</table>";
 }
 
@@ -378,6 +474,15 @@ nlohmann::json breakpoint_json(const std::string& scene, const BreakpointRecord&
                                {"break_point", c.break_index
                                                    ? nlohmann::json(r.values[*c.break_index])
                                                    : nlohmann::json(nullptr)}};
+        if (c.float_minus_double.empty()) continue;
+        nlohmann::json diffs = nlohmann::json::array();
+        for (double e : c.float_minus_double)
+            diffs.push_back(json_number(e));
+        subjects[c.subject]["float_minus_double"] = diffs;
+        subjects[c.subject]["float_notes"] = c.float_notes;
+        subjects[c.subject]["float_break_point"] =
+            c.float_break_index ? nlohmann::json(r.values[*c.float_break_index])
+                                : nlohmann::json(nullptr);
     }
     return {{"scene", scene},
             {"name", r.name},

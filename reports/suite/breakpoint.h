@@ -18,6 +18,8 @@
 
 namespace cl {
 
+class Method;
+
 /// The scene at value `index` of the sweep. For a closed-form sweep its [[check.probe]]s are the
 /// sweep's probes at that value (rel_tol the sweep's tolerance), so check_probes judges them.
 Scene breakpoint_scene(const Scene& scene, const BreakpointSpec& spec, size_t index);
@@ -37,10 +39,23 @@ using SweepRender = std::function<Expected<Image>(const Scene&)>;
 
 /// One subject's curve: `render` at every value, each image judged against the probes' closed
 /// form or, for an invariance sweep, against `base` (the subject's image of the unmodified
-/// scene) with the tolerance's metric; then its break point.
+/// scene) with the tolerance's metric; then its break point. With `render_float` (a method
+/// with a `precision` knob, at float) also the float - double difference at every value: the
+/// same metric of the float image against the double one (probe_rel: at the probes).
 BreakpointCurve sweep_curve(const Scene& scene, const BreakpointSpec& spec,
                             const std::string& subject, bool is_oracle, const Image& base,
-                            const SweepRender& render);
+                            const SweepRender& render, const SweepRender* render_float = nullptr);
+
+/// Whether a method declares the `precision` knob (core/scene/knob.h precision_knob).
+bool has_precision_knob(const Method& method);
+
+/// The scene with [check.settings.METHOD] precision = "float" (the method's float32 switch).
+Scene at_float(const Scene& scene, const std::string& method);
+
+/// Fills float_minus_double of each probe record (one method's, in the order check_probes
+/// gave them for `scene`) from that method's float image, or float_note with why not.
+void set_float_differences(const Scene& scene, const Image& double_image,
+                           const Expected<Image>& float_image, std::vector<ProbeRecord>& probes);
 
 /// The verdict of one expect_break entry (a comparison of kind "breakpoint"): pass when the
 /// break point lies in the bracket (or, for "holds", there is none), fail when it comes earlier

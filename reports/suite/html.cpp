@@ -359,6 +359,15 @@ std::string breakpoint_sections(const RunRecord& run) {
     return h.empty() ? h : "<h3 id=breakpoints>Break points</h3>" + h;
 }
 
+// The float - double cell of a Stability row: a dash where the method has no float switch.
+std::string float_cell(const StabilityRow& r) {
+    if (std::isnan(r.float_minus_double) && r.float_note.empty()) return "&mdash;";
+    const std::string v = r.float_over
+                              ? "<b style='color:#c62828'>" + num(r.float_minus_double) + "</b>"
+                              : num(r.float_minus_double);
+    return r.float_note.empty() ? v : v + "<br><small>" + esc(r.float_note) + "</small>";
+}
+
 // The Stability section: every stiff case of scenes/stress against its expected value, per method.
 std::string stability_table(const RunRecord& run) {
     const auto rows = stability_rows(run);
@@ -368,16 +377,20 @@ std::string stability_table(const RunRecord& run) {
                "<p>No stress scenes in this run (they live in scenes/stress/, listed in "
                "scenes/stress/STIFF-CASES.md).</p>" +
                breakpoint_sections(run);
+    h += "<p>float &minus; double: the method at <code>precision = \"float\"</code> against its "
+         "default (double) image, |float &minus; double| / |expected| at the probe; red when over "
+         "the probe's rel_tol. Informational: float32 is expected to break somewhere.</p>";
     h += "<table><tr><th>case</th><th>method</th><th>against</th><th>expected</th><th>got</"
          "th><th>error</th>"
-         "<th>tolerance</th><th>verdict</th><th>why</th></tr>";
+         "<th>tolerance</th><th>verdict</th><th>float &minus; double</th><th>why</th></tr>";
     for (const auto& r : rows)
         h += fmt::format(
             "<tr><td><a href=\"#s-{}\">{}</a></td><td>{}</td><td>{}</td><td class=num>{}</td>"
             "<td class=num>{}</td><td "
-            "class=num>{}</td><td>{}</td><td>{}</td><td><small>{}</small></td></tr>",
+            "class=num>{}</td><td>{}</td><td>{}</td><td class=num>{}</td><td><small>{}</small></td>"
+            "</tr>",
             esc(r.scene), esc(r.scene), esc(r.method), esc(r.against), esc(r.expected), esc(r.got),
-            num(r.error), esc(r.tolerance), badge(r.verdict), esc(r.why));
+            num(r.error), esc(r.tolerance), badge(r.verdict), float_cell(r), esc(r.why));
     return h + "</table>" + breakpoint_sections(run);
 }
 

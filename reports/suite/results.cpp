@@ -102,15 +102,13 @@ std::string rgb_text(const double (&v)[3]) {
 }
 
 StabilityRow stability_row(const SceneRecord& s, const ProbeRecord& p) {
-    return {s.name,
-            p.method,
-            fmt::format("probe ({}, {})", p.x, p.y),
-            rgb_text(p.expected),
-            rgb_text(p.got),
-            p.worst_rel,
-            fmt::format("rel {:g} abs {:g}", p.rel_tol, p.abs_tol),
-            p.pass ? Verdict::pass : Verdict::fail,
-            p.why};
+    return {s.name, p.method, fmt::format("probe ({}, {})", p.x, p.y), rgb_text(p.expected),
+            rgb_text(p.got), p.worst_rel, fmt::format("rel {:g} abs {:g}", p.rel_tol, p.abs_tol),
+            p.pass ? Verdict::pass : Verdict::fail, p.why, p.float_minus_double, p.float_note,
+            // Informational (float32 is expected to break somewhere). NaN with no note: the
+            // method has no float switch; NaN with a note: measured and failed, so over.
+            !(p.float_minus_double <= p.rel_tol) &&
+                !(std::isnan(p.float_minus_double) && p.float_note.empty())};
 }
 
 StabilityRow stability_row(const SceneRecord& s, const ComparisonRecord& c) {
@@ -136,7 +134,10 @@ json stability_json(const RunRecord& run) {
                         {"error", json_number(r.error)},
                         {"tolerance", r.tolerance},
                         {"verdict", verdict_name(r.verdict)},
-                        {"why", r.why}});
+                        {"why", r.why},
+                        {"float_minus_double", json_number(r.float_minus_double)},
+                        {"float_over_tolerance", r.float_over},
+                        {"float_note", r.float_note}});
     return rows;
 }
 

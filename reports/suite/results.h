@@ -96,6 +96,12 @@ struct ProbeRecord {
     double worst_rel = 0.0;
     bool pass = false;
     std::string why;
+    /// Stress cases, a method with a `precision` knob: max over channels of |float - double| /
+    /// |expected| at the pixel (the method at precision = float against its default image);
+    /// NaN when not measured (no such knob, not a stress case, or the float render failed:
+    /// `float_note` says which).
+    double float_minus_double = NAN;
+    std::string float_note;
 };
 
 /// One timed render of a study point: which seed, which repeat, its time and its error.
@@ -164,6 +170,13 @@ struct BreakpointCurve {
     std::optional<size_t> break_index;
     /// The first value whose render failed (a tool or renderer error, not a measured error).
     std::optional<size_t> failed_render;
+    /// A method with a `precision` knob: per value, the sweep's metric of its float image
+    /// against its double image at that value (probe_rel: |float - double| / |expected| at the
+    /// probes); empty for the others. NaN: not measured (float_notes says why).
+    std::vector<double> float_minus_double;
+    std::vector<std::string> float_notes;
+    /// The first value whose float - double difference exceeds the tolerance.
+    std::optional<size_t> float_break_index;
 };
 
 /// One [[check.breakpoint]] as validate ran it (informational unless it has expect_break: then
@@ -222,7 +235,10 @@ struct StabilityRow {
     double error = NAN;    ///< worst relative error (probe) or the metric's value (comparison)
     std::string tolerance; ///< e.g. "rel 1e-06 abs 0" or "max_rel <= 0.001"
     Verdict verdict = Verdict::na;
-    std::string why; ///< the tolerance's reason
+    std::string why;                 ///< the tolerance's reason
+    double float_minus_double = NAN; ///< probe rows: ProbeRecord::float_minus_double
+    std::string float_note;          ///< why it was not measured
+    bool float_over = false;         ///< float_minus_double exceeds the probe's rel_tol
 };
 /// The Stability rows of a run, in scene order (probes, then comparisons other than goldens);
 /// empty without stress scenes.

@@ -846,9 +846,13 @@ void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
             const RenderRecord& r = w.record.renders[i];
             const Method* m = registry.method(r.method);
             if (!r.ok || !m || !lists(spec.methods, r.method)) continue;
-            rec.curves.push_back(
-                sweep_curve(w.scene, spec, r.method, false, w.results[i].image,
-                            [&](const Scene& s) { return render_derived(*m, s); }));
+            const SweepRender at_float_render = [&](const Scene& s) {
+                return render_derived(*m, at_float(s, r.method));
+            };
+            rec.curves.push_back(sweep_curve(
+                w.scene, spec, r.method, false, w.results[i].image,
+                [&](const Scene& s) { return render_derived(*m, s); },
+                has_precision_knob(*m) ? &at_float_render : nullptr));
         }
         for (const std::string& name : spec.oracles) {
             const Oracle* o = registry.oracle(name);
@@ -888,6 +892,11 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images,
         const RenderRecord& r = w.record.renders[i];
         if (!r.ok) continue;
         auto probes = check_probes(w.scene, r.method, w.results[i].image);
+        // A stress case's float - double column (the Stability section): one more render.
+        const Method* m = registry.method(r.method);
+        if (w.record.topic == "stress" && !probes.empty() && m && has_precision_knob(*m))
+            set_float_differences(w.scene, w.results[i].image,
+                                  render_derived(*m, at_float(w.scene, r.method)), probes);
         w.record.probes.insert(w.record.probes.end(), probes.begin(), probes.end());
     }
     for (const PlannedComparison& pc : w.plan.comparisons) {

@@ -1,5 +1,5 @@
 # End-to-end tests of the crosslight binary: exit codes, diagnostics, outputs, history.
-cl_test(cl_cli_tests SOURCES cli_test.cpp cli_cache_test.cpp cli_stability_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
+cl_test(cl_cli_tests SOURCES cli_test.cpp cli_cache_test.cpp cli_stability_test.cpp cli_precision_test.cpp LIBS cl_suite nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(cl_cli_tests PRIVATE CL_CROSSLIGHT_BIN="$<TARGET_FILE:crosslight>")
 add_dependencies(cl_cli_tests crosslight)
 # Hostile inputs end to end (huge or corrupt textures, overflowing numbers, work limits, EXR

@@ -1,3 +1,4 @@
+#include "core/math/precision.h"
 #include "core/math/transform.h"
 
 #include <gtest/gtest.h>
@@ -82,3 +83,29 @@ TEST(Transform, CameraFrameIsOrthonormalRightHanded) {
     expect_near(c.up, {0, 1, 0});
     expect_near(cross(c.right, c.up), -c.forward);
 }
+
+namespace cl {
+namespace {
+
+// The precision switch's transform (core/math/precision.h): its double instance is Mat4's own
+// product bit for bit (the goldens rely on it), and its float instance loses what float32 loses
+// when a view matrix cancels a translation of 1e5 m back to a point 3 m in front of the eye:
+// ulp(1e5) = 7.8e-3, so the eye-space z is off by millimetres, not by double's 1e-11.
+TEST(Precision, TransformInDoubleIsMat4AndFloatLosesTheTranslationsDigits) {
+    const double far = 1e5;
+    const Vec3 eye(far, far, far + 3.0);
+    const Mat4 view = look_at(eye, Vec3(far, far, far), Vec3(0, 1, 0));
+    const Vec4 p(far + 0.123456789, far + 0.5, far, 1.0);
+    const Vec4 d = transform_in(Precision::f64, view, p), m = view * p;
+    for (int i = 0; i < 4; ++i)
+        EXPECT_EQ(d[i], m[i]) << i;
+    EXPECT_NEAR(d.z, -3.0, 1e-9);
+    const Vec4 f = transform_in(Precision::f32, view, p);
+    EXPECT_GT(std::abs(f.x - d.x), 1e-4); // x = 0.123456789 lands on float32's 7.8 mm grid
+    EXPECT_LT(std::abs(f.x - d.x), 3 * 7.9e-3);
+    EXPECT_EQ(precision_from("float"), Precision::f32);
+    EXPECT_EQ(precision_from("double"), Precision::f64);
+}
+
+} // namespace
+} // namespace cl

@@ -353,3 +353,40 @@ TEST(SolverTiming, TimeToOnePercentOnASmallClosedBox) {
 
 } // namespace
 } // namespace cl
+
+namespace cl {
+namespace {
+
+using namespace cl::radiosity;
+
+// The `precision` knob's solver (solver.h): under float every product with F, every update of B
+// and the direct LU run in float32. At rho = 0.5 the furnace box still converges to float32's
+// accuracy; at rho = 0.999 the error bound asks a residual of tol (1 - rho) = 1e-13, 1e6 times
+// below float32's rounding of B (2^-24 = 6e-8): the iterative solvers must say they stalled,
+// never claim convergence, while double converges.
+TEST(Precision, FloatSolverConvergesToFloatAccuracyAndReportsItsFloor) {
+    constexpr double u_float = 5.96e-8; // 2^-24
+    for (SolverKind k : all_solvers) {
+        System s = cube_system(0.5, Rgb(1.0), Rgb(1.0));
+        s.precision = Precision::f32;
+        const SolveResult r = run(s, k, 1e-5);
+        ASSERT_EQ(r.status, SolveStatus::converged) << solver_name(k) << " " << r.message;
+        // As solver_bound, with float32's unit roundoff for double's: 64 u |B| / (1 - rho).
+        const double bound = (1e-5 + 64 * u_float * 2.0) / 0.5;
+        for (const Rgb& b : r.B)
+            EXPECT_NEAR(b.x, 2.0, bound) << solver_name(k);
+        // Bit for bit float32 values: B is held in float.
+        EXPECT_EQ(r.B[0].x, double(float(r.B[0].x))) << solver_name(k);
+    }
+    for (SolverKind k : {SolverKind::jacobi, SolverKind::gauss_seidel}) {
+        System s = cube_system(0.999, Rgb(1.0), Rgb(1.0));
+        EXPECT_EQ(run(s, k, 1e-10).status, SolveStatus::converged) << solver_name(k);
+        s.precision = Precision::f32;
+        const SolveResult r = run(s, k, 1e-10);
+        EXPECT_NE(r.status, SolveStatus::converged) << solver_name(k) << " " << r.message;
+        EXPECT_FALSE(r.message.empty()) << solver_name(k);
+    }
+}
+
+} // namespace
+} // namespace cl

@@ -292,7 +292,7 @@ TEST(Raytrace, KnobErrors) {
     o.values.clear();
     o.values["samples"] = {"scene", {}};
     EXPECT_TRUE(m.render(lambert_point(), o).has_value());
-    EXPECT_EQ(m.knobs().size(), 3u);
+    EXPECT_EQ(m.knobs().size(), 4u); // depth, samples, light_samples, precision
 }
 
 TEST(Raytrace, PassesFollowTheScene) {
