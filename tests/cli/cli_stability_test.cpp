@@ -79,8 +79,14 @@ TEST(CliStability, ValidateWritesTheStabilityTableToHtmlAndJson) {
     EXPECT_NE(html.find("rt-3-planet"), std::string::npos);
     const auto rows = stability_of(s);
     int planet = 0, mirror = 0;
+    EXPECT_NE(html.find("<th>float &minus; double</th>"), std::string::npos);
     for (const auto& row : rows) {
         EXPECT_EQ(row.at("verdict"), "pass") << row.dump();
+        // Every method here has a float switch; measured 0 on both cases (the camera rays and
+        // the analytic spheres' normals stay double, and float32 hit points on these 16 x 16
+        // views move no probe pixel).
+        EXPECT_EQ(row.at("float_minus_double"), 0.0) << row.dump();
+        EXPECT_FALSE(row.at("float_over_tolerance").get<bool>()) << row.dump();
         planet += row.at("case") == "rt-3-planet";
         mirror += row.at("case") == "rt-10c-mirror-sphere-invisible";
     }
