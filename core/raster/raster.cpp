@@ -33,6 +33,7 @@
 #include "core/base/parallel.h"
 #include "core/base/timing.h"
 #include "core/image/texture.h"
+#include "core/math/precision.h"
 #include "core/math/transform.h"
 #include "core/raster/pipeline.h"
 #include "core/raster/shading.h"
@@ -147,6 +148,7 @@ struct Frame {
     ShadingMode shading = ShadingMode::phong;
     bool painter = false;
     DepthMode depth = DepthMode::reversed;
+    Precision precision = Precision::f64; ///< the vertex transform and the depth plane
     std::optional<TextureFilter> filter_override;
     int nx = 1, ny = 1, sw = 1, sh = 1; ///< samples per pixel per axis, sample raster size
     bool ortho = false;
@@ -509,6 +511,7 @@ std::vector<Knob> raster_knobs() {
             .with_unit("samples per pixel"),
         Knob::boolean("wireframe", false,
                       "on: add the wireframe AOV (Bresenham lines of every drawn triangle)"),
+        precision_knob("the vertex transform (world to clip) and the depth plane"),
     };
     for (Knob& s : shadows::shadow_knobs())
         k.push_back(std::move(s));
@@ -615,6 +618,7 @@ void decode_knobs(Frame& f, const KnobValues& k, const Scene& scene) {
                                        : ShadingMode::phong;
     f.painter = k.choice("visibility") == "painter";
     f.depth = k.choice("depth") == "standard" ? DepthMode::standard : DepthMode::reversed;
+    f.precision = precision_from(k.choice("precision"));
     const std::string& filter = k.choice("filter");
     if (filter == "nearest") f.filter_override = TextureFilter::nearest;
     if (filter == "bilinear") f.filter_override = TextureFilter::bilinear;
@@ -840,7 +844,7 @@ void transform_vertices(Frame& f, const Scene& scene) {
                 const Vec3 p(mesh.positions[size_t(i)]);
                 const Vec3 n = mesh.normals.empty() ? Vec3(0, 0, 1) : Vec3(mesh.normals[size_t(i)]);
                 const Vec2 uv = mesh.uvs.empty() ? Vec2(0, 0) : Vec2(mesh.uvs[size_t(i)]);
-                f.clip[vi] = view_proj * Vec4(p, 1.0);
+                f.clip[vi] = transform_in(f.precision, view_proj, Vec4(p, 1.0));
                 for (int k = 0; k < 3; ++k) {
                     attr[a_pos + k] = p[k];
                     attr[a_nrm + k] = n[k];
@@ -982,6 +986,13 @@ struct TileRect {
     int tx = 0, ty = 0, sx0 = 0, sy0 = 0, sx1 = 0, sy1 = 0;
 };
 
+/// depth_at evaluated in T: precision = "float" runs it in float32, to measure what double buys
+/// (T = double is depth_at itself, operation for operation).
+template <class T> float plane_depth(const DepthPlane& p, int x, int y) {
+    return float(T(p.d0) + T(p.gx) * (T(x) + T(0.5) - T(p.x0)) +
+                 T(p.gy) * (T(y) + T(0.5) - T(p.y0)));
+}
+
 /// One triangle's covered samples of the tile through the depth test (or painter's order) into
 /// zbuf and ids, a row segment at a time (coverage and depth several samples at once,
 /// simd_rows.cpp). Returns the number of covered samples.
@@ -1002,6 +1013,9 @@ int64_t draw_triangle(const Frame& f, uint32_t ti, const TileRect& r, int tile_s
             const int s1 = std::min(xb, s0 + span - 1);
             const int covered = cover_depth_row(e, plane, y, s0, s1, mask, depth);
             if (covered == 0) continue;
+            if (f.precision == Precision::f32)
+                for (int i = 0; i <= s1 - s0; ++i)
+                    depth[i] = plane_depth<float>(plane, s0 + i, y);
             n += covered;
             const size_t k0 = size_t(y - r.sy0) * size_t(tile_sx) + size_t(s0 - r.sx0);
             float* z = &buf.zbuf[k0];

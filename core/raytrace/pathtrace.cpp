@@ -456,6 +456,7 @@ std::vector<Knob> PathtraceMethod::knobs() const {
         Knob::integer("depth", 0, max_depth_knob, fmt::format("{}", default_depth),
                       "max specular bounces (mirror/glass) along a path; not counted in bounces")
             .costly(),
+        precision_knob("the hit point (Embree's float32 t re-solved in double, or not)"),
     };
 }
 
@@ -562,6 +563,7 @@ Expected<RenderResult> PathtraceMethod::render(const Scene& scene, const Options
     const std::optional<int64_t> depth = knob->integer("depth");
     const Expected<rt::TracedScene> traced = rt::build_traced_scene(scene);
     if (!traced) return traced.error();
+    traced->embree->set_precision(precision_from(knob->choice("precision")));
     const EmbreeScene& rt = *traced->embree;
     const Tracer tracer(scene, rt, traced->textures, int(*bounces), int(*depth));
     const CameraSetup cam(scene);

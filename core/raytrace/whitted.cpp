@@ -317,6 +317,7 @@ std::vector<Knob> RaytraceMethod::knobs() const {
                       "points per area light per shading point (stratified grid)")
             .costly()
             .with_unit("points per area light"),
+        precision_knob("the hit point (Embree's float32 t re-solved in double, or not)"),
     };
 }
 
@@ -506,6 +507,7 @@ Expected<RenderResult> RaytraceMethod::render(const Scene& scene, const Options&
     const int64_t light_samples = knobs->integer("light_samples");
     const Expected<rt::TracedScene> traced = rt::build_traced_scene(scene);
     if (!traced) return traced.error();
+    traced->embree->set_precision(precision_from(knobs->choice("precision")));
     const EmbreeScene& rt = *traced->embree;
     const Tracer tracer(scene, rt, traced->textures, int(depth), int(light_samples));
     const CameraSetup cam(scene);
