@@ -471,6 +471,11 @@ Status OpenglOracle::check_settings(const std::map<std::string, SettingValue>& s
                                   fmt::format("[check.settings.opengl]: unknown setting '{}' (the "
                                               "oracle takes shadow_lookup and the raster knobs)",
                                               key));
+            // GLSL computes in its own float32 (highp) arithmetic: raster's precision knob
+            // would be accepted and never used.
+            if (key == "precision")
+                return make_error(value.loc, "[check.settings.opengl]: 'precision' is raster's own "
+                                             "arithmetic; the GL oracle draws in GLSL's float32");
             raster_overrides[key] = value;
             continue;
         }
