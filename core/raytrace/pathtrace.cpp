@@ -233,35 +233,6 @@ using rt::CameraSetup;
 using rt::Ray;
 using rt::uses_material;
 
-/// The 2-D sample source of one path (see "Random numbers" in the header comment).
-class PathSampler {
-  public:
-    PathSampler(bool sobol, uint32_t x, uint32_t y, uint32_t sample, uint32_t seed)
-        : m_sobol(sobol), m_sample(sample), m_rng(Rng::for_sample(x, y, sample, seed)),
-          m_pixel_seed((uint64_t(y) << 32 | x) ^ (uint64_t(seed) * 0x9e3779b97f4a7c15ULL)) {}
-
-    /// The next dimension pair, in [0, 1)^2.
-    void next_2d(double& u, double& v) {
-        const uint32_t g = m_group++;
-        if (m_sobol) {
-            // One scramble seed per (pixel, seed, dimension pair): each pair is an independent
-            // randomisation of the same (0,2)-sequence (Burley 2020's "padding" by shuffling).
-            const uint32_t s = uint32_t(splitmix64(m_pixel_seed ^ splitmix64(g)) >> 32);
-            sobol::scrambled_2d(m_sample, s, u, v);
-        } else {
-            u = m_rng.next_double();
-            v = m_rng.next_double();
-        }
-    }
-
-  private:
-    bool m_sobol;
-    uint32_t m_sample;
-    uint32_t m_group = 0;
-    Rng m_rng;
-    uint64_t m_pixel_seed;
-};
-
 class Tracer {
   public:
     Tracer(const Scene& scene, const EmbreeScene& rt, const rt::SceneTextures& textures,

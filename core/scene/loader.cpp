@@ -29,6 +29,7 @@
 //                up ([0,1,0]), fov (0,180) (required if perspective), height > 0 (required if
 //                orthographic), near > 0 (0.01), far > near (100)
 //   [world]      background, ambient: colours >= 0 ([0,0,0])
+//   [ambient_occlusion] max_distance > 0 within the extent limit (infinite)
 //   [[light]]    per type, every listed key required; shadows (true); name (optional)
 //   [material.N] per type; keys with a default in the table are optional, the others required
 //   [[object]]   type, material required; name, transform optional; per-type keys
@@ -306,8 +307,8 @@ class Loader {
                                      version, k_format_version));
         scene.format = int(version);
         check_keys(root,
-                   {"format", "name", "description", "image", "camera", "world", "light",
-                    "material", "object", "check"},
+                   {"format", "name", "description", "image", "camera", "world",
+                    "ambient_occlusion", "light", "material", "object", "check"},
                    "the top level");
 
         const toml::node& name = required(root, "name", "the scene file");
@@ -326,6 +327,9 @@ class Loader {
         m_camera_reach = max_component(vabs(scene.camera.position));
         if (const toml::node* w = root.get("world"))
             scene.world = read_world(table(*w, "world", "[world]"));
+        if (const toml::node* a = root.get("ambient_occlusion"))
+            scene.ambient_occlusion =
+                read_ambient_occlusion(table(*a, "ambient_occlusion", "[ambient_occlusion]"), *a);
         if (const toml::node* m = root.get("material")) read_materials(*m, scene);
         if (const toml::node* l = root.get("light")) read_lights(*l, scene);
         if (const toml::node* o = root.get("object")) read_objects(*o, scene);
@@ -779,6 +783,17 @@ class Loader {
         if (const toml::node* b = t.get("background")) w.background = colour(*b, "background");
         if (const toml::node* a = t.get("ambient")) w.ambient = colour(*a, "ambient");
         return w;
+    }
+
+    AmbientOcclusion read_ambient_occlusion(const toml::table& t, const toml::node& at) {
+        check_keys(t, {"max_distance"}, "[ambient_occlusion]");
+        AmbientOcclusion ao;
+        ao.loc = loc(at.source());
+        if (const toml::node* d = t.get("max_distance")) {
+            ao.max_distance = positive(*d, "max_distance");
+            within_extent(*d, "max_distance", ao.max_distance);
+        }
+        return ao;
     }
 
     /// The `type` of a typed table, then its keys checked against that type's.

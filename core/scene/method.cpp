@@ -98,6 +98,9 @@ Status check_renderable(const Method& method, const Scene& scene, const Options&
 
 void object_reasons(const Scene& scene, std::vector<std::string>& why,
                     const std::function<void(size_t, const Object&, int, bool)>& check) {
+    if (scene.ambient_occlusion)
+        why.push_back("the scene asks for ambient occlusion ([ambient_occlusion]); this method "
+                      "renders radiance (the `ao` method renders ambient occlusion)");
     std::vector<bool> seen(scene.materials.size(), false);
     for (size_t i = 0; i < scene.objects.size(); ++i) {
         const Object& o = scene.objects[i];

@@ -74,7 +74,8 @@ class Method {
 /// method, which parses the value).
 Status check_knobs(const Method& method, const Options& options, const ImageSpec* image = nullptr);
 
-/// Walks the objects as every method's unsupported() does: an object whose material does not
+/// Walks the objects as every radiance method's unsupported() does (a scene that asks for
+/// ambient occlusion is refused here, once for all of them): an object whose material does not
 /// resolve adds that reason and is not checked further; otherwise `check(i, object, material
 /// index, first_use)` adds the method's own reasons (`first_use`: the first object with that
 /// material, for reasons given once per material), then an unloaded mesh adds its reason.

@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -43,6 +44,14 @@ struct Camera {
 struct World {
     Rgb background{0, 0, 0}; ///< radiance of rays that hit nothing
     Rgb ambient{0, 0, 0};    ///< Phong ambient term I_a (empirical models only)
+};
+
+/// `[ambient_occlusion]` (scenes/FORMAT.md): the scene's image is not radiance but the
+/// cosine-weighted unoccluded fraction of the hemisphere above each visible point, grey.
+struct AmbientOcclusion {
+    /// Metres; a ray that meets nothing closer counts as unoccluded. Infinite when not given.
+    double max_distance = std::numeric_limits<double>::infinity();
+    SourceLoc loc;
 };
 
 // ---- lights -----------------------------------------------------------------------------
@@ -370,6 +379,8 @@ struct Scene {
     ImageSpec image;
     Camera camera;
     World world;
+    /// Set: the image is ambient occlusion, rendered only by the methods and oracles that say so.
+    std::optional<AmbientOcclusion> ambient_occlusion;
     std::vector<Light> lights;
     std::vector<Material> materials; ///< in file order
     std::vector<Object> objects;

@@ -56,6 +56,14 @@
 ///    its front face, 0 on its back, background on a miss; albedo 0 makes it exact for GI
 ///    methods too. With samples = 1 this is the point-sampled image, each pixel centre decided
 ///    inside or outside in double: a camera that is a pixel off, or a wrong fov, fails it.
+/// 6. ao-quads (a scene with [ambient_occlusion], and only those: the other five are radiance):
+///    rectangular quads, any materials and lights (ignored), each lying in the closed front
+///    half-space of every other (so they bound one convex region). Per ray: the nearest
+///    quad's unoccluded fraction A = 1 - sum of the other quads' cosine-weighted solid angles
+///    (AoQuads below derives why they add; closed_forms.h derives each: Lambert's polygon form
+///    factor without a limit, wall segment, ceiling cap and corner quadrant with one); 0 on a
+///    miss, 1 on a back face. Pixels where a tilted plane, or a quad that does not reach past
+///    the distance limit, lies within the limit are masked.
 
 #include "oracles/analytic/analytic.h"
 
@@ -495,6 +503,130 @@ class EmitterQuads final : public Solver {
     std::vector<Rgb> m_e;
 };
 
+// ---- 6. Ambient occlusion of quads that bound one convex region ------------------------------
+
+/// Every quad lies in the closed front half-space of every other, so the quads are pieces of
+/// the boundary of one convex region C (the intersection of those half-spaces). A ray from a
+/// point of C leaves C through one plane and never comes back, so it meets at most one quad:
+/// the quads' occluded direction sets never overlap, and the unoccluded fraction is one minus
+/// their sum. Without a distance limit each quad's share is its polygon form factor
+/// (ao_polygon, exact for any quad). With a limit d a quad's plane at distance x < d
+/// occludes the directions that reach it within d: a disk segment (plane perpendicular to the
+/// receiver, ao_segment), or a central cap (parallel, ao_cap); two perpendicular walls by
+/// inclusion-exclusion (ao_quadrant), two opposite walls by their sum (disjoint). These
+/// treat the plane as unbounded within the ball of radius d, so each active quad must cover
+/// its plane's disk of radius sqrt(d^2 - x^2) about the foot point, except past an edge that
+/// lies on another quad's plane (there the plane is outside C: the other quad is met first).
+/// Any other arrangement within reach is masked, not approximated.
+class AoQuads final : public Solver {
+  public:
+    AoQuads(std::vector<WQuad> quads, double max_distance, double tol)
+        : m_q(std::move(quads)), m_d(max_distance), m_tol(tol) {
+        for (size_t j = 0; j < m_q.size(); ++j)
+            for (int side = 0; side < 4; ++side)
+                m_closed[j][size_t(side)] = edge_on_other_plane(j, side);
+    }
+    std::string model() const override { return "ao-quads"; }
+    std::string formula() const override {
+        return "A = 1 - sum over the other quads of the cosine-weighted solid angle they cover "
+               "(quads bounding one convex region: no overlap); no limit: Lambert's polygon form "
+               "factor; limit d: wall segment (acos c - c sqrt(1-c^2))/pi, cap 1 - c^2, "
+               "c = distance / d, two walls by inclusion-exclusion; camera miss 0, back face 1";
+    }
+    Eval eval(const Ray& r) const override {
+        double best = inf;
+        int hit = -1;
+        for (size_t i = 0; i < m_q.size(); ++i) {
+            double t = 0;
+            if (m_q[i].hit(r, t) && t < best) {
+                best = t;
+                hit = int(i);
+            }
+        }
+        if (hit < 0) return {Rgb(0.0), true, 0};
+        const size_t i = size_t(hit);
+        // The back of a quad faces away from C, where no other quad is.
+        if (dot(r.d, m_q[i].n) > 0) return {Rgb(1.0), true, 2 + 2 * hit};
+        const Vec3 p = r.o + r.d * best;
+        bool defined = true;
+        const double occ = std::isfinite(m_d) ? limited(i, p, defined) : unlimited(i, p);
+        return {Rgb(1.0 - occ), defined, 1 + 2 * hit};
+    }
+
+  private:
+    static std::array<Vec3, 4> corners(const WQuad& q) {
+        return {q.p0, q.p0 + q.u, q.p0 + q.u + q.v, q.p0 + q.v};
+    }
+    double unlimited(size_t i, const Vec3& p) const {
+        double occ = 0;
+        for (size_t j = 0; j < m_q.size(); ++j)
+            if (j != i) occ += analytic::ao_polygon(p, m_q[i].n, corners(m_q[j]).data(), 4);
+        return occ;
+    }
+    /// Edge `side` of quad j (0: a = 0, 1: a = 1, 2: b = 0, 3: b = 1 in p0 + a u + b v) lies
+    /// in the plane of another quad.
+    bool edge_on_other_plane(size_t j, int side) const {
+        const WQuad& q = m_q[j];
+        const Vec3 a = side == 1 ? q.p0 + q.u : q.p0, b = side == 3 ? q.p0 + q.v : q.p0;
+        const Vec3 e0 = side < 2 ? a : b, e1 = side < 2 ? a + q.v : b + q.u;
+        for (size_t k = 0; k < m_q.size(); ++k)
+            if (k != j && std::abs(dot(m_q[k].n, e0 - m_q[k].p0)) <= m_tol &&
+                std::abs(dot(m_q[k].n, e1 - m_q[k].p0)) <= m_tol)
+                return true;
+        return false;
+    }
+    /// Quad j covers its plane's disk of radius rho about f (edges on other planes excepted).
+    bool covers(size_t j, const Vec3& f, double rho) const {
+        const WQuad& q = m_q[j];
+        const double lu = length(q.u), lv = length(q.v);
+        const double a = dot(f - q.p0, q.u) / lu, b = dot(f - q.p0, q.v) / lv; // metres
+        const double room[4] = {a, lu - a, b, lv - b};
+        for (int side = 0; side < 4; ++side)
+            if (room[side] < rho && !m_closed[j][size_t(side)]) return false;
+        return true;
+    }
+    double limited(size_t i, const Vec3& p, bool& defined) const {
+        const Vec3& n = m_q[i].n;
+        std::vector<std::pair<Vec3, double>> walls; // (tangent toward the wall, x / d)
+        std::vector<double> caps;
+        for (size_t j = 0; j < m_q.size(); ++j) {
+            if (j == i) continue;
+            const double x = dot(m_q[j].n, p - m_q[j].p0); // >= 0: p lies in C
+            if (!(x < m_d)) continue;
+            const double cn = dot(m_q[j].n, n);
+            if (std::abs(cn) <= m_tol_dir)
+                walls.emplace_back(-m_q[j].n, x / m_d);
+            else if (cn <= -1.0 + m_tol_dir)
+                caps.push_back(x / m_d);
+            else
+                defined = false; // a tilted plane within reach: no closed form here
+            if (!covers(j, p - m_q[j].n * x, std::sqrt((m_d - x) * (m_d + x)))) defined = false;
+        }
+        if (!caps.empty()) {
+            if (caps.size() > 1 || !walls.empty()) defined = false;
+            return analytic::ao_cap(caps[0]);
+        }
+        if (walls.empty()) return 0.0;
+        double occ = 0;
+        for (const auto& w : walls)
+            occ += analytic::ao_segment(w.second);
+        if (walls.size() == 1) return occ;
+        const double e = dot(walls[0].first, walls[1].first);
+        if (walls.size() > 2 || !(std::abs(e) <= m_tol_dir || e <= -1.0 + m_tol_dir))
+            defined = false;
+        else if (std::abs(e) <= m_tol_dir)
+            occ -= analytic::ao_quadrant(walls[0].second, walls[1].second);
+        return occ;
+    }
+
+    std::vector<WQuad> m_q;
+    double m_d;
+    double m_tol; ///< metres: a corner on a plane (the recogniser's tolerance times the extent)
+    /// Unit-vector dot products treated as 0 or -1: the scene's directions are exact decimals.
+    double m_tol_dir = rectangle_tolerance;
+    std::vector<std::array<bool, 4>> m_closed = std::vector<std::array<bool, 4>>(m_q.size());
+};
+
 // ---- recognition ---------------------------------------------------------------------------
 
 std::string textured(const Material& m) {
@@ -706,11 +838,47 @@ Expected<std::unique_ptr<Solver>> emitter_quads(const Scene& s) {
     return std::unique_ptr<Solver>(new EmitterQuads(s, std::move(quads), std::move(emission)));
 }
 
+Expected<std::unique_ptr<Solver>> ao_quads(const Scene& s) {
+    if (s.objects.empty()) return make_error({}, "needs at least one quad");
+    std::vector<WQuad> quads;
+    double extent = 0;
+    for (const auto& o : s.objects) {
+        if (!std::holds_alternative<Quad>(o.shape))
+            return make_error({}, "every object must be a quad");
+        const WQuad q = WQuad::of(o);
+        if (std::abs(dot(q.u, q.v)) > rectangle_tolerance * length(q.u) * length(q.v))
+            return make_error({}, "a quad is not a rectangle (u not perpendicular to v)");
+        for (const Vec3& c : {q.p0, q.p0 + q.u + q.v})
+            extent = std::max(extent, max_component(vabs(c)));
+        quads.push_back(q);
+    }
+    // A corner on another quad's plane, to the rounding of exact decimal inputs: 1e-12 of
+    // the scene's extent is ~1e4 double ulps there, far below any geometry a scene draws.
+    const double tol = rectangle_tolerance * std::max(extent, 1.0);
+    for (size_t j = 0; j < quads.size(); ++j)
+        for (size_t k = 0; k < quads.size(); ++k)
+            for (const Vec3& c : {quads[k].p0, quads[k].p0 + quads[k].u, quads[k].p0 + quads[k].v,
+                                  quads[k].p0 + quads[k].u + quads[k].v})
+                if (k != j && dot(quads[j].n, c - quads[j].p0) < -tol)
+                    return make_error({}, fmt::format("quad {} reaches behind quad {}: the quads "
+                                                      "do not bound one convex region",
+                                                      k, j));
+    return std::unique_ptr<Solver>(
+        new AoQuads(std::move(quads), s.ambient_occlusion->max_distance, tol));
+}
+
 Expected<std::unique_ptr<Solver>> recognise(const Scene& s, std::vector<std::string>* reasons) {
     std::vector<std::string> why;
     if (s.image.width < 1 || s.image.height < 1) {
         if (reasons) reasons->push_back("empty image");
         return make_error({}, "empty image");
+    }
+    if (s.ambient_occlusion) {
+        auto r = ao_quads(s);
+        if (!r && reasons)
+            reasons->push_back(
+                "ambient occlusion: no closed form here (ao-quads: " + r.error().message + ")");
+        return r;
     }
     for (auto* fn : {&lambert_plane, &mirror_emitter, &glass_slab, &furnace, &emitter_quads}) {
         auto r = fn(s);
@@ -731,7 +899,8 @@ std::string AnalyticOracle::description() const {
     return "closed forms: Lambertian plane under point/spot/directional lights and parallel "
            "rectangular area lights, mirror in front "
            "of an emitter, glass slab (all internal reflections summed) in front of an emitter, "
-           "furnace box (L = E / (1 - rho)), emissive quads seen point-sampled (camera grid)";
+           "furnace box (L = E / (1 - rho)), emissive quads seen point-sampled (camera grid), "
+           "ambient occlusion of quads bounding one convex region (walls, corners, ceilings)";
 }
 
 std::vector<std::string> AnalyticOracle::unsupported(const Scene& scene) const {

@@ -14,6 +14,8 @@ class AnalyticOracle final : public Oracle {
     std::string name() const override { return "analytic"; }
     std::string description() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
+    /// Renders ambient occlusion: closed forms of recognised quad arrangements (analytic.cpp, 6).
+    std::string ambient_occlusion_unsupported() const override { return ""; }
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
 };

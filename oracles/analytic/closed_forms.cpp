@@ -65,4 +65,38 @@ double parallel_rectangle_view_factor(double x0, double x1, double y0, double y1
            corner_view_factor(x1, y0, h) + corner_view_factor(x0, y0, h);
 }
 
+double ao_segment(double c) {
+    if (!(c < 1.0)) return 0.0;
+    c = std::max(0.0, c);
+    return (std::acos(c) - c * std::sqrt((1.0 - c) * (1.0 + c))) / std::numbers::pi;
+}
+
+double ao_quadrant(double a, double b) {
+    a = std::max(0.0, a);
+    b = std::max(0.0, b);
+    if (!(a * a + b * b < 1.0)) return 0.0;
+    const auto g = [](double u) {
+        return 0.5 * (u * std::sqrt((1.0 - u) * (1.0 + u)) + std::asin(u));
+    };
+    const double u1 = std::sqrt((1.0 - b) * (1.0 + b));
+    return (g(u1) - g(a) - b * (u1 - a)) / std::numbers::pi;
+}
+
+double ao_cap(double c) {
+    c = std::clamp(c, 0.0, 1.0);
+    return (1.0 - c) * (1.0 + c);
+}
+
+double ao_polygon(const Vec3& p, const Vec3& n, const Vec3* v, int count) {
+    double sum = 0.0;
+    for (int i = 0; i < count; ++i) {
+        const Vec3 a = v[i] - p, b = v[(i + 1) % count] - p;
+        const Vec3 c = cross(a, b);
+        const double len = length(c);
+        if (!(len > 0.0)) continue; // p on the edge's line: the edge adds nothing
+        sum += std::atan2(len, dot(a, b)) * dot(n, c) / len;
+    }
+    return std::abs(sum) / (2.0 * std::numbers::pi);
+}
+
 } // namespace cl::analytic

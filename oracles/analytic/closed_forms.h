@@ -65,4 +65,49 @@ double corner_view_factor(double x, double y, double h);
 /// receiver of albedo rho the radiance rho E / pi = rho L_e F.
 double parallel_rectangle_view_factor(double x0, double x1, double y0, double y1, double h);
 
+// ---- ambient occlusion (scenes/FORMAT.md [ambient_occlusion]) -------------------------------
+//
+// The quantity: A(p) = (1/pi) int_{H(n)} V(w) cos(theta) dw, the cosine-weighted unoccluded
+// fraction of the hemisphere about n. Every form below is a cosine-weighted (projected) solid
+// angle divided by pi, the fraction of the hemisphere's projected solid angle pi that a set of
+// directions covers. Malley's map (Nusselt's analogue) makes this a plane-area question: the
+// projected solid angle of a set of directions is the area of its orthographic projection
+// onto the unit disk of the tangent plane, so fraction = (area in the unit disk) / pi.
+
+/// Cosine-weighted fraction of the hemisphere whose directions have a tangent-plane component
+/// along a unit tangent e greater than c (c in [0, 1]): the disk segment {u > c} of the unit
+/// disk, area acos(c) - c sqrt(1 - c^2), over pi. Meaning: a plane perpendicular to the
+/// receiving one at distance x (an infinite wall, normal -e) is met by w after t = x / (w.e),
+/// so within the distance d exactly when w.e > x / d: the wall occludes segment(x / d).
+/// c = 0 (no distance limit): 1/2, the floor at the foot of an infinite wall.
+double ao_segment(double c);
+
+/// Cosine-weighted fraction of {u > a, v > b} in the unit disk (u, v along two orthogonal
+/// tangents, a, b >= 0): the overlap of two walls' segments at a corner. Zero when
+/// a^2 + b^2 >= 1; else the integral over u from a to sqrt(1 - b^2) of (sqrt(1 - u^2) - b),
+/// with G(u) = (u sqrt(1 - u^2) + asin u) / 2 the antiderivative of sqrt(1 - u^2):
+///   [G(sqrt(1 - b^2)) - G(a) - b (sqrt(1 - b^2) - a)] / pi.
+/// Two perpendicular walls at distances x1, x2 with limit d occlude
+/// segment(x1/d) + segment(x2/d) - quadrant(x1/d, x2/d) (inclusion-exclusion); with no limit
+/// 1/2 + 1/2 - 1/4 = 3/4 (a = b = 0: a quarter disk), so a point in the corner of two
+/// infinite walls is 1/4 unoccluded.
+double ao_quadrant(double a, double b);
+
+/// Cosine-weighted fraction of the directions within theta_max of the normal, cos theta_max =
+/// c: the disk of radius sin theta_max, 1 - c^2. Meaning: a parallel plane at height h above
+/// the point (a ceiling, or a disk of radius R centred on the normal) is met within distance d
+/// when cos theta > h / d (c = h / d); a disk of radius R at height h, no limit, occludes
+/// R^2 / (R^2 + h^2) (c = h / sqrt(R^2 + h^2)), leaving h^2 / (R^2 + h^2) unoccluded on its axis.
+double ao_cap(double c);
+
+/// Cosine-weighted fraction of the hemisphere about unit n at p that the planar polygon
+/// `v[0..count)` covers, entirely on the side n points to (or in the tangent plane): Lambert's
+/// contour integral (Lambert 1760; Arvo, "Irradiance Tensors", SIGGRAPH 1995, eq. 7):
+///   F = (1 / 2pi) | sum_i gamma_i n . (r_i x r_{i+1}) / |r_i x r_{i+1}| |,
+/// r_i = v_i - p, gamma_i the angle between r_i and r_{i+1}. An edge whose line passes
+/// through p (p at the foot of a wall) subtends no solid angle: its cross product is 0 and it
+/// is skipped. It is the differential-area-to-polygon view factor, so the parallel
+/// rectangle agrees with parallel_rectangle_view_factor (Howell B-3), an independent form.
+double ao_polygon(const Vec3& p, const Vec3& n, const Vec3* v, int count);
+
 } // namespace cl::analytic

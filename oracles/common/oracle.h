@@ -67,6 +67,10 @@ class Oracle {
     virtual std::string description() const = 0;
     /// Reasons this oracle cannot render the scene; empty when it can.
     virtual std::vector<std::string> unsupported(const Scene& scene) const = 0;
+    /// Why this oracle cannot render a scene that asks for ambient occlusion
+    /// ([ambient_occlusion], scenes/FORMAT.md); empty when it can. Default: it renders radiance
+    /// only. Read through oracle_unsupported(), never on its own.
+    virtual std::string ambient_occlusion_unsupported() const;
     /// The methods this oracle is a reference for; empty: every method. A twin of one
     /// algorithm (opengl draws what raster draws: the same tessellation) says so here, so the
     /// planner does not compare it with methods that render exact shapes.
@@ -80,7 +84,13 @@ class Oracle {
     virtual Status check_settings(const std::map<std::string, SettingValue>& settings) const;
 };
 
-/// The oracle as the planner sees it for this scene: name, unsupported() and check_settings().
+/// Every reason the oracle cannot render the scene: its unsupported(), after the reason it
+/// cannot render ambient occlusion when the scene asks for it. Callers use this, not
+/// unsupported() alone.
+std::vector<std::string> oracle_unsupported(const Oracle& oracle, const Scene& scene);
+
+/// The oracle as the planner sees it for this scene: name, oracle_unsupported() and
+/// check_settings().
 OracleCandidate oracle_candidate(const Oracle& oracle, const Scene& scene);
 
 } // namespace cl

@@ -33,6 +33,14 @@ class PovrayOracle final : public Oracle {
     std::string name() const override { return "povray"; }
     std::string description() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
+    /// POV-Ray has no ambient-occlusion output (the reason is its text).
+    std::string ambient_occlusion_unsupported() const override {
+        return "POV-Ray 3.7 has no ambient-occlusion primitive or output: its only hemisphere "
+               "gather is radiosity, an irradiance cache interpolated between samples within "
+               "error_bound (not a per-pixel estimate) with no ray-length limit, so it can "
+               "express neither [ambient_occlusion] max_distance nor an unbiased per-pixel "
+               "fraction to compare with";
+    }
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
     /// [check.settings.povray]: bounces, count, error_bound (sdl.h povray_radiosity_settings).

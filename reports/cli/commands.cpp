@@ -237,7 +237,7 @@ int cmd_reference(const Registry& registry, const CommandArgs& a) {
         return fail_with(make_error(SourceLoc{"<command line>", 0, 0},
                                     fmt::format("unknown oracle '{}' (oracles: {})", a.oracle,
                                                 fmt::join(registry.oracle_names(), ", "))));
-    const auto reasons = o->unsupported(*scene);
+    const auto reasons = oracle_unsupported(*o, *scene);
     if (!reasons.empty())
         return fail_with(make_error(SourceLoc{scene->file.string(), 0, 0},
                                     fmt::format("oracle '{}' cannot render scene '{}': {}",

@@ -2,6 +2,7 @@
 
 #include "core/radiosity/radiosity.h"
 #include "core/raster/raster.h"
+#include "core/raytrace/ao.h"
 #include "core/raytrace/pathtrace.h"
 #include "core/raytrace/whitted.h"
 #include "oracles/analytic/analytic.h"
@@ -19,6 +20,7 @@ Registry make_registry(const OracleConfig& config) {
     r.methods.push_back(make_raytrace_method());
     r.methods.push_back(make_pathtrace_method());
     r.methods.push_back(make_radiosity_method());
+    r.methods.push_back(make_ao_method()); // ambient occlusion: only scenes that ask for it
     // Oracles, most exact first (the default ground truth is the first that runs).
     r.oracles.push_back(make_analytic_oracle());
     r.oracles.push_back(make_povray_oracle(config));

@@ -261,7 +261,7 @@ Expected<std::unique_ptr<Subject>> make_subject(const Registry& registry, const 
         auto uncached = std::make_unique<Registry>(make_registry(config));
         const Oracle* oracle = uncached->oracle(o.method);
         if (!oracle) return make_error(where, fmt::format("unknown oracle '{}'", o.method));
-        if (auto r = oracle->unsupported(scene); !r.empty())
+        if (auto r = oracle_unsupported(*oracle, scene); !r.empty())
             return make_error(SourceLoc{scene.file.string(), 0, 0},
                               fmt::format("oracle '{}' cannot render this scene: {}", o.method,
                                           fmt::join(r, "; ")));

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
+#include <vector>
 
 namespace cl {
 namespace {
@@ -362,6 +364,99 @@ TEST(AnalyticOracle, FurnaceIsEmissionOverOneMinusAlbedo) {
     mixed.materials.push_back(make_material("other", Lambert{{0.5, 0.4, 0.25}}, {1, 1.5, 2.9}));
     mixed.objects[2].material_index = 1;
     EXPECT_NE(reason(mixed).find("same lambert"), std::string::npos) << reason(mixed);
+}
+
+// ---- ambient occlusion ---------------------------------------------------------------------
+
+// The AO closed forms against values derived independently of them: the limits named in the
+// issue (1/2 at the foot of a wall, 1/4 in a corner), a midpoint-rule quadrature of the corner
+// overlap (python3, 2e6 panels, error < 1e-11), Howell's parallel-rectangle factor (an
+// independent formula) and the on-axis disk h^2 / (R^2 + h^2).
+TEST(AnalyticAo, SegmentQuadrantAndCapLimits) {
+    EXPECT_DOUBLE_EQ(analytic::ao_segment(0.0), 0.5); // the foot of an infinite wall
+    EXPECT_EQ(analytic::ao_segment(1.0), 0.0);        // the wall just out of reach
+    EXPECT_NEAR(analytic::ao_quadrant(0.0, 0.0), 0.25, 1e-15);
+    EXPECT_NEAR(analytic::ao_quadrant(0.3, 0.4), 0.070314496404, 1e-10);
+    EXPECT_NEAR(analytic::ao_quadrant(0.6, 0.7), 0.001909498257, 1e-10);
+    EXPECT_EQ(analytic::ao_quadrant(0.6, 0.8), 0.0); // a^2 + b^2 = 1: the corner out of reach
+    // Two infinite walls: 1 - 1/2 - 1/2 + 1/4 = 1/4 unoccluded in the corner.
+    EXPECT_NEAR(1 - 2 * analytic::ao_segment(0) + analytic::ao_quadrant(0, 0), 0.25, 1e-15);
+    const double R = 0.7, h = 0.4;
+    EXPECT_NEAR(1 - analytic::ao_cap(h / std::sqrt(R * R + h * h)), h * h / (R * R + h * h), 1e-15);
+}
+
+TEST(AnalyticAo, PolygonFormFactorMatchesHowellTheWallAndTheDisk) {
+    const Vec3 p(0, 0, 0), n(0, 1, 0);
+    // Parallel square of side 1 centred 0.5 above: Howell B-3 summed over four quarters.
+    const Vec3 sq[4] = {{-0.5, 0.5, -0.5}, {0.5, 0.5, -0.5}, {0.5, 0.5, 0.5}, {-0.5, 0.5, 0.5}};
+    EXPECT_NEAR(analytic::ao_polygon(p, n, sq, 4), 0.554126423980, 1e-11);
+    EXPECT_NEAR(analytic::ao_polygon(p, n, sq, 4),
+                analytic::parallel_rectangle_view_factor(-0.5, 0.5, -0.5, 0.5, 0.5), 1e-14);
+    // A wall at distance 0.5, 2e6 m wide and 1e6 m tall, from its foot: 1/2 to ~x/H = 5e-7.
+    const Vec3 wall[4] = {{-1e6, 0, 0.5}, {1e6, 0, 0.5}, {1e6, 1e6, 0.5}, {-1e6, 1e6, 0.5}};
+    EXPECT_NEAR(analytic::ao_polygon(p, n, wall, 4), 0.5, 1e-6);
+    // A regular 4096-gon of radius R at height h: the disk's R^2 / (R^2 + h^2) to the polygon's
+    // area deficit, (2 pi / 4096)^2 / 6 = 3.9e-7 relative.
+    const double R = 0.7, h = 0.4;
+    std::vector<Vec3> disk;
+    for (int i = 0; i < 4096; ++i) {
+        const double a = 2 * std::numbers::pi * i / 4096;
+        disk.emplace_back(R * std::cos(a), h, R * std::sin(a));
+    }
+    EXPECT_NEAR(analytic::ao_polygon(p, n, disk.data(), 4096), R * R / (R * R + h * h), 1e-6);
+}
+
+Scene ao_scene(double max_distance) {
+    Scene s;
+    s.name = "ao-wall";
+    s.image = {16, 16, 1};
+    s.camera.type = CameraType::orthographic;
+    s.camera.position = {0, 3, 1};
+    s.camera.look_at = {0, 0, 1};
+    s.camera.up = {0, 0, -1};
+    s.camera.height = 2;
+    s.ambient_occlusion = AmbientOcclusion{max_distance, {}};
+    s.materials.push_back(Material{});
+    s.materials[0].name = "grey";
+    s.materials[0].model = Lambert{Rgb(0.8)};
+    s.objects.push_back(Object{});
+    s.objects[0].material = "grey";
+    s.objects[0].shape = Quad{{0, 0, 2}, {8, 0, 0}, {0, 0, -4}};
+    s.objects.push_back(s.objects[0]);
+    s.objects[1].shape = Quad{{0, 2, 0}, {8, 0, 0}, {0, 4, 0}};
+    return s;
+}
+
+// ao-wall.toml's pixels: 1 - segment(x / d) at the pixel centre's distance x from the wall.
+TEST(AnalyticAo, WallScenePixelsAreTheSegmentForm) {
+    const Reference r = render(ao_scene(1.0));
+    ASSERT_FALSE(r.image.empty());
+    for (int j = 0; j < 16; ++j) {
+        const double x = (j + 0.5) * 2.0 / 16; // top row at the wall (up = -z)
+        const double want = 1 - analytic::ao_segment(x);
+        EXPECT_NEAR(r.image.rgb(5, j).x, want, 1e-7) << j; // float image
+        EXPECT_EQ(r.mask.at(5, j, 0), 1.0f);
+    }
+    EXPECT_NEAR(r.image.rgb(5, 0).x, 1 - analytic::ao_segment(0.0625), 1e-7);
+}
+
+// A scene that asks for AO is never solved as radiance, and a tilted quad is refused.
+TEST(AnalyticAo, OnlyAoScenesAndConvexArrangements) {
+    Scene s = ao_scene(1.0);
+    AnalyticOracle o;
+    EXPECT_TRUE(o.unsupported(s).empty());
+    Scene lit = s;
+    Light key;
+    key.shape = PointLight{{0, 1, 1}, Rgb(1.0)};
+    lit.lights.push_back(key);
+    lit.objects.pop_back(); // one quad and a light: lambert-plane, but AO was asked for
+    ASSERT_TRUE(o.render(lit, Quality::ci, {}).has_value());
+    EXPECT_EQ(o.render(lit, Quality::ci, {})->provenance.settings.at("model"), "ao-quads");
+    Scene behind = s;
+    std::get<Quad>(behind.objects[1].shape).position.z = 1.0; // the wall cuts the floor
+    const auto why = o.unsupported(behind);
+    ASSERT_FALSE(why.empty());
+    EXPECT_NE(why[0].find("convex"), std::string::npos) << why[0];
 }
 
 } // namespace

@@ -46,6 +46,9 @@ TEST(CalibrationFiles, EveryFileHoldsItsProbesAndTolerance) {
         SCOPED_TRACE(f.filename().string());
         auto scene = load_scene(f);
         ASSERT_TRUE(scene.has_value()) << scene.error().format();
+        // Ambient-occlusion scenes are Monte Carlo against per-pixel closed forms, with no
+        // probes: raytrace_ao_test.cpp checks them.
+        if (scene->ambient_occlusion) continue;
         EXPECT_TRUE(oracle.unsupported(*scene).empty());
         // A scene that excludes raytrace in [check].methods (furnace.toml: Whitted has no GI)
         // is checked here for its analytic probes only; its own method's test covers the rest.
