@@ -172,8 +172,24 @@ std::string BlenderOracle::description() const {
     return "";
 }
 
+std::string BlenderOracle::ambient_occlusion_unsupported() const {
+    if (m_engine != BlenderEngine::workbench) return "";
+    return "Workbench's cavity and ambient-occlusion options are viewport shading effects "
+           "(screen-space, on the unlit colour) with no output of the unoccluded fraction; "
+           "EEVEE's GTAO is the screen-space reference";
+}
+
 std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     std::vector<std::string> why;
+    if (scene.ambient_occlusion && m_engine != BlenderEngine::workbench) {
+        // Materials and lights do not enter an AO image (every surface gets the AO node).
+        for (const auto& o : scene.objects)
+            if (std::holds_alternative<Csg>(o.shape))
+                why.push_back("CSG objects: Blender would need boolean modifiers");
+        if (scene.image.samples > 1)
+            why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
+        return why;
+    }
     if (m_engine == BlenderEngine::workbench) {
         why.push_back("Workbench draws the unlit material colour (FLAT lighting), not the scene's "
                       "light: no method of "
@@ -247,6 +263,26 @@ std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
         why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
     return why;
 }
+
+/// An [ambient_occlusion] scene (scenes/FORMAT.md): every surface becomes white emission of
+/// strength = the Ambient Occlusion node's AO output (Only Local and Inside off, node_samples
+/// rays per shading point), the world black, no lights, so the camera sees the unoccluded
+/// fraction as radiance, 0 where it meets nothing (the ao method's miss). The node's Distance
+/// is max_distance; an infinite one becomes 2 x scene_extent, farther than any two points of
+/// the scene are apart (the bounds' diagonal is sqrt(3) x extent), so no occluder is cut.
+/// Cycles' node traces cosine-weighted rays (measured: ao-wall.toml's image mean 0.893910
+/// against the closed form's 0.893909); EEVEE's node reads its GTAO, a screen-space estimate
+/// (use_gtao on, gtao_distance the same distance), whose bias oracles/CONVENTIONS.md measures.
+namespace {
+void ambient_occlusion_block(const Scene& scene, json& d) {
+    const double limit = scene.ambient_occlusion->max_distance;
+    const double distance = std::isfinite(limit) ? limit : 2.0 * scene_extent(scene);
+    // 16 rays per shading point is the node's default; times Cycles' samples per pixel.
+    d["ambient_occlusion"] = {{"distance", distance}, {"node_samples", 16}};
+    d["lights"] = json::array();
+    d["world"] = jvec(Rgb(0.0));
+}
+} // namespace
 
 // Long on purpose: it is the description's format, the one place that says what the fixed
 // loader (loader.py) receives, block by block (image and world, camera, lights, materials,
@@ -404,6 +440,7 @@ json blender_description(const Scene& original, BlenderEngine engine, Quality qu
                   {"shadow_map", ci ? 2048 : 4096},
                   {"filter_size", area_lights ? 0.01 : 1.5}};
     d["seeds"] = engine == BlenderEngine::cycles && ci ? json::array({0, 1}) : json::array({0});
+    if (scene.ambient_occlusion) ambient_occlusion_block(scene, d);
     return d;
 }
 

@@ -38,6 +38,9 @@ class BlenderOracle final : public Oracle {
     std::string name() const override;
     std::string description() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
+    /// Cycles and EEVEE render [ambient_occlusion] through the Ambient Occlusion shader node
+    /// (blender.cpp, blender_description); Workbench does not.
+    std::string ambient_occlusion_unsupported() const override;
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
     /// cycles: [check.settings.cycles] bounces and samples (blender_cycles_bounces,

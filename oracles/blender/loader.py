@@ -107,6 +107,26 @@ def make_material(i, d, folder, pack):
     return mat
 
 
+def make_ao_material(ao_d):
+    """[ambient_occlusion]: white emission of strength = the AO node's unoccluded fraction."""
+    mat = bpy.data.materials.new("ambient_occlusion")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    ao = nt.nodes.new("ShaderNodeAmbientOcclusion")
+    ao.samples = int(number(ao_d.get("node_samples"), "ao node samples"))
+    ao.only_local = False
+    ao.inside = False
+    ao.inputs["Distance"].default_value = number(ao_d.get("distance"), "ao distance")
+    em = nt.nodes.new("ShaderNodeEmission")
+    em.inputs["Color"].default_value = [1.0, 1.0, 1.0, 1.0]
+    nt.links.new(ao.outputs["AO"], em.inputs["Strength"])
+    nt.links.new(em.outputs[0], out.inputs["Surface"])
+    return mat
+
+
 def make_mesh(i, d, materials):
     pos = d.get("positions")
     idx = d.get("indices")
@@ -239,6 +259,12 @@ def main():
         fail("output_dir is required")
     pack = isinstance(d.get("save_blend"), str)
     materials = [make_material(i, m, folder, pack) for i, m in enumerate(d.get("materials", []))]
+    ao_d = d.get("ambient_occlusion")
+    if ao_d is not None:
+        if not isinstance(ao_d, dict):
+            fail("ambient_occlusion must be an object")
+        ao_mat = make_ao_material(ao_d)
+        materials = [ao_mat for _ in materials]
     # With diffuse bounces asked for, emissive meshes are reached by BSDF rays only (as in
     # pathtrace): no NEE to them, so a bounce count means the same for both (blender.h).
     if not bool((d.get("cycles") or {}).get("emitters_as_lights", True)):
@@ -276,7 +302,9 @@ def main():
         e = scene.eevee
         es = d.get("eevee")
         e.taa_render_samples = int(number(es.get("samples"), "samples"))
-        e.use_gtao = False
+        e.use_gtao = ao_d is not None  # the AO node reads GTAO in EEVEE
+        if ao_d is not None:
+            e.gtao_distance = number(ao_d.get("distance"), "ao distance")
         e.use_ssr = False
         e.use_bloom = False
         e.use_soft_shadows = bool(es.get("soft_shadows"))

@@ -187,6 +187,7 @@ Scene scaled_scene(const Scene& scene, double k) {
     c.height *= k;
     c.near *= k;
     c.far *= k;
+    if (s.ambient_occlusion) s.ambient_occlusion->max_distance *= k; // a length (inf stays inf)
     for (Light& l : s.lights)
         scale_light(l, k);
     for (Object& o : s.objects) {

@@ -116,7 +116,8 @@ TEST(StressScenes, ClosedFormEqualsTheUnscaledScene) {
 // for a decimal k. Same 1e-6 as above.
 TEST(SceneScale, ScaledSceneKeepsTheClosedForm) {
     for (const char* name :
-         {"lambert-point", "lambert-directional", "spot-light", "area-light", "phong-highlight"}) {
+         {"lambert-point", "lambert-directional", "spot-light", "area-light", "phong-highlight",
+          "ao-wall", "ao-corner"}) { // ao: max_distance is a length too
         const Scene s = load(k_scenes / "calibration" / (std::string(name) + ".toml"));
         for (double k : {std::ldexp(1.0, -10), std::ldexp(1.0, 10), 1e-3}) {
             SCOPED_TRACE(std::string(name) + " k = " + std::to_string(k));
