@@ -144,6 +144,18 @@ std::optional<std::string> eevee_light_too_near(const Scene& scene, const Light&
         who, d, d * k);
 }
 
+/// Why Cycles or EEVEE cannot render an [ambient_occlusion] scene: materials and lights do not
+/// enter its image (every surface gets the AO node), the geometry and the pixel model do.
+std::vector<std::string> ambient_occlusion_reasons(const Scene& scene) {
+    std::vector<std::string> why;
+    for (const auto& o : scene.objects)
+        if (std::holds_alternative<Csg>(o.shape))
+            why.push_back("CSG objects: Blender would need boolean modifiers");
+    if (scene.image.samples > 1)
+        why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
+    return why;
+}
+
 const char* engine_name(BlenderEngine e) {
     return e == BlenderEngine::cycles  ? "cycles"
            : e == BlenderEngine::eevee ? "eevee"
@@ -181,15 +193,8 @@ std::string BlenderOracle::ambient_occlusion_unsupported() const {
 
 std::vector<std::string> BlenderOracle::unsupported(const Scene& scene) const {
     std::vector<std::string> why;
-    if (scene.ambient_occlusion && m_engine != BlenderEngine::workbench) {
-        // Materials and lights do not enter an AO image (every surface gets the AO node).
-        for (const auto& o : scene.objects)
-            if (std::holds_alternative<Csg>(o.shape))
-                why.push_back("CSG objects: Blender would need boolean modifiers");
-        if (scene.image.samples > 1)
-            why.push_back("pixel supersampling: Blender's pixel filter is not our stratified box");
-        return why;
-    }
+    if (scene.ambient_occlusion && m_engine != BlenderEngine::workbench)
+        return ambient_occlusion_reasons(scene);
     if (m_engine == BlenderEngine::workbench) {
         why.push_back("Workbench draws the unlit material colour (FLAT lighting), not the scene's "
                       "light: no method of "

@@ -14,6 +14,7 @@
 #include "core/scene/planner.h"
 #include "reports/suite/evaluate.h"
 #include "reports/suite/registry.h"
+#include "reports/suite/statistics.h"
 
 #include <gtest/gtest.h>
 
@@ -97,15 +98,23 @@ TEST_P(MethodOnCalibrationScene, MatchesItsClosedForm) {
 
     const std::optional<ToleranceSpec> tol = tolerance_for(*scene, p.method, "analytic");
     ASSERT_TRUE(tol.has_value()) << "no tolerance for " << p.method << ":analytic";
-    // bias_z needs the method's variance AOV and the suite's two-sample test: no calibration
-    // pair of ours uses it, so meeting one here means this test must learn it first.
-    ASSERT_NE(tol->metric, "bias_z") << "bias_z is not judged by this test";
     CompareOptions co;
     co.mask = truth->mask;
     co.threshold = tol->threshold;
     co.maps = false;
-    const Expected<Comparison> cmp = compare_images(ours->image, truth->image, co);
+    Expected<Comparison> cmp = compare_images(ours->image, truth->image, co);
     ASSERT_TRUE(cmp.has_value()) << cmp.error().format();
+    // bias_z (a Monte Carlo method against an exact closed form: ao): the suite's global test
+    // of the image mean against the method's own variance AOV, the closed form given twice.
+    if (tol->metric == "bias_z") {
+        ASSERT_TRUE(ours->aovs.count("variance")) << "bias_z needs the method's variance AOV";
+        NoiseTestOptions no;
+        no.mask = truth->mask;
+        const Expected<NoiseTest> nt =
+            two_sample_test(ours->image, ours->aovs.at("variance"), truth->image, truth->image, no);
+        ASSERT_TRUE(nt.has_value()) << nt.error().format();
+        cmp->metrics["bias_z"] = nt->bias_z;
+    }
     ComparisonRecord record;
     record.method = p.method;
     record.against = "analytic";
