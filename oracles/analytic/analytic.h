@@ -16,6 +16,8 @@ class AnalyticOracle final : public Oracle {
     std::string covers() const override;
     std::string shares() const override;
     std::vector<std::string> unsupported(const Scene& scene) const override;
+    /// Renders ambient occlusion: closed forms of recognised quad arrangements (analytic.cpp, 6).
+    std::string ambient_occlusion_unsupported() const override { return ""; }
     Expected<Reference> render(const Scene& scene, Quality quality,
                                const std::filesystem::path& work_dir) const override;
 };
