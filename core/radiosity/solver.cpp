@@ -185,16 +185,63 @@ void iterate_gauss_seidel(const System& s, const SolveOptions& o, SolveResult& r
     }
 }
 
+/// Southwell's shooter: the patch with the most unshot power (sum over channels of A |dB|).
+size_t most_unshot_patch(const System& s, const std::vector<Rgb>& unshot) {
+    size_t shooter = 0;
+    double best = -1.0;
+    for (size_t i = 0; i < unshot.size(); ++i) {
+        const Rgb u = vabs(unshot[i]);
+        const double unshot_power = s.area[i] * (u.x + u.y + u.z);
+        if (unshot_power > best) {
+            best = unshot_power;
+            shooter = i;
+        }
+    }
+    return shooter;
+}
+
+/// Shoots patch k's unshot radiosity dB_k: receiver i gets rho_i F_ik dB_k, the gathering form of
+/// row i, column k (F_ik is the matrix entry itself, no reciprocity assumed).
+void shoot_patch(const System& s, size_t k, std::vector<Rgb>& B, std::vector<Rgb>& unshot) {
+    const size_t n = size_t(s.n);
+    const Rgb shot = unshot[k];
+    unshot[k] = Rgb(0.0);
+    for (size_t i = 0; i < n; ++i) {
+        const double f = s.F[i * n + k];
+        if (f == 0.0) continue;
+        if (s.precision == Precision::f32)
+            shoot_into<float>(s.rho[i], shot, f, B[i], unshot[i]);
+        else
+            shoot_into<double>(s.rho[i], shot, f, B[i], unshot[i]);
+    }
+}
+
+/// The ambient term for display (Cohen et al. 1988): the energy still unshot, spread uniformly
+/// and reflected by the scene's area-weighted albedo.
+std::vector<Rgb> ambient_display_term(const System& s, const std::vector<Rgb>& unshot) {
+    const size_t n = unshot.size();
+    double total_area = 0.0, rho_area = 0.0;
+    Rgb unshot_area(0.0);
+    for (size_t i = 0; i < n; ++i) {
+        total_area += s.area[i];
+        rho_area += s.area[i] * max_component(s.rho[i]);
+        unshot_area += unshot[i] * s.area[i];
+    }
+    std::vector<Rgb> ambient_display(n, Rgb(0.0));
+    if (total_area > 0.0 && rho_area < total_area) {
+        const double reflection_factor = 1.0 / (1.0 - rho_area / total_area);
+        const Rgb ambient = unshot_area * (reflection_factor / total_area);
+        for (size_t i = 0; i < n; ++i)
+            ambient_display[i] = s.rho[i] * ambient;
+    }
+    return ambient_display;
+}
+
 void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, double e_max,
                        double q) {
     const size_t n = size_t(s.n);
     r.B = s.emission;
     std::vector<Rgb> unshot = s.emission; // = E + rho F B - B, the residual (invariant)
-    double total_area = 0.0, rho_area = 0.0;
-    for (size_t i = 0; i < n; ++i) {
-        total_area += s.area[i];
-        rho_area += s.area[i] * max_component(s.rho[i]);
-    }
     const int64_t window = std::max<int64_t>(rate_window, southwell_window_per_patch * s.n);
     auto residual_now = [&] {
         double m = 0.0;
@@ -230,43 +277,11 @@ void iterate_southwell(const System& s, const SolveOptions& o, SolveResult& r, d
         if (rate_says_stop(o, window, k, power, predicted_target(o, target, res) / r.history[0],
                            rounding_floor_of(s.precision), r))
             break;
-        // The shooter: most unshot power (sum over channels of A |dB|).
-        size_t shooter = 0;
-        double best = -1.0;
-        for (size_t i = 0; i < n; ++i) {
-            const Rgb u = vabs(unshot[i]);
-            const double unshot_power = s.area[i] * (u.x + u.y + u.z);
-            if (unshot_power > best) {
-                best = unshot_power;
-                shooter = i;
-            }
-        }
-        const Rgb shot = unshot[shooter];
-        unshot[shooter] = Rgb(0.0);
-        // Receiver i gets rho_i F_ik dB_k: the gathering form of row i, column k (F_ik is
-        // the matrix entry itself, no reciprocity assumed).
-        for (size_t i = 0; i < n; ++i) {
-            const double f = s.F[i * n + shooter];
-            if (f == 0.0) continue;
-            if (s.precision == Precision::f32)
-                shoot_into<float>(s.rho[i], shot, f, r.B[i], unshot[i]);
-            else
-                shoot_into<double>(s.rho[i], shot, f, r.B[i], unshot[i]);
-        }
+        shoot_patch(s, most_unshot_patch(s, unshot), r.B, unshot);
         r.history.push_back(residual_now());
         power.push_back(power_now() / power0);
     }
-    // Ambient term for display (Cohen et al. 1988): the unshot energy spread uniformly.
-    Rgb unshot_area(0.0);
-    for (size_t i = 0; i < n; ++i)
-        unshot_area += unshot[i] * s.area[i];
-    r.ambient_display.assign(n, Rgb(0.0));
-    if (total_area > 0.0 && rho_area < total_area) {
-        const double reflection_factor = 1.0 / (1.0 - rho_area / total_area);
-        const Rgb ambient = unshot_area * (reflection_factor / total_area);
-        for (size_t i = 0; i < n; ++i)
-            r.ambient_display[i] = s.rho[i] * ambient;
-    }
+    r.ambient_display = ambient_display_term(s, unshot);
 }
 
 /// The LU solve in T (double, or float under precision float).

@@ -193,30 +193,18 @@ Status check_studies(const Check& check, const std::vector<const Method*>& metho
 
 /// The methods and oracles a check lists exist: `what` names the check in the message ("[[check.
 /// metamorphic]] light-power"). Without methods to check against (a bare planner) any passes.
-Status check_listed_subjects(const Check& check, const SourceLoc& loc, const std::string& what,
+Status check_listed_subjects(const SourceLoc& loc, const std::string& what,
                              const std::optional<std::vector<std::string>>& listed_methods,
                              const std::vector<std::string>& listed_oracles,
                              const std::vector<const Method*>& methods,
                              const std::vector<OracleCandidate>& oracles) {
-    for (const std::string& name : listed_methods.value_or(std::vector<std::string>{})) {
+    for (const std::string& name : listed_methods.value_or(std::vector<std::string>{}))
         if (!find_method(methods, name) && !methods.empty())
             return make_error(loc, fmt::format("{}: unknown method '{}'", what, name));
-        if (check.methods && !contains(*check.methods, name))
-            return make_error(loc, fmt::format("{}: method '{}' is not in the scene's [check] "
-                                               "methods (its render there is the base; add it)",
-                                               what, name));
-    }
-    for (const std::string& name : listed_oracles) {
+    for (const std::string& name : listed_oracles)
         if (!find_oracle(oracles, name))
             return make_error(loc, fmt::format("{}: unknown oracle '{}' (oracles: {})", what, name,
                                                fmt::join(oracle_names(oracles), ", ")));
-        // The oracle's cell is the base every derived render is judged against: without it the
-        // entry would be skipped without a word.
-        if (check.oracles && !contains(*check.oracles, name))
-            return make_error(loc, fmt::format("{}: oracle '{}' is not in the scene's [check] "
-                                               "oracles (its render there is the base; add it)",
-                                               what, name));
-    }
     return Ok{};
 }
 
@@ -224,7 +212,7 @@ Status check_listed_subjects(const Check& check, const SourceLoc& loc, const std
 Status check_metamorphic(const Check& check, const std::vector<const Method*>& methods,
                          const std::vector<OracleCandidate>& oracles) {
     for (const MetamorphicSpec& mm : check.metamorphic)
-        if (Status s = check_listed_subjects(check, mm.loc, "[[check.metamorphic]] " + mm.relation,
+        if (Status s = check_listed_subjects(mm.loc, "[[check.metamorphic]] " + mm.relation,
                                              mm.methods, mm.oracles, methods, oracles);
             !s)
             return s;
@@ -235,8 +223,8 @@ Status check_metamorphic(const Check& check, const std::vector<const Method*>& m
 Status check_breakpoints(const Check& check, const std::vector<const Method*>& methods,
                          const std::vector<OracleCandidate>& oracles) {
     for (const BreakpointSpec& bp : check.breakpoints) {
-        if (Status s = check_listed_subjects(check, bp.loc, "[[check.breakpoint]] " + bp.name,
-                                             bp.methods, bp.oracles, methods, oracles);
+        if (Status s = check_listed_subjects(bp.loc, "[[check.breakpoint]] " + bp.name, bp.methods,
+                                             bp.oracles, methods, oracles);
             !s)
             return s;
         for (const ExpectedBreak& e : bp.expect_break) {

@@ -224,18 +224,37 @@ cl::Status add_external_methods(cl::Registry& registry, const std::string& file)
     return cl::Ok{};
 }
 
+CLI::App* add_history_command(CLI::App& app, cl::CommandArgs& a) {
+    CLI::App* history = app.add_subcommand(
+        "history", "each comparison's values over the last runs of the history (read only)");
+    history->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
+    // 1000 runs: about three years of nightlies, and a bound on what one read loads.
+    history->add_option("--last", a.last, "runs shown, newest last (default 10)")
+        ->check(CLI::Range(1, 1000));
+    add_json_flag(history, a);
+    history->add_option("--record-bench", a.record_bench,
+                        "append the ratios of a saved cl_bench summary as one run (instead of "
+                        "reading)");
+    return history;
+}
+
+/// Paths and names travel into JSON, HTML and the history, which carry UTF-8 only.
+bool arguments_are_utf8(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i)
+        if (!cl::is_valid_utf8(argv[i])) {
+            std::fprintf(stderr, "crosslight: error: argument %d is not valid UTF-8: '%s'\n", i,
+                         cl::terminal_safe(argv[i]).c_str());
+            return false;
+        }
+    return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
     using namespace cl;
     install_interrupt_handling(); // before any thread: they all inherit the blocked signals
-    // Paths and names travel into JSON, HTML and the history, which carry UTF-8 only.
-    for (int i = 1; i < argc; ++i)
-        if (!is_valid_utf8(argv[i])) {
-            std::fprintf(stderr, "crosslight: error: argument %d is not valid UTF-8: '%s'\n", i,
-                         terminal_safe(argv[i]).c_str());
-            return 2;
-        }
+    if (!arguments_are_utf8(argc, argv)) return 2;
     CLI::App app{"crosslight: a test-oracle suite that cross-checks renderers"};
     app.require_subcommand(1);
     app.set_version_flag("--version", CROSSLIGHT_VERSION);
@@ -258,16 +277,7 @@ int main(int argc, char** argv) {
     CLI::App* accept = add_accept_command(app, a);
     CLI::App* merge = add_merge_command(app, a);
 
-    auto* history = app.add_subcommand(
-        "history", "each comparison's values over the last runs of the history (read only)");
-    history->add_option("--history", a.history, "SQLite history file (default: history.sqlite)");
-    // 1000 runs: about three years of nightlies, and a bound on what one read loads.
-    history->add_option("--last", a.last, "runs shown, newest last (default 10)")
-        ->check(CLI::Range(1, 1000));
-    add_json_flag(history, a);
-    history->add_option("--record-bench", a.record_bench,
-                        "append the ratios of a saved cl_bench summary as one run (instead of "
-                        "reading)");
+    CLI::App* history = add_history_command(app, a);
 
     CacheCommandArgs cache_args;
     add_cache_command(app, cache_args);

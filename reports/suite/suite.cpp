@@ -746,6 +746,28 @@ const Reference* oracle_cell(const SceneWork& w, const std::string& name) {
     return &*w.refs[size_t(fi - w.record.references.begin())];
 }
 
+/// A listed subject without a base render on this scene (left out of [check], n.a., or its
+/// render failed): said in the run's notes, never skipped without a word. `entry` names the check.
+void note_unchecked(const SceneWork& w, const std::string& entry,
+                    const std::optional<std::vector<std::string>>& methods,
+                    const std::vector<std::string>& oracles, std::vector<std::string>& notes) {
+    auto rendered = [&](const std::string& m) {
+        return std::any_of(w.record.renders.begin(), w.record.renders.end(),
+                           [&](const RenderRecord& r) { return r.method == m && r.ok; });
+    };
+    for (const std::string& m : methods.value_or(std::vector<std::string>{}))
+        if (!rendered(m))
+            notes.push_back(
+                fmt::format("{}: {}: {} did not render this scene (see the plan and its "
+                            "render row): not checked",
+                            w.scene.name, entry, m));
+    for (const std::string& o : oracles)
+        if (!oracle_cell(w, o))
+            notes.push_back(fmt::format("{}: {}: {} has no reference on this scene (see the plan "
+                                        "and its reference row): not checked",
+                                        w.scene.name, entry, o));
+}
+
 /// [[check.metamorphic]]: every relation for every method that rendered the scene and for each
 /// oracle the relation lists (phase 4, after the cells, whose images are the bases).
 void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, ImageWriter& images,
@@ -753,6 +775,8 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
     for (size_t k = 0; k < w.scene.check.metamorphic.size(); ++k) {
         const MetamorphicSpec& spec = w.scene.check.metamorphic[k];
         const MetamorphicCase mc = metamorphic_case(w.scene, spec);
+        note_unchecked(w, "[[check.metamorphic]] " + spec.relation, spec.methods, spec.oracles,
+                       notes);
         // Entry number in the name: two entries of one relation (x1024, x1/1024) keep both.
         auto prefix = [&](const std::string& subject) {
             return fmt::format("images/{}/{}-{}-{}", w.scene.name, subject, spec.relation, k + 1);
@@ -768,13 +792,7 @@ void check_metamorphic(const Registry& registry, SceneWork& w, Quality quality, 
         for (const std::string& name : spec.oracles) {
             const Oracle* o = registry.oracle(name);
             const Reference* base = oracle_cell(w, name);
-            if (!o) continue;
-            if (!base) {
-                notes.push_back(fmt::format("{}: [[check.metamorphic]] {}: {} has no reference on "
-                                            "this scene (see its reference row): not checked",
-                                            w.scene.name, spec.relation, name));
-                continue;
-            }
+            if (!o || !base) continue; // said by note_unchecked
             auto render = [&](const Scene& s) {
                 return render_derived(*o, s, quality, images, w.scene.name, name + "-metamorphic");
             };
@@ -851,25 +869,13 @@ void rerun_with_fresh_seed(const Registry& registry, SceneWork& w, const Planned
     c = std::move(second);
 }
 
-/// The curve of an oracle that has no base on this scene (n.a., or its render failed: its
-/// reference row says why): shown as not measured at every value, never left out.
-BreakpointCurve unswept_curve(const BreakpointSpec& spec, const std::string& oracle) {
-    BreakpointCurve c;
-    c.subject = oracle;
-    c.is_oracle = true;
-    c.errors.assign(spec.values.size(), std::numeric_limits<double>::quiet_NaN());
-    c.notes.assign(spec.values.size(),
-                   oracle + " has no reference on this scene (see its reference row): not swept");
-    if (!spec.values.empty()) c.failed_render = 0;
-    return c;
-}
-
 /// [[check.breakpoint]]: every sweep at this quality, for every method that rendered the scene
 /// (or those listed) and each oracle listed, then the verdict of each expect_break entry.
 void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
-                       const ImageWriter& images) {
+                       const ImageWriter& images, std::vector<std::string>& notes) {
     for (const BreakpointSpec& spec : w.scene.check.breakpoints) {
         if (!spec.quality.empty() && spec.quality != quality_name(quality)) continue;
+        note_unchecked(w, "[[check.breakpoint]] " + spec.name, spec.methods, spec.oracles, notes);
         BreakpointRecord rec = breakpoint_record(spec);
         for (size_t i = 0; i < w.record.renders.size(); ++i) {
             const RenderRecord& r = w.record.renders[i];
@@ -886,11 +892,7 @@ void check_breakpoints(const Registry& registry, SceneWork& w, Quality quality,
         for (const std::string& name : spec.oracles) {
             const Oracle* o = registry.oracle(name);
             const Reference* base = oracle_cell(w, name);
-            if (!o) continue;
-            if (!base) {
-                rec.curves.push_back(unswept_curve(spec, name));
-                continue;
-            }
+            if (!o || !base) continue; // said by note_unchecked
             rec.curves.push_back(
                 sweep_curve(w.scene, spec, name, true, base->image, [&](const Scene& s) {
                     return render_derived(*o, s, quality, images, w.scene.name,
@@ -940,7 +942,7 @@ void compare_scene(const Registry& registry, SceneWork& w, ImageWriter& images,
     }
     calibrate_oracles(w, images, notes);
     check_metamorphic(registry, w, quality, images, notes);
-    check_breakpoints(registry, w, quality, images);
+    check_breakpoints(registry, w, quality, images, notes);
     // Error-vs-time studies the scene asks for, where their method or oracle runs in the plan.
     std::map<std::string, std::shared_ptr<const StudyTruth>> figure_truths;
     for (const StudySpec& spec : w.scene.check.studies) {

@@ -120,9 +120,10 @@ TEST(CliStability, AProbeMovedByTwiceItsToleranceFailsItsCase) {
 namespace {
 
 // [[check.metamorphic]] end to end: on scenes/stress/metamorphic-two-lights every relation holds
-// for raster, raytrace, pathtrace and POV-Ray (14 comparisons of kind metamorphic), and moving
-// the scene 65536 m away breaks the rasterizer's float32 vertex pipeline (3.7% of pixels off by
-// more than 1e-3, bound 1%) while the ray tracers, whose camera rays are double, still pass.
+// for raster, raytrace, pathtrace and POV-Ray, and for OpenGL on light-power and translation (16
+// comparisons of kind metamorphic), and moving the scene 65536 m away breaks the rasterizer's
+// float32 vertex pipeline (3.7% of pixels off by more than 1e-3, bound 1%) while the ray
+// tracers, whose camera rays are double, still pass.
 TEST(CliMetamorphic, RelationsHoldAndAFarTranslationBreaksTheRasterizer) {
     Scratch s;
     const fs::path dst = s / "stress";
@@ -139,7 +140,7 @@ TEST(CliMetamorphic, RelationsHoldAndAFarTranslationBreaksTheRasterizer) {
                 ++relations;
                 EXPECT_EQ(c["verdict"], "pass") << c.dump(2);
             }
-        EXPECT_EQ(relations, 14);
+        EXPECT_EQ(relations, 16);
     }
     std::string text = slurp(dst / scene);
     const std::string near = "offset = [64.0, 0.0, 32.0]";
