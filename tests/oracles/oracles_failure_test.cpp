@@ -102,6 +102,11 @@ TEST(OracleFailure, OneSecondTimeoutGivesAnOracleErrorCellAndAReport) {
         reference_of(nlohmann::json::parse(slurp(s.dir() / "report/results.json")), "cycles");
     EXPECT_FALSE(r["ok"].get<bool>());
     EXPECT_NE(r["error"].get<std::string>().find("timed out"), std::string::npos) << r.dump();
+    // The scene's relations list povray, which this copy's [check] oracles leave out: said in
+    // the report's notes, not skipped without a word.
+    EXPECT_NE(slurp(s.dir() / "report/index.html")
+                  .find("[[check.metamorphic]] light-power: povray has no reference on this scene"),
+              std::string::npos);
 }
 
 TEST(OracleFailure, KillingBlenderMidRenderGivesAnOracleErrorCellAndAReport) {
