@@ -35,6 +35,7 @@
 /// is an upper estimate of its error. Written only when samples >= 2.
 
 #include "core/raytrace/ao.h"
+#include "core/raytrace/traced_scene.h"
 
 #include "core/base/parallel.h"
 #include "core/base/timing.h"
@@ -206,9 +207,7 @@ Expected<RenderResult> AoMethod::render(const Scene& scene, const Options& optio
     });
     if (auto e = (*rt)->check_errors(); !e) return e.error();
     if (stage.samples > 1) res.aovs["variance"] = std::move(variance);
-    for (int i = 0; i < counter_count; ++i)
-        res.counters[k_counter_names[i]] = double(totals[i].load());
-    res.counters["triangles"] = double((*rt)->triangle_count());
+    rt::write_counters(k_counter_names, totals, **rt, res);
     echo_knobs(*knob, res.settings);
     res.settings["max_distance"] = fmt::format("{}", scene.ambient_occlusion->max_distance);
     res.settings["threads"] = fmt::format("{}", thread_count());

@@ -179,6 +179,20 @@ struct WQuad {
     }
 };
 
+/// The index of the quad r meets first (-1: none), its distance in `best` (inf on a miss).
+int nearest_quad(const std::vector<WQuad>& quads, const Ray& r, double& best) {
+    best = std::numeric_limits<double>::infinity();
+    int hit = -1;
+    for (size_t i = 0; i < quads.size(); ++i) {
+        double t = 0;
+        if (quads[i].hit(r, t) && t < best) {
+            best = t;
+            hit = int(i);
+        }
+    }
+    return hit;
+}
+
 const Material* material_of(const Scene& s, const Object& o) {
     const int i = s.material_index_of(o);
     return i < 0 ? nullptr : &s.materials[size_t(i)];
@@ -484,14 +498,7 @@ class EmitterQuads final : public Solver {
     }
     Eval eval(const Ray& r) const override {
         double best = inf;
-        int hit = -1;
-        for (size_t i = 0; i < m_q.size(); ++i) {
-            double t = 0;
-            if (m_q[i].hit(r, t) && t < best) {
-                best = t;
-                hit = int(i);
-            }
-        }
+        const int hit = nearest_quad(m_q, r, best);
         if (hit < 0) return {m_scene.world.background, true, 0};
         const bool front = dot(r.d, m_q[size_t(hit)].n) < 0;
         return {front ? m_e[size_t(hit)] : Rgb(0.0), true, 1 + 2 * hit + (front ? 0 : 1)};
@@ -535,14 +542,7 @@ class AoQuads final : public Solver {
     }
     Eval eval(const Ray& r) const override {
         double best = inf;
-        int hit = -1;
-        for (size_t i = 0; i < m_q.size(); ++i) {
-            double t = 0;
-            if (m_q[i].hit(r, t) && t < best) {
-                best = t;
-                hit = int(i);
-            }
-        }
+        const int hit = nearest_quad(m_q, r, best);
         if (hit < 0) return {Rgb(0.0), true, 0};
         const size_t i = size_t(hit);
         // The back of a quad faces away from C, where no other quad is.
