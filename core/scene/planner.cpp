@@ -71,17 +71,18 @@ std::vector<std::string> oracle_names(const std::vector<OracleCandidate>& oracle
     return names;
 }
 
-/// The first name of `listed` that is not one of `known`, as "unknown KIND 'n' (KINDs: ...)".
-Status check_known_names(const std::optional<std::vector<std::string>>& listed,
-                         const std::vector<SourceLoc>& locs, const SourceLoc& fallback,
-                         const std::vector<std::string>& known, std::string_view kind) {
-    if (!listed) return Ok{};
-    for (size_t i = 0; i < listed->size(); ++i) {
-        const std::string& n = (*listed)[i];
+/// The first name of `listed` that is not one of `known`, as "WHAT: unknown KIND 'n' (KINDs:
+/// ...)" at its place (`locs`, else `fallback`); `what` names the check, empty for [check].
+Status check_known_names(const std::vector<std::string>& listed, const std::vector<SourceLoc>& locs,
+                         const SourceLoc& fallback, const std::vector<std::string>& known,
+                         std::string_view kind, const std::string& what = {}) {
+    for (size_t i = 0; i < listed.size(); ++i) {
+        const std::string& n = listed[i];
         if (std::find(known.begin(), known.end(), n) == known.end())
-            return make_error(
-                name_loc(locs, i, fallback),
-                fmt::format("unknown {} '{}' ({}s: {})", kind, n, kind, fmt::join(known, ", ")));
+            return make_error(name_loc(locs, i, fallback),
+                              fmt::format("{}unknown {} '{}' ({}s: {})",
+                                          what.empty() ? "" : what + ": ", kind, n, kind,
+                                          fmt::join(known, ", ")));
     }
     return Ok{};
 }
@@ -90,12 +91,12 @@ Status check_known_names(const std::optional<std::vector<std::string>>& listed,
 /// otherwise.
 Status check_listed_names(const Check& check, const std::vector<const Method*>& methods,
                           const std::vector<OracleCandidate>& oracles) {
-    if (Status s = check_known_names(check.methods, check.method_locs, check.loc,
-                                     method_names(methods), "method");
+    if (Status s = check_known_names(check.methods.value_or(std::vector<std::string>{}),
+                                     check.method_locs, check.loc, method_names(methods), "method");
         !s)
         return s;
-    return check_known_names(check.oracles, check.oracle_locs, check.loc, oracle_names(oracles),
-                             "oracle");
+    return check_known_names(check.oracles.value_or(std::vector<std::string>{}), check.oracle_locs,
+                             check.loc, oracle_names(oracles), "oracle");
 }
 
 /// [check.settings.NAME]: the method or the oracle NAME validates its own keys.
@@ -198,14 +199,12 @@ Status check_listed_subjects(const SourceLoc& loc, const std::string& what,
                              const std::vector<std::string>& listed_oracles,
                              const std::vector<const Method*>& methods,
                              const std::vector<OracleCandidate>& oracles) {
-    for (const std::string& name : listed_methods.value_or(std::vector<std::string>{}))
-        if (!find_method(methods, name) && !methods.empty())
-            return make_error(loc, fmt::format("{}: unknown method '{}'", what, name));
-    for (const std::string& name : listed_oracles)
-        if (!find_oracle(oracles, name))
-            return make_error(loc, fmt::format("{}: unknown oracle '{}' (oracles: {})", what, name,
-                                               fmt::join(oracle_names(oracles), ", ")));
-    return Ok{};
+    if (!methods.empty())
+        if (Status s = check_known_names(listed_methods.value_or(std::vector<std::string>{}), {},
+                                         loc, method_names(methods), "method", what);
+            !s)
+            return s;
+    return check_known_names(listed_oracles, {}, loc, oracle_names(oracles), "oracle", what);
 }
 
 /// [[check.metamorphic]] names real methods and oracles.

@@ -2,6 +2,7 @@
 
 #include "core/base/hash.h"
 #include "core/image/image_io.h"
+#include "oracles/common/process.h"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -15,7 +16,6 @@
 #include <fcntl.h>
 #include <fstream>
 #include <sys/stat.h>
-#include <thread>
 #include <unistd.h>
 
 namespace cl {
@@ -378,15 +378,6 @@ bool has_our_tag(const fs::path& root) {
     std::string first, second;
     return std::getline(f, first) && first == k_tag_signature && std::getline(f, second) &&
            second.find("crosslight") != std::string::npos;
-}
-
-/// A name no other writer uses at the same time: host, process and thread. The host matters
-/// because shards on several nodes share one cache folder, where two nodes may reuse a pid.
-std::string writer_id() {
-    char host[256] = {};
-    if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
-    return fmt::format("{}-{}-{}", host, ::getpid(),
-                       std::hash<std::thread::id>{}(std::this_thread::get_id()));
 }
 
 /// Tags the root (written whole under a temporary name: racing runs write the same text).

@@ -314,4 +314,11 @@ Expected<ProcessResult> run_process(const ProcessSpec& spec) {
     return r;
 }
 
+std::string writer_id() {
+    char host[256] = {};
+    if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+    return fmt::format("{}-{}-{}", host, ::getpid(),
+                       std::hash<std::thread::id>{}(std::this_thread::get_id()));
+}
+
 } // namespace cl

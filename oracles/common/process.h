@@ -54,6 +54,10 @@ std::string find_executable(const std::string& name);
 /// live TempPath, and exits with 128 + signal. Outputs already in place stay as they were.
 void install_interrupt_handling();
 
+/// A name no other writer uses at the same time: host, process and thread. The host matters
+/// where several nodes share one folder (shards on shared storage), since they can reuse a pid.
+std::string writer_id();
+
 /// A temporary file or folder (a staging folder, a tool's work folder) that an interrupt
 /// removes. The guard removes it too when it dies, unless release()d after a rename into place.
 class TempPath {

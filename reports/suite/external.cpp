@@ -18,8 +18,6 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
-#include <thread>
-#include <unistd.h>
 
 namespace cl {
 
@@ -238,10 +236,9 @@ Expected<RenderResult> ExternalMethod::render(const Scene& scene, const Options&
     if (Status s = check_renderable(*this, scene, options); !s) return s.error();
     Expected<std::string> text = export_text(scene);
     if (!text) return text.error();
-    // A work folder of this process and thread: cells of one run render at once.
+    // A work folder of this host, process and thread: cells of one run render at once.
     const TempPath work(fs::temp_directory_path() /
-                        fmt::format("crosslight-{}-{}-{}", m_spec.name, ::getpid(),
-                                    std::hash<std::thread::id>{}(std::this_thread::get_id())));
+                        fmt::format("crosslight-{}-{}", m_spec.name, writer_id()));
     const fs::path input = work.path() / (m_spec.input == "json" ? "scene.json" : "scene.pov");
     const fs::path output = work.path() / "out.exr";
     // The key uses the work folder's fixed names, not its per-process path.
@@ -253,7 +250,7 @@ Expected<RenderResult> ExternalMethod::render(const Scene& scene, const Options&
     const std::optional<ReferenceCache> cache = oracle_cache(m_config);
     if (auto hit = cached_reference(cache, m_config, cache_name, key))
         return result_of(*hit, m_spec, shown);
-    fs::remove_all(work.path()); // left by a killed run with our pid
+    fs::remove_all(work.path()); // left by a killed run with our host and pid
     if (Status s = make_folders(work.path()); !s) return s.error();
     if (Status s = write_oracle_textures(premultiplied_textures(scene), work.path()); !s)
         return s.error();
